@@ -1,0 +1,59 @@
+// The column config: what a user submits to run one collapse. Plain data in SI units, the wire form of
+// a job. Decoded and validated from JSON once (decodeColumnConfig); after that every field is in range.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "shared/base/status.h"
+
+namespace runout::proto {
+
+/// The grain shape family. JSON: "voronoi" | "sphere".
+enum class GrainModel {
+  kVoronoi,  ///< sphero-polyhedra cut from a jittered Voronoi tessellation of the column
+  kSphere,   ///< spheres
+};
+
+/// One column collapse, as the user asked for it. Field names match the JSON keys (see
+/// docs/config.md); every field has a default except the ones marked required.
+struct ColumnConfig {
+  GrainModel grain_model = GrainModel::kVoronoi;  ///< "voronoi" | "sphere" (required)
+  /// grain size: Voronoi lattice spacing / sphere diameter [m], (1e-6, 1] (required)
+  double d_m = 0.002;
+  /// column radius [m], (0, 100], and R_i / d in [1, 1000]; JSON gives R_i_m or R_i_over_d = R_i / d
+  /// (exactly one required)
+  double R_i_m = 0.01;
+  /// column height [m], (0, 1000], and alpha = H_i / R_i in (0, 100]; JSON gives H_i_m or alpha
+  /// (exactly one required)
+  double H_i_m = 0.02;
+  double kept_fraction = 0.8;        ///< fraction of Voronoi cells kept after random deletion, (0, 1]
+  double regularity = 0.5;           ///< seed regularity q in [0, 1]: 1 = cubic lattice, 0 = fully jittered
+  double sphero_radius_rel = 0.05;   ///< sphero-radius r_s / d, (0, 0.25]
+  double polydispersity = 0.0;       ///< spheres: diameters uniform in d*(1 +- p/2), p in [0, 0.5]
+  double density_kg_m3 = 2650.0;     ///< grain density [kg/m^3], [1, 1e5]
+  double restitution = 0.1;          ///< normal coefficient of restitution e, (0, 1]
+  double k_n_N_m = 4.0e3;            ///< normal contact stiffness per contact [N/m], (0, 1e12]
+  double k_t_ratio = 0.5;            ///< k_t / k_n, [0, 1]
+  double mu_p = 0.4;                 ///< grain-grain friction coefficient, [0, 2]
+  double mu_w = 0.4;                 ///< grain-floor friction coefficient, [0, 2]
+  double mu_tube = 0.0;              ///< grain-tube friction coefficient, [0, 2]
+  double mu_roll = 0.1;              ///< spheres only: rolling-resistance coefficient, [0, 1]
+  double dt_safety = 0.05;           ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
+  double skin_rel = 0.1;             ///< Verlet skin / d, (0, 1]
+  double stop_ke_fraction = 1e-5;    ///< at rest when KE < this * released potential energy, (0, 0.1]
+  double stop_hold_s = 0.05;         ///< ... held for this long [s], [0, 10]
+  double t_max_s = 5.0;              ///< hard stop in simulated time [s], (0, 1000]
+  double settle_s = 0.0;             ///< settle inside the tube before release [s], [0, 10]
+  std::uint64_t seed = 1;            ///< RNG seed for seeds jitter, deletion, sphere placement, any uint64
+  std::int64_t max_grains = 200000;  ///< refuse scenes estimated above this many grains, [1, 10^7]
+};
+
+/// Parse and validate a JSON text (at most 1 MiB). Errors name the JSON path and the allowed range; the
+/// first error found is returned, in a fixed order (see docs/config.md, "Errors").
+Result<ColumnConfig> decodeColumnConfig(const std::string& json_text);
+
+/// The canonical JSON form (every field, sorted keys, R_i_m and H_i_m, no alternatives).
+std::string encodeColumnConfig(const ColumnConfig& config);
+
+}  // namespace runout::proto

@@ -1,0 +1,2 @@
+# Fails when a source file includes against the module dependency direction (see ARCHITECTURE.md).
+add_test(NAME include_direction COMMAND bash ${CMAKE_SOURCE_DIR}/deploy/check_includes.sh ${CMAKE_SOURCE_DIR})
