@@ -1,0 +1,107 @@
+// The paper's scene: an axisymmetric column of grains on a floor, confined by a tube that is deleted at
+// release (PHYSICS.md 1). Definition (ColumnDef) apart from state (World): buildColumn makes the world,
+// runColumn releases it and runs to rest, reporting progress and honouring cancellation.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+#include "engine/world/solver.h"
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+/// What the user asked for, in SI units, already validated (ranges are checked by the config layer).
+struct ColumnDef {
+  GrainShape model = GrainShape::kSpheroPolyhedron;
+  double d_m = 0.002;               ///< Voronoi lattice spacing / sphere diameter [m]
+  double R_i_m = 0.01;              ///< column radius [m]
+  double H_i_m = 0.02;              ///< column height [m]
+  double kept_fraction = 0.8;       ///< fraction of cells (or lattice sites) kept
+  double regularity = 0.5;          ///< Voronoi seed regularity q in [0, 1]
+  double sphero_radius_m = 1e-4;    ///< r_s [m]
+  double polydispersity = 0.0;      ///< spheres: diameters uniform in d (1 +- p/2)
+  double density_kg_m3 = 2650.0;
+  double restitution = 0.1;
+  double k_n_N_m = 4e3;
+  double k_t_ratio = 0.5;
+  double mu_p = 0.4;
+  double mu_w = 0.4;
+  double mu_tube = 0.0;
+  double mu_roll = 0.1;             ///< spheres only
+  double dt_safety = 0.05;          ///< dt = dt_safety sqrt(m_min / k_n)
+  double skin_m = 2e-4;
+  double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * potential energy at release
+  double stop_hold_s = 0.05;        ///< ... for this long [s]
+  double t_max_s = 5.0;             ///< simulated time limit after release [s]
+  double settle_s = 0.0;            ///< settling inside the tube before release [s]
+  std::uint64_t seed = 1;
+};
+
+/// How the scene was built.
+struct ColumnBuildInfo {
+  int n_grains = 0;
+  int n_seeds = 0;                  ///< Voronoi: seeds generated
+  int n_seeds_inside = 0;           ///< Voronoi: seeds inside the column
+  int n_deleted = 0;                ///< cells or lattice sites deleted at random
+  int n_rejected_degenerate = 0;    ///< Voronoi cells rejected because their core degenerated
+  double solid_fraction = 0.0;      ///< grain volume / (pi R_i^2 H_i)
+  double m_min_kg = 0.0;            ///< lightest grain
+  double grains_volume_m3 = 0.0;
+};
+
+/// A built scene: the world and the solver parameters derived from the definition.
+struct ColumnScene {
+  World world;
+  SolverParams params;
+  ColumnBuildInfo info;
+};
+
+/// Build the packed column inside its tube (grains at rest). Deterministic for a given def and seed.
+ColumnScene buildColumn(const ColumnDef& def);
+
+/// Progress of a run, about once per `progress_interval_s` of wall time.
+struct ColumnProgress {
+  double fraction = 0.0;       ///< rough completion estimate in [0, 1]
+  double time_s = 0.0;         ///< simulated time since release [s]
+  double kinetic_energy_J = 0.0;
+  std::int64_t steps = 0;
+};
+/// Return false to cancel the run.
+using ColumnProgressFn = std::function<bool(const ColumnProgress&)>;
+
+enum class RunStatus {
+  kAtRest,     ///< the stop rule fired: the pile is at rest
+  kTimeLimit,  ///< t_max reached before the pile came to rest
+  kCancelled,  ///< the progress callback asked to stop
+  kFailed,     ///< numerical failure (message says which grain, step and likely cause)
+};
+
+/// Lower-case name: "at_rest", "time_limit", "cancelled", "failed".
+const char* runStatusName(RunStatus s);
+
+/// The outcome of a run. `scene.world` holds the final state.
+struct ColumnRun {
+  RunStatus status = RunStatus::kFailed;
+  std::string message;
+  ColumnScene scene;
+  double dt_s = 0.0;
+  double halt_time_s = 0.0;           ///< time after release when the pile came to rest [s]
+  double end_time_s = 0.0;            ///< simulated time after release when the run ended [s]
+  double released_potential_J = 0.0;  ///< sum m g z at release [J]
+  double final_kinetic_J = 0.0;
+  std::int64_t steps = 0;             ///< steps after release (plus settling steps)
+  double wall_s = 0.0;
+  SolverStats stats;
+};
+
+/// Build, settle (if asked), release and run to rest or t_max.
+ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress = {},
+                    double progress_interval_s = 1.0);
+
+/// Run an already built scene (tests and benchmarks build by hand).
+ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgressFn& progress = {},
+                   double progress_interval_s = 1.0);
+
+}  // namespace runout::engine

@@ -1,0 +1,131 @@
+// The step: one short function that runs the stages in order (see Solver::step), each timed.
+// Velocity Verlet for translation; for rotation the symplectic splitting of Dullweber, Leimkuhler and
+// McLachlan (J. Chem. Phys. 107, 5840, 1997): angular momentum kept in the world frame, the free
+// rotation over dt split into exact rotations about the principal axes (x h/2, y h/2, z h, y h/2,
+// x h/2). It conserves |L| exactly and keeps the energy error bounded for flat and elongated grains.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "engine/contact/contact_law.h"
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+/// What the step does, fixed for a run.
+struct SolverParams {
+  double dt_s = 1e-6;                     ///< time step [s]
+  double skin_m = 2e-4;                   ///< Verlet skin: lists rebuilt once a grain moved skin/2 [m]
+  Vec3 gravity = Vec3(0, 0, -kGravity);   ///< [m/s^2]
+  bool floor = true;                      ///< the floor plane z = 0
+  double tube_radius_m = 0.0;             ///< confining tube about the z axis; 0 = none [m]
+  ContactMaterial grain_grain;            ///< mu = mu_p
+  ContactMaterial grain_floor;            ///< mu = mu_w
+  ContactMaterial grain_tube;             ///< mu = tube friction
+  /// A run stops when one contact's overlap exceeds this fraction of r_A + r_B (sphero-radii for
+  /// polyhedra, radii for spheres): past it the cores interpenetrate and normals flip.
+  double max_overlap_rel = 0.4;
+  /// A grain whose centre falls below -this [m] has tunnelled through the floor: the run stops.
+  double floor_escape_m = 0.01;
+};
+
+/// Why a run could not continue.
+struct SolverFailure {
+  bool failed = false;
+  std::int64_t step = 0;
+  int grain = -1;        ///< the grain at fault (-1: none in particular)
+  int other = -1;        ///< the other grain of a contact (-1: none or a wall)
+  std::string message;   ///< names the grain, the step and the likely cause
+};
+
+/// Counters and stage timings [s], MuJoCo-style: numerical trouble is counted, not printed.
+struct SolverStats {
+  std::int64_t steps = 0;
+  std::int64_t rebuilds = 0;
+  std::int64_t grain_pairs = 0;       ///< grain pairs in the Verlet list (last rebuild)
+  std::int64_t feature_pairs = 0;     ///< feature pairs in the Verlet list (last rebuild)
+  std::int64_t active_contacts = 0;   ///< touching feature pairs / sphere pairs at the last step
+  std::int64_t max_springs_per_pair = 0;  ///< most simultaneous feature contacts of one grain pair
+  enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
+  std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
+};
+
+/// Advances a World in time. Owns the contact lists and their histories.
+class Solver {
+ public:
+  /// `world` must outlive the solver; its derived fields (omega, world geometry) are refreshed here.
+  Solver(World& world, const SolverParams& params);
+
+  /// One time step. Returns false when the run cannot continue (see failure()).
+  bool step();
+
+  /// Delete the tube (instantaneous release). Its contact histories go with it.
+  void removeTube();
+
+  /// Simulated time [s].
+  double time() const { return time_; }
+  const SolverParams& params() const { return params_; }
+  const SolverStats& stats() const { return stats_; }
+  const SolverFailure& failure() const { return failure_; }
+
+  /// Force list rebuild on the next step (after the world was edited by hand).
+  void invalidateLists() { need_rebuild_ = true; }
+
+ private:
+  struct FeaturePair {
+    std::uint64_t key;   ///< (type, local feature a, local feature b), sorted within a grain pair
+    int fa, fb;          ///< global feature indices (edge/vertex/face by type)
+    Vec3 xi;             ///< tangential history [m]
+  };
+  struct GrainPair {
+    int a, b;            ///< a < b
+    int begin, end;      ///< FeaturePair range (polyhedra)
+    Vec3 xi;             ///< spheres: tangential history [m]
+    Vec3 roll;           ///< spheres: rolling history [rad]
+    bool touching;       ///< some feature touched at the last step (its histories may be non-zero)
+  };
+  enum FeatureType : std::uint64_t { kEdgeEdge = 0, kVertexFace = 1, kFaceVertex = 2 };
+
+  void rebuildLists();
+  bool needsRebuild() const;
+  void sphereContacts();
+  void polyContacts();
+  void sphereWalls();
+  void polyWalls();
+  void integrateFirstHalf();
+  void integrateSecondHalf();
+  bool checks();
+  void computeForces();
+  void fail(int grain, int other, const std::string& what);
+  double gnFor(const ContactMaterial& m, double m_eff, int springs) const;
+
+  World& w_;
+  SolverParams params_;
+  double time_ = 0.0;
+  bool need_rebuild_ = true;
+  bool primed_ = false;  ///< forces of the current configuration are in world.force
+  bool tube_ = false;
+  double zeta_gg_ = 0, zeta_gf_ = 0, zeta_gt_ = 0;
+  SolverStats stats_;
+  SolverFailure failure_;
+
+  std::vector<GrainPair> pairs_;
+  std::vector<FeaturePair> features_;
+  std::vector<Vec3> x_ref_;            ///< (ngrain) positions at the last rebuild
+  std::vector<Quat> q_ref_;            ///< (ngrain) orientations at the last rebuild
+  std::vector<double> reach_;          ///< (ngrain) farthest core vertex from the centre [m]
+  // wall histories: per vertex for polyhedra, per grain for spheres
+  std::vector<Vec3> floor_xi_, tube_xi_;      ///< tangential [m]
+  std::vector<Vec3> floor_roll_, tube_roll_;  ///< rolling (spheres) [rad]
+  // scratch for the two-pass feature loop (no allocation per step once grown)
+  struct Touch { int feature; Vec3 ca, cb; double dist2; };
+  std::vector<Touch> touch_;
+  std::vector<int> cell_start_, cell_grain_, grain_cell_;
+  std::vector<double> proj_a_, proj_b_;            ///< rebuild scratch: vertex projections
+  std::vector<char> keep_a_, keep_b_;              ///< rebuild scratch: surviving vertices
+};
+
+}  // namespace runout::engine

@@ -1,0 +1,81 @@
+// The state a simulation step changes: per-grain arrays (structure of arrays) and the body-frame shape
+// table of every sphero-polyhedral grain. Built from a scene definition; see engine/world/solver.h.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "engine/base/math.h"
+
+namespace runout::engine {
+
+/// How grains are modelled. One world holds grains of one model only.
+enum class GrainShape { kSpheroPolyhedron, kSphere };
+
+/// Body-frame geometry of all sphero-polyhedral cores, in flat tables. Indices into vert_body /
+/// vert_world are global (not per grain), so an edge or face addresses world vertices directly.
+struct ShapeTable {
+  std::vector<int> vert_begin;                 ///< (ngrain+1) first vertex of each grain
+  std::vector<int> edge_begin;                 ///< (ngrain+1) first edge of each grain
+  std::vector<int> face_begin;                 ///< (ngrain+1) first face of each grain
+  std::vector<Vec3> vert_body;                 ///< (nvert) core vertices, body frame [m]
+  std::vector<std::array<int, 2>> edge;        ///< (nedge) global vertex indices
+  std::vector<int> face_vert_begin;            ///< (nface+1) first entry of each face in face_vert
+  std::vector<int> face_vert;                  ///< face vertex rings, CCW from outside, global indices
+  std::vector<Vec3> face_normal_body;          ///< (nface) unit outward normals, body frame
+
+  int vertCount() const { return static_cast<int>(vert_body.size()); }
+  int edgeCount() const { return static_cast<int>(edge.size()); }
+  int faceCount() const { return static_cast<int>(face_normal_body.size()); }
+};
+
+/// Per-grain state and constants. Every vector has one entry per grain unless its comment says
+/// otherwise.
+struct World {
+  GrainShape shape = GrainShape::kSphere;
+
+  // constants of each grain
+  std::vector<double> mass;          ///< [kg]
+  std::vector<double> inv_mass;      ///< [1/kg]
+  std::vector<Vec3> inertia;         ///< principal moments, body frame [kg m^2]
+  std::vector<double> radius;        ///< spheres: radius; polyhedra: sphero-radius r_s [m]
+  std::vector<double> bound_radius;  ///< radius of a ball about the centre holding the whole grain [m]
+  std::vector<double> volume;        ///< [m^3]
+
+  // state
+  std::vector<Vec3> x;         ///< centre of mass [m]
+  std::vector<Vec3> v;         ///< velocity [m/s]
+  std::vector<Quat> q;         ///< orientation, body -> world (spheres: kept at identity)
+  std::vector<Vec3> L;         ///< angular momentum about the centre, world frame [kg m^2/s]
+  std::vector<Vec3> omega;     ///< angular velocity, world frame [1/s] (derived from L and q)
+  std::vector<Vec3> force;     ///< accumulated force [N]
+  std::vector<Vec3> torque;    ///< accumulated torque about the centre, world frame [N m]
+
+  ShapeTable shapes;               ///< polyhedra only
+  std::vector<Vec3> vert_world;    ///< (nvert) world core vertices, refreshed every step [m]
+  std::vector<Vec3> normal_world;  ///< (nface) world face normals, refreshed every step
+
+  int size() const { return static_cast<int>(mass.size()); }
+};
+
+/// Grain kinetic energy: translational and rotational parts [J].
+struct KineticEnergy {
+  double translational = 0.0;
+  double rotational = 0.0;
+  double total() const { return translational + rotational; }
+};
+
+/// Sum of 1/2 m v^2 and 1/2 omega . L over all grains.
+KineticEnergy kineticEnergy(const World& world);
+
+/// Gravitational potential energy sum m g z [J] (floor at z = 0).
+double potentialEnergy(const World& world);
+
+/// Recompute omega (world frame) from L and q for every grain.
+void updateAngularVelocity(World& world);
+
+/// Recompute world vertices and face normals of every polyhedral grain from x and q.
+void updateWorldGeometry(World& world);
+
+}  // namespace runout::engine

@@ -1,0 +1,25 @@
+// Adding grains to a World: the one place that fills the per-grain arrays and the shape table.
+#pragma once
+
+#include "engine/shape/polyhedron.h"
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+/// Append a sphero-polyhedral grain. `core_body` is the core in its principal body frame (origin at
+/// the centre of mass); `inertia` the principal moments [kg m^2]. Edges are derived from the faces.
+/// Returns the grain index. The world must be of shape kSpheroPolyhedron.
+int addPolyGrain(World& world, const ConvexPolyhedron& core_body, double sphero_radius_m, double mass_kg,
+                 const Vec3& inertia, const Vec3& x, const Quat& q, double volume_m3);
+
+/// Append a solid sphere of the given radius and density at x. The world must be of shape kSphere.
+int addSphereGrain(World& world, double radius_m, double density_kg_m3, const Vec3& x);
+
+/// A box-shaped core of half-extents h, in its own principal frame, as faces CCW from outside.
+ConvexPolyhedron boxCore(const Vec3& half_extents);
+
+/// Mass and principal moments of a sphero-box (core half-extents h dilated by r) of density rho,
+/// approximated as the solid box of half-extents h + r (tests; Voronoi grains use their cell).
+void boxMass(const Vec3& h, double r, double rho, double& mass, Vec3& inertia, double& volume);
+
+}  // namespace runout::engine

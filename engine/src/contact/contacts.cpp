@@ -1,0 +1,270 @@
+// Contact forces of one step (Solver::sphereContacts, polyContacts, sphereWalls, polyWalls). Each
+// touching feature pair is one Hookean contact with its own tangential history (PHYSICS.md 3); the
+// force of a grain pair is the plain sum over its touching feature pairs (MechSys' rule), with the
+// damping of each spring normalised by the number touching at once (Solver::gnFor).
+#include <cmath>
+
+#include "engine/collision/distance.h"
+#include "engine/world/solver.h"
+
+namespace runout::engine {
+namespace {
+
+constexpr char kOverlapHint[] =
+    "overlap beyond the allowed fraction of the sphero-radii (time step too large, stiffness too low for "
+    "the load, or grains too fast: lower dt_safety, raise k_n_N_m or the sphero-radius)";
+
+}  // namespace
+
+void Solver::sphereContacts() {
+  const double dt = params_.dt_s;
+  const ContactMaterial& m = params_.grain_grain;
+  const double two_zeta_sqrt_k = 2.0 * zeta_gg_ * std::sqrt(m.k_n);
+  const double max_rel = params_.max_overlap_rel * 0.5;  // spheres: of r_A + r_B, half the polyhedral limit
+  std::int64_t active = 0;
+  for (GrainPair& p : pairs_) {
+    const int a = p.a, b = p.b;
+    const Vec3 d = w_.x[b] - w_.x[a];
+    const double r_sum = w_.radius[a] + w_.radius[b];
+    const double d2 = d.squaredNorm();
+    if (d2 >= r_sum * r_sum) {
+      if (p.touching) {
+        p.xi.setZero();
+        p.roll.setZero();
+        p.touching = false;
+      }
+      continue;
+    }
+    p.touching = true;
+    ++active;
+    const double dist = std::sqrt(d2);
+    ContactGeom g;
+    g.n = d / dist;
+    g.overlap = r_sum - dist;
+    if (g.overlap > max_rel * r_sum) {
+      fail(a, b, kOverlapHint);
+      return;
+    }
+    g.point = w_.x[a] + g.n * (w_.radius[a] - 0.5 * g.overlap);
+    const Vec3 ra = g.point - w_.x[a];
+    const Vec3 rb = g.point - w_.x[b];
+    const Vec3 vrel = (w_.v[b] + w_.omega[b].cross(rb)) - (w_.v[a] + w_.omega[a].cross(ra));
+    const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
+    double fn = 0.0;
+    const Vec3 f = evalContact(g, m, two_zeta_sqrt_k * std::sqrt(m_eff), vrel, dt, p.xi, fn);
+    w_.force[b] += f;
+    w_.force[a] -= f;
+    w_.torque[b] += rb.cross(f);
+    w_.torque[a] -= ra.cross(f);
+    if (m.mu_roll > 0.0) {
+      const double r_eff = w_.radius[a] * w_.radius[b] / r_sum;
+      const Vec3 mr = evalRolling(g.n, m.k_t, m.mu_roll, r_eff, fn, w_.omega[a] - w_.omega[b], dt, p.roll);
+      w_.torque[a] += mr;
+      w_.torque[b] -= mr;
+    }
+  }
+  stats_.active_contacts = active;
+  stats_.max_springs_per_pair = active > 0 ? 1 : 0;
+}
+
+void Solver::polyContacts() {
+  const double dt = params_.dt_s;
+  const ContactMaterial& m = params_.grain_grain;
+  const ShapeTable& s = w_.shapes;
+  const std::vector<Vec3>& vw = w_.vert_world;
+  std::int64_t active = 0;
+  std::int64_t max_springs = 0;
+  for (GrainPair& p : pairs_) {
+    const int a = p.a, b = p.b;
+    const double r_sum = w_.radius[a] + w_.radius[b];
+    const double bsum = w_.bound_radius[a] + w_.bound_radius[b];
+    if ((w_.x[b] - w_.x[a]).squaredNorm() >= bsum * bsum) {
+      if (p.touching) {
+        for (int f = p.begin; f < p.end; ++f) features_[f].xi.setZero();
+        p.touching = false;
+      }
+      continue;
+    }
+    // Pass 1: closest points of every listed feature pair; count the touching ones.
+    touch_.clear();
+    const double r2 = r_sum * r_sum;
+    for (int f = p.begin; f < p.end; ++f) {
+      FeaturePair& fp = features_[f];
+      Vec3 ca, cb;
+      switch (fp.key >> 42) {
+        case kEdgeEdge: {
+          const auto& e1 = s.edge[fp.fa];
+          const auto& e2 = s.edge[fp.fb];
+          closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
+          break;
+        }
+        case kVertexFace: {
+          const int r0 = s.face_vert_begin[fp.fb];
+          ca = vw[fp.fa];
+          cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fb + 1] - r0,
+                                   w_.normal_world[fp.fb]);
+          break;
+        }
+        default: {
+          const int r0 = s.face_vert_begin[fp.fa];
+          cb = vw[fp.fb];
+          ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fa + 1] - r0,
+                                   w_.normal_world[fp.fa]);
+          break;
+        }
+      }
+      const double d2 = (cb - ca).squaredNorm();
+      if (d2 < r2) {
+        touch_.push_back({f, ca, cb, d2});
+      } else {
+        fp.xi.setZero();
+      }
+    }
+    const int springs = static_cast<int>(touch_.size());
+    p.touching = springs > 0;
+    if (springs == 0) continue;
+    active += springs;
+    max_springs = std::max<std::int64_t>(max_springs, springs);
+    // Pass 2: forces.
+    const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
+    const double g_n = gnFor(m, m_eff, springs);
+    Vec3 fa_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), fb_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
+    for (const Touch& t : touch_) {
+      const double dist = std::sqrt(t.dist2);
+      if (dist < 1e-9 * r_sum) {
+        fail(a, b, "the cores touch (overlap reached the sum of the sphero-radii): time step too large "
+                   "or stiffness too low");
+        return;
+      }
+      ContactGeom g;
+      g.n = (t.cb - t.ca) / dist;
+      g.overlap = r_sum - dist;
+      if (g.overlap > params_.max_overlap_rel * r_sum) {
+        fail(a, b, kOverlapHint);
+        return;
+      }
+      g.point = t.ca + g.n * (w_.radius[a] - 0.5 * g.overlap);
+      const Vec3 ra = g.point - w_.x[a];
+      const Vec3 rb = g.point - w_.x[b];
+      const Vec3 vrel = (w_.v[b] + w_.omega[b].cross(rb)) - (w_.v[a] + w_.omega[a].cross(ra));
+      double fn = 0.0;
+      const Vec3 f = evalContact(g, m, g_n, vrel, dt, features_[t.feature].xi, fn);
+      fb_sum += f;
+      tb_sum += rb.cross(f);
+      fa_sum -= f;
+      ta_sum -= ra.cross(f);
+    }
+    w_.force[a] += fa_sum;
+    w_.torque[a] += ta_sum;
+    w_.force[b] += fb_sum;
+    w_.torque[b] += tb_sum;
+  }
+  stats_.active_contacts = active;
+  stats_.max_springs_per_pair = max_springs;
+}
+
+void Solver::sphereWalls() {
+  const int n = w_.size();
+  const double dt = params_.dt_s;
+  const double margin = params_.skin_m;
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool floor = pass == 0;
+    if (floor ? !params_.floor : !tube_) continue;
+    const ContactMaterial& m = floor ? params_.grain_floor : params_.grain_tube;
+    const double zeta = floor ? zeta_gf_ : zeta_gt_;
+    std::vector<Vec3>& xis = floor ? floor_xi_ : tube_xi_;
+    std::vector<Vec3>& rolls = floor ? floor_roll_ : tube_roll_;
+    for (int i = 0; i < n; ++i) {
+      const double r = w_.radius[i];
+      ContactGeom g;
+      double gap;
+      if (floor) {
+        gap = w_.x[i].z();
+        g.n = Vec3(0, 0, -1);
+      } else {
+        const double rho = std::hypot(w_.x[i].x(), w_.x[i].y());
+        gap = params_.tube_radius_m - rho;
+        g.n = rho > 0.0 ? Vec3(w_.x[i].x() / rho, w_.x[i].y() / rho, 0.0) : Vec3(1, 0, 0);
+      }
+      if (gap >= r) {
+        if (gap < r + margin) {
+          xis[i].setZero();
+          rolls[i].setZero();
+        }
+        continue;
+      }
+      g.overlap = r - gap;
+      if (g.overlap > params_.max_overlap_rel * r) {
+        fail(i, -1, floor ? "overlap with the floor beyond the limit (time step too large or k_n too low)"
+                          : "overlap with the tube beyond the limit (time step too large or k_n too low)");
+        return;
+      }
+      g.point = w_.x[i] + g.n * (r - 0.5 * g.overlap);
+      const Vec3 ra = g.point - w_.x[i];
+      const Vec3 vrel = -(w_.v[i] + w_.omega[i].cross(ra));  // wall (B) relative to grain (A)
+      double fn = 0.0;
+      const Vec3 f = evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, xis[i], fn);
+      w_.force[i] -= f;
+      w_.torque[i] -= ra.cross(f);
+      if (m.mu_roll > 0.0) w_.torque[i] += evalRolling(g.n, m.k_t, m.mu_roll, r, fn, w_.omega[i], dt, rolls[i]);
+    }
+  }
+}
+
+void Solver::polyWalls() {
+  const int n = w_.size();
+  const double dt = params_.dt_s;
+  const double margin = params_.skin_m;
+  const ShapeTable& s = w_.shapes;
+  const std::vector<Vec3>& vw = w_.vert_world;
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool floor = pass == 0;
+    if (floor ? !params_.floor : !tube_) continue;
+    const ContactMaterial& m = floor ? params_.grain_floor : params_.grain_tube;
+    const double zeta = floor ? zeta_gf_ : zeta_gt_;
+    std::vector<Vec3>& xis = floor ? floor_xi_ : tube_xi_;
+    const double R = params_.tube_radius_m;
+    for (int i = 0; i < n; ++i) {
+      const double gap_c = floor ? w_.x[i].z() : R - std::hypot(w_.x[i].x(), w_.x[i].y());
+      if (gap_c >= w_.bound_radius[i] + margin) continue;
+      const double r = w_.radius[i];
+      const int v0 = s.vert_begin[i], v1 = s.vert_begin[i + 1];
+      // For a convex core against a plane or the inside of a cylinder the nearest core point is a
+      // vertex (the gap is concave along any edge), so vertex contacts are exact; a face lying flat
+      // gives one contact per vertex of that face.
+      auto gapOf = [&](const Vec3& p) { return floor ? p.z() : R - std::hypot(p.x(), p.y()); };
+      int springs = 0;
+      for (int k = v0; k < v1; ++k) {
+        if (gapOf(vw[k]) < r) ++springs; else xis[k].setZero();
+      }
+      if (springs == 0) continue;
+      const double g_n = 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i] / springs);
+      for (int k = v0; k < v1; ++k) {
+        const double gap = gapOf(vw[k]);
+        if (gap >= r) continue;
+        ContactGeom g;
+        if (floor) {
+          g.n = Vec3(0, 0, -1);
+        } else {
+          const double rho = std::hypot(vw[k].x(), vw[k].y());
+          g.n = Vec3(vw[k].x() / rho, vw[k].y() / rho, 0.0);
+        }
+        g.overlap = r - gap;
+        if (g.overlap > params_.max_overlap_rel * r) {
+          fail(i, -1, floor ? "overlap with the floor beyond the limit (time step too large or k_n too low)"
+                            : "overlap with the tube beyond the limit (time step too large or k_n too low)");
+          return;
+        }
+        g.point = vw[k] + g.n * (r - 0.5 * g.overlap);
+        const Vec3 ra = g.point - w_.x[i];
+        const Vec3 vrel = -(w_.v[i] + w_.omega[i].cross(ra));
+        double fn = 0.0;
+        const Vec3 f = evalContact(g, m, g_n, vrel, dt, xis[k], fn);
+        w_.force[i] -= f;
+        w_.torque[i] -= ra.cross(f);
+      }
+    }
+  }
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,226 @@
+#include "engine/scene/column.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "engine/shape/polyhedron_ops.h"
+#include "engine/shape/voronoi_column.h"
+#include "engine/world/world_builder.h"
+
+namespace runout::engine {
+namespace {
+
+// Deterministic uniform double in [0, 1) from a 64-bit engine (not std::uniform_real_distribution,
+// whose algorithm is implementation-defined).
+double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+void buildVoronoi(const ColumnDef& def, ColumnScene& scene) {
+  VoronoiColumnDef vd;
+  vd.d = def.d_m;
+  vd.radius = def.R_i_m;
+  vd.height = def.H_i_m;
+  vd.kept_fraction = def.kept_fraction;
+  vd.regularity = def.regularity;
+  vd.sphero_radius = def.sphero_radius_m;
+  vd.seed = def.seed;
+  const VoronoiColumn col = generateVoronoiColumn(vd);
+  World& w = scene.world;
+  w.shape = GrainShape::kSpheroPolyhedron;
+  for (const VoronoiGrainGeom& g : col.grains) {
+    const BodyFrameGrain b = toBodyFrame(g.cell, g.core);
+    addPolyGrain(w, b.core_body, def.sphero_radius_m, b.volume * def.density_kg_m3,
+                 b.principal_inertia * def.density_kg_m3, b.position, b.orientation, b.volume);
+  }
+  scene.info.n_seeds = col.n_seeds;
+  scene.info.n_seeds_inside = col.n_seeds_inside;
+  scene.info.n_deleted = col.n_deleted;
+  scene.info.n_rejected_degenerate = col.n_rejected_degenerate;
+}
+
+void buildSpheres(const ColumnDef& def, ColumnScene& scene) {
+  // FCC lattice (solid fraction 0.74) with nearest-neighbour distance 1.02 d_max, a small jitter to
+  // break the symmetry, sites kept inside the column, then a seeded random deletion of
+  // (1 - kept_fraction): 0.74 * 0.8 = 0.59, close to random loose packing.
+  World& w = scene.world;
+  w.shape = GrainShape::kSphere;
+  std::mt19937_64 rng(def.seed);
+  const double d_max = def.d_m * (1.0 + 0.5 * def.polydispersity);
+  const double nn = 1.02 * d_max;
+  const double a = std::sqrt(2.0) * nn;
+  const double jitter = 0.005 * d_max;
+  const Vec3 basis[4] = {Vec3(0, 0, 0), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)};
+  const int nxy = static_cast<int>(std::ceil(def.R_i_m / a)) + 1;
+  const int nz = static_cast<int>(std::ceil(def.H_i_m / a)) + 1;
+  struct Site { Vec3 x; double r; };
+  std::vector<Site> sites;
+  for (int k = 0; k < nz; ++k)
+    for (int j = -nxy; j <= nxy; ++j)
+      for (int i = -nxy; i <= nxy; ++i)
+        for (const Vec3& b : basis) {
+          Vec3 p = (Vec3(i, j, k) + b) * a + Vec3(0, 0, 0.5 * nn);
+          for (int c = 0; c < 3; ++c) p[c] += jitter * (2.0 * uniform01(rng) - 1.0);
+          const double dia = def.d_m * (1.0 + def.polydispersity * (uniform01(rng) - 0.5));
+          const double r = 0.5 * dia;
+          if (std::hypot(p.x(), p.y()) > def.R_i_m - r || p.z() < r || p.z() > def.H_i_m - r) continue;
+          sites.push_back({p, r});
+        }
+  const int n_delete = static_cast<int>(std::lround((1.0 - def.kept_fraction) * sites.size()));
+  std::vector<int> order(sites.size());
+  std::iota(order.begin(), order.end(), 0);
+  for (size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng() % i]);
+  std::vector<char> deleted(sites.size(), 0);
+  for (int i = 0; i < n_delete; ++i) deleted[order[i]] = 1;
+  for (size_t i = 0; i < sites.size(); ++i)
+    if (!deleted[i]) addSphereGrain(w, sites[i].r, def.density_kg_m3, sites[i].x);
+  scene.info.n_seeds = static_cast<int>(sites.size());
+  scene.info.n_seeds_inside = static_cast<int>(sites.size());
+  scene.info.n_deleted = n_delete;
+}
+
+}  // namespace
+
+const char* runStatusName(RunStatus s) {
+  switch (s) {
+    case RunStatus::kAtRest: return "at_rest";
+    case RunStatus::kTimeLimit: return "time_limit";
+    case RunStatus::kCancelled: return "cancelled";
+    case RunStatus::kFailed: return "failed";
+  }
+  return "failed";
+}
+
+ColumnScene buildColumn(const ColumnDef& def) {
+  ColumnScene scene;
+  if (def.model == GrainShape::kSpheroPolyhedron) buildVoronoi(def, scene); else buildSpheres(def, scene);
+  World& w = scene.world;
+  ColumnBuildInfo& info = scene.info;
+  info.n_grains = w.size();
+  info.m_min_kg = w.size() > 0 ? *std::min_element(w.mass.begin(), w.mass.end()) : 0.0;
+  info.grains_volume_m3 = std::accumulate(w.volume.begin(), w.volume.end(), 0.0);
+  info.solid_fraction = info.grains_volume_m3 / (kPi * def.R_i_m * def.R_i_m * def.H_i_m);
+
+  SolverParams& p = scene.params;
+  p.dt_s = info.m_min_kg > 0.0 ? def.dt_safety * std::sqrt(info.m_min_kg / def.k_n_N_m) : 1e-6;
+  p.skin_m = def.skin_m;
+  p.tube_radius_m = def.R_i_m;
+  const double zeta = dampingRatioForRestitution(def.restitution);
+  auto material = [&](double mu, double mu_roll) {
+    ContactMaterial m;
+    m.k_n = def.k_n_N_m;
+    m.k_t = def.k_t_ratio * def.k_n_N_m;
+    m.zeta = zeta;
+    m.mu = mu;
+    m.mu_roll = def.model == GrainShape::kSphere ? mu_roll : 0.0;
+    return m;
+  };
+  p.grain_grain = material(def.mu_p, def.mu_roll);
+  p.grain_floor = material(def.mu_w, def.mu_roll);
+  p.grain_tube = material(def.mu_tube, 0.0);
+  return scene;
+}
+
+ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress, double progress_interval_s) {
+  return runScene(buildColumn(def), def, progress, progress_interval_s);
+}
+
+ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgressFn& progress,
+                   double progress_interval_s) {
+  using Clock = std::chrono::steady_clock;
+  const auto wall0 = Clock::now();
+  ColumnRun run;
+  World& w = scene.world;
+  Solver solver(w, scene.params);
+  run.dt_s = scene.params.dt_s;
+  const double dt = scene.params.dt_s;
+  auto lastReport = wall0;
+  std::int64_t steps = 0;
+  bool cancelled = false;
+
+  auto report = [&](double t_rel, double fraction, bool force) {
+    if (!progress) return;
+    if ((steps & 63) != 0 && !force) return;
+    const auto now = Clock::now();
+    if (!force && std::chrono::duration<double>(now - lastReport).count() < progress_interval_s) return;
+    lastReport = now;
+    ColumnProgress pr;
+    pr.fraction = fraction;
+    pr.time_s = t_rel;
+    pr.kinetic_energy_J = kineticEnergy(w).total();
+    pr.steps = steps;
+    if (!progress(pr)) cancelled = true;
+  };
+
+  // Settling inside the tube (optional), then instantaneous release.
+  const std::int64_t settle_steps = static_cast<std::int64_t>(std::ceil(def.settle_s / dt));
+  for (std::int64_t k = 0; k < settle_steps && !cancelled; ++k) {
+    if (!solver.step()) break;
+    ++steps;
+    report(0.0, 0.0, false);
+  }
+  if (!solver.failure().failed && !cancelled) {
+    solver.removeTube();
+    for (int i = 0; i < w.size(); ++i) {  // released from rest: the settle's residual motion is dropped
+      w.v[i].setZero();
+      w.L[i].setZero();
+    }
+    updateAngularVelocity(w);
+  }
+  const double t_release = solver.time();
+  run.released_potential_J = potentialEnergy(w);
+  const double threshold = def.stop_ke_fraction * run.released_potential_J;
+  // The rule is armed after the free-fall time of the column top, so a column that barely moves at
+  // first is not declared at rest before it had the chance to collapse.
+  const double t_arm = std::sqrt(2.0 * def.H_i_m / kGravity);
+  const double t_estimate = 3.0 * std::sqrt(def.H_i_m / kGravity) + def.stop_hold_s + t_arm;
+  const std::int64_t check_every = std::max<std::int64_t>(1, std::llround(1e-3 / dt));
+  double below_since = -1.0;
+  RunStatus status = RunStatus::kTimeLimit;
+  double t_rel = 0.0;
+  while (!solver.failure().failed && !cancelled) {
+    if (!solver.step()) break;
+    ++steps;
+    t_rel = solver.time() - t_release;
+    if (steps % check_every == 0) {
+      const double ke = kineticEnergy(w).total();
+      if (ke < threshold) {
+        if (below_since < 0.0) below_since = t_rel;
+      } else {
+        below_since = -1.0;
+      }
+      if (t_rel >= t_arm && below_since >= 0.0 && t_rel - below_since >= def.stop_hold_s) {
+        status = RunStatus::kAtRest;
+        run.halt_time_s = below_since;
+        break;
+      }
+    }
+    if (t_rel >= def.t_max_s) {
+      status = RunStatus::kTimeLimit;
+      run.halt_time_s = t_rel;
+      break;
+    }
+    report(t_rel, std::min(0.99, t_rel / std::min(def.t_max_s, t_estimate)), false);
+  }
+  if (solver.failure().failed) {
+    status = RunStatus::kFailed;
+    run.message = solver.failure().message;
+  } else if (cancelled) {
+    status = RunStatus::kCancelled;
+    run.message = "cancelled at t = " + std::to_string(t_rel) + " s";
+  } else if (status == RunStatus::kTimeLimit) {
+    run.message = "t_max reached before the pile came to rest";
+  }
+  run.status = status;
+  run.end_time_s = t_rel;
+  run.steps = steps;
+  run.final_kinetic_J = kineticEnergy(w).total();
+  run.stats = solver.stats();
+  if (progress && status != RunStatus::kFailed) report(t_rel, 1.0, true);
+  run.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
+  run.scene = std::move(scene);
+  return run;
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,219 @@
+#include "engine/world/solver.h"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "engine/base/assert.h"
+
+namespace runout::engine {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class StageTimer {
+ public:
+  explicit StageTimer(double& acc) : acc_(acc), t0_(Clock::now()) {}
+  ~StageTimer() { acc_ += std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double& acc_;
+  Clock::time_point t0_;
+};
+
+// Exact rotation of the body frame about its own axis k by the angle h * pi_k / I_k (one DLM sub-step).
+inline void rotateAboutBodyAxis(int k, double h, const Vec3& inertia, Vec3& pi, Quat& q) {
+  const double th = h * pi[k] / inertia[k];
+  const double c = std::cos(th);
+  const double s = std::sin(th);
+  const int a = (k + 1) % 3;
+  const int b = (k + 2) % 3;
+  const double pa = pi[a];
+  const double pb = pi[b];
+  pi[a] = c * pa + s * pb;
+  pi[b] = -s * pa + c * pb;
+  Vec3 axis = Vec3::Zero();
+  axis[k] = std::sin(0.5 * th);
+  q = q * Quat(std::cos(0.5 * th), axis.x(), axis.y(), axis.z());
+}
+
+}  // namespace
+
+Solver::Solver(World& world, const SolverParams& params) : w_(world), params_(params) {
+  const int n = w_.size();
+  tube_ = params_.tube_radius_m > 0.0;
+  zeta_gg_ = params_.grain_grain.zeta;
+  zeta_gf_ = params_.grain_floor.zeta;
+  zeta_gt_ = params_.grain_tube.zeta;
+  w_.force.assign(n, Vec3::Zero());
+  w_.torque.assign(n, Vec3::Zero());
+  if (static_cast<int>(w_.omega.size()) != n) w_.omega.assign(n, Vec3::Zero());
+  reach_.assign(n, 0.0);
+  if (w_.shape == GrainShape::kSpheroPolyhedron) {
+    const ShapeTable& s = w_.shapes;
+    w_.vert_world.resize(s.vertCount());
+    w_.normal_world.resize(s.faceCount());
+    for (int i = 0; i < n; ++i) {
+      for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k)
+        reach_[i] = std::max(reach_[i], s.vert_body[k].norm());
+    }
+    floor_xi_.assign(s.vertCount(), Vec3::Zero());
+    tube_xi_.assign(s.vertCount(), Vec3::Zero());
+  } else {
+    floor_xi_.assign(n, Vec3::Zero());
+    tube_xi_.assign(n, Vec3::Zero());
+    floor_roll_.assign(n, Vec3::Zero());
+    tube_roll_.assign(n, Vec3::Zero());
+  }
+  updateWorldGeometry(w_);
+  updateAngularVelocity(w_);
+}
+
+void Solver::removeTube() {
+  tube_ = false;
+  for (auto& x : tube_xi_) x.setZero();
+  for (auto& x : tube_roll_) x.setZero();
+  primed_ = false;  // forces must be re-evaluated without the tube
+}
+
+double Solver::gnFor(const ContactMaterial& m, double m_eff, int springs) const {
+  // Per-pair normalisation: s simultaneous feature springs of one grain pair act as one spring of
+  // stiffness s k_n, whose critical damping is 2 sqrt(s k_n m_eff); each spring takes 1/s of it, so
+  // the pair rebounds with the requested e whatever the number of touching features.
+  return 2.0 * m.zeta * std::sqrt(m.k_n * m_eff / springs);
+}
+
+void Solver::fail(int grain, int other, const std::string& what) {
+  if (failure_.failed) return;
+  failure_.failed = true;
+  failure_.step = stats_.steps;
+  failure_.grain = grain;
+  failure_.other = other;
+  std::ostringstream os;
+  os << "step " << stats_.steps << " (t = " << time_ << " s), grain " << grain;
+  if (other >= 0) os << " and grain " << other;
+  os << ": " << what;
+  failure_.message = os.str();
+}
+
+void Solver::computeForces() {
+  const int n = w_.size();
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kExternal]);
+    for (int i = 0; i < n; ++i) {
+      w_.force[i] = w_.mass[i] * params_.gravity;
+      w_.torque[i].setZero();
+    }
+  }
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kBroad]);
+    if (need_rebuild_ || needsRebuild()) rebuildLists();
+  }
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kContacts]);
+    if (w_.shape == GrainShape::kSphere) sphereContacts(); else polyContacts();
+  }
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kWalls]);
+    if (w_.shape == GrainShape::kSphere) sphereWalls(); else polyWalls();
+  }
+  primed_ = true;
+}
+
+bool Solver::step() {
+  if (failure_.failed) return false;
+  if (!primed_) computeForces();
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kIntegrate]);
+    integrateFirstHalf();
+  }
+  computeForces();
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kIntegrate]);
+    integrateSecondHalf();
+  }
+  time_ += params_.dt_s;
+  ++stats_.steps;
+  {
+    StageTimer t(stats_.stage_s[SolverStats::kChecks]);
+    if ((stats_.steps & 15) == 0 || failure_.failed) checks();
+  }
+  return !failure_.failed;
+}
+
+void Solver::integrateFirstHalf() {
+  const int n = w_.size();
+  const double dt = params_.dt_s;
+  const double h = 0.5 * dt;
+  for (int i = 0; i < n; ++i) {
+    w_.v[i] += h * w_.inv_mass[i] * w_.force[i];
+    w_.x[i] += dt * w_.v[i];
+    w_.L[i] += h * w_.torque[i];
+  }
+  if (w_.shape == GrainShape::kSpheroPolyhedron) {
+    for (int i = 0; i < n; ++i) {
+      Quat q = w_.q[i];
+      Vec3 pi = q.conjugate() * w_.L[i];
+      const Vec3& inertia = w_.inertia[i];
+      rotateAboutBodyAxis(0, h, inertia, pi, q);
+      rotateAboutBodyAxis(1, h, inertia, pi, q);
+      rotateAboutBodyAxis(2, dt, inertia, pi, q);
+      rotateAboutBodyAxis(1, h, inertia, pi, q);
+      rotateAboutBodyAxis(0, h, inertia, pi, q);
+      q.normalize();
+      w_.q[i] = q;
+    }
+    updateWorldGeometry(w_);
+  }
+  updateAngularVelocity(w_);
+}
+
+void Solver::integrateSecondHalf() {
+  const int n = w_.size();
+  const double h = 0.5 * params_.dt_s;
+  for (int i = 0; i < n; ++i) {
+    w_.v[i] += h * w_.inv_mass[i] * w_.force[i];
+    w_.L[i] += h * w_.torque[i];
+  }
+  updateAngularVelocity(w_);
+}
+
+bool Solver::checks() {
+  const int n = w_.size();
+  for (int i = 0; i < n; ++i) {
+    if (!w_.x[i].allFinite() || !w_.v[i].allFinite() || !w_.L[i].allFinite()) {
+      fail(i, -1, "position or velocity is not finite (time step too large or stiffness too high for "
+                  "the lightest grain; lower dt_safety or k_n_N_m)");
+      return false;
+    }
+    if (params_.floor && w_.x[i].z() < -params_.floor_escape_m) {
+      fail(i, -1, "fell through the floor (tunnelling: the time step is too large for the impact speed)");
+      return false;
+    }
+  }
+  return true;
+}
+
+bool Solver::needsRebuild() const {
+  // Largest displacement of any core vertex since the last rebuild is at most |dx| + 2 reach |q - q0|
+  // (chord of the rotation; see docs/engine.md). Rebuild once it could exceed half the skin.
+  const double half = 0.5 * params_.skin_m;
+  const int n = w_.size();
+  const bool poly = w_.shape == GrainShape::kSpheroPolyhedron;
+  for (int i = 0; i < n; ++i) {
+    double d = (w_.x[i] - x_ref_[i]).norm();
+    if (poly) {
+      const Quat& a = w_.q[i];
+      const Quat& b = q_ref_[i];
+      const double sign = a.dot(b) < 0.0 ? -1.0 : 1.0;
+      const double dq2 = (a.coeffs() - sign * b.coeffs()).squaredNorm();
+      d += 2.0 * reach_[i] * std::sqrt(dq2);
+    }
+    if (d > half) return true;
+  }
+  return false;
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,44 @@
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+KineticEnergy kineticEnergy(const World& w) {
+  KineticEnergy e;
+  for (int i = 0; i < w.size(); ++i) {
+    e.translational += 0.5 * w.mass[i] * w.v[i].squaredNorm();
+    e.rotational += 0.5 * w.omega[i].dot(w.L[i]);
+  }
+  return e;
+}
+
+double potentialEnergy(const World& w) {
+  double e = 0.0;
+  for (int i = 0; i < w.size(); ++i) e += w.mass[i] * kGravity * w.x[i].z();
+  return e;
+}
+
+void updateAngularVelocity(World& w) {
+  const int n = w.size();
+  if (w.shape == GrainShape::kSphere) {
+    for (int i = 0; i < n; ++i) w.omega[i] = w.L[i] / w.inertia[i].x();
+    return;
+  }
+  for (int i = 0; i < n; ++i) {
+    const Mat3 r = w.q[i].toRotationMatrix();
+    const Vec3 pi_body = r.transpose() * w.L[i];
+    w.omega[i] = r * pi_body.cwiseQuotient(w.inertia[i]);
+  }
+}
+
+void updateWorldGeometry(World& w) {
+  if (w.shape != GrainShape::kSpheroPolyhedron) return;
+  const ShapeTable& s = w.shapes;
+  for (int i = 0; i < w.size(); ++i) {
+    const Mat3 r = w.q[i].toRotationMatrix();
+    const Vec3 c = w.x[i];
+    for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) w.vert_world[k] = c + r * s.vert_body[k];
+    for (int f = s.face_begin[i]; f < s.face_begin[i + 1]; ++f) w.normal_world[f] = r * s.face_normal_body[f];
+  }
+}
+
+}  // namespace runout::engine

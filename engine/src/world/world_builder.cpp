@@ -1,0 +1,98 @@
+#include "engine/world/world_builder.h"
+
+#include <algorithm>
+#include <set>
+#include <utility>
+
+#include "engine/base/assert.h"
+
+namespace runout::engine {
+namespace {
+
+void pushCommon(World& w, double mass, const Vec3& inertia, double radius, double bound, double volume,
+                const Vec3& x, const Quat& q) {
+  w.mass.push_back(mass);
+  w.inv_mass.push_back(1.0 / mass);
+  w.inertia.push_back(inertia);
+  w.radius.push_back(radius);
+  w.bound_radius.push_back(bound);
+  w.volume.push_back(volume);
+  w.x.push_back(x);
+  w.v.push_back(Vec3::Zero());
+  w.q.push_back(q);
+  w.L.push_back(Vec3::Zero());
+  w.omega.push_back(Vec3::Zero());
+  w.force.push_back(Vec3::Zero());
+  w.torque.push_back(Vec3::Zero());
+}
+
+}  // namespace
+
+int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass, const Vec3& inertia,
+                 const Vec3& x, const Quat& q, double volume) {
+  RUNOUT_ASSERT(w.shape == GrainShape::kSpheroPolyhedron);
+  ShapeTable& s = w.shapes;
+  if (s.vert_begin.empty()) {
+    s.vert_begin.push_back(0);
+    s.edge_begin.push_back(0);
+    s.face_begin.push_back(0);
+    s.face_vert_begin.push_back(0);
+  }
+  const int base = s.vertCount();
+  double reach = 0.0;
+  for (const Vec3& p : core.vertices) {
+    s.vert_body.push_back(p);
+    reach = std::max(reach, p.norm());
+  }
+  std::set<std::pair<int, int>> edges;
+  for (const auto& f : core.faces) {
+    Vec3 nrm = Vec3::Zero();  // Newell's normal: robust for slightly non-planar or sliver faces
+    for (size_t k = 0; k < f.size(); ++k) {
+      const Vec3& a = core.vertices[f[k]];
+      const Vec3& b = core.vertices[f[(k + 1) % f.size()]];
+      nrm += Vec3((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()),
+                  (a.x() - b.x()) * (a.y() + b.y()));
+      const int i = f[k], j = f[(k + 1) % f.size()];
+      edges.emplace(std::min(i, j), std::max(i, j));
+      s.face_vert.push_back(base + f[k]);
+    }
+    s.face_vert_begin.push_back(static_cast<int>(s.face_vert.size()));
+    s.face_normal_body.push_back(nrm.normalized());
+  }
+  for (const auto& [i, j] : edges) s.edge.push_back({base + i, base + j});
+  s.vert_begin.push_back(s.vertCount());
+  s.edge_begin.push_back(s.edgeCount());
+  s.face_begin.push_back(s.faceCount());
+  pushCommon(w, mass, inertia, r_s, reach + r_s, volume, x, q);
+  w.vert_world.resize(s.vertCount());
+  w.normal_world.resize(s.faceCount());
+  return w.size() - 1;
+}
+
+int addSphereGrain(World& w, double radius, double rho, const Vec3& x) {
+  RUNOUT_ASSERT(w.shape == GrainShape::kSphere);
+  const double vol = 4.0 / 3.0 * kPi * radius * radius * radius;
+  const double m = rho * vol;
+  const double i = 0.4 * m * radius * radius;
+  pushCommon(w, m, Vec3(i, i, i), radius, radius, vol, x, Quat::Identity());
+  return w.size() - 1;
+}
+
+ConvexPolyhedron boxCore(const Vec3& h) {
+  ConvexPolyhedron p;
+  for (int k = 0; k < 8; ++k)
+    p.vertices.emplace_back((k & 1) ? h.x() : -h.x(), (k & 2) ? h.y() : -h.y(), (k & 4) ? h.z() : -h.z());
+  // CCW seen from outside.
+  p.faces = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+  return p;
+}
+
+void boxMass(const Vec3& h, double r, double rho, double& mass, Vec3& inertia, double& volume) {
+  const Vec3 e = 2.0 * (h + Vec3::Constant(r));
+  volume = e.x() * e.y() * e.z();
+  mass = rho * volume;
+  inertia = Vec3(mass / 12.0 * (e.y() * e.y() + e.z() * e.z()), mass / 12.0 * (e.x() * e.x() + e.z() * e.z()),
+                 mass / 12.0 * (e.x() * e.x() + e.y() * e.y()));
+}
+
+}  // namespace runout::engine
