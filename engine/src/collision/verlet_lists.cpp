@@ -29,6 +29,9 @@ void Solver::rebuildLists() {
   need_rebuild_ = false;
   x_ref_ = w_.x;
   q_ref_ = w_.q;
+  disp_.assign(n, 0.0);
+  dx_.assign(n, Vec3::Zero());
+  rot_.assign(n, 0.0);
   if (n == 0) return;
 
   // Cell grid over centres, cell edge >= 2 * max bound + skin so every pair is in neighbouring cells.
@@ -99,7 +102,7 @@ void Solver::rebuildLists() {
   std::vector<FeaturePair> feats;
   pairs.reserve(cand.size());
   if (!poly) {
-    for (const auto& [a, b] : cand) pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false});
+    for (const auto& [a, b] : cand) pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false, 0.0});
   } else {
     const ShapeTable& s = w_.shapes;
     const std::vector<Vec3>& vw = w_.vert_world;
@@ -139,9 +142,10 @@ void Solver::rebuildLists() {
           if (!keptB(e2[0]) && !keptB(e2[1])) continue;
           Vec3 ca, cb;
           closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
-          if ((cb - ca).squaredNorm() < reach2)
+          const double d2 = (cb - ca).squaredNorm();
+          if (d2 < reach2)
             feats.push_back({featureKey(kEdgeEdge, ea - s.edge_begin[a], eb - s.edge_begin[b]), ea, eb,
-                             Vec3::Zero()});
+                             Vec3::Zero(), std::sqrt(d2)});
         }
       }
       // vertex of A against face of B
@@ -152,8 +156,10 @@ void Solver::rebuildLists() {
         for (int k = va0; k < va1; ++k) {
           if (!keptA(k)) continue;
           const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fb]);
-          if ((vw[k] - c).squaredNorm() < reach2)
-            feats.push_back({featureKey(kVertexFace, k - va0, fb - s.face_begin[b]), k, fb, Vec3::Zero()});
+          const double d2 = (vw[k] - c).squaredNorm();
+          if (d2 < reach2)
+            feats.push_back({featureKey(kVertexFace, k - va0, fb - s.face_begin[b]), k, fb, Vec3::Zero(),
+                             std::sqrt(d2)});
         }
       }
       // face of A against vertex of B
@@ -164,8 +170,10 @@ void Solver::rebuildLists() {
         for (int k = vb0; k < vb1; ++k) {
           if (!keptB(k)) continue;
           const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fa]);
-          if ((vw[k] - c).squaredNorm() < reach2)
-            feats.push_back({featureKey(kFaceVertex, fa - s.face_begin[a], k - vb0), fa, k, Vec3::Zero()});
+          const double d2 = (vw[k] - c).squaredNorm();
+          if (d2 < reach2)
+            feats.push_back({featureKey(kFaceVertex, fa - s.face_begin[a], k - vb0), fa, k, Vec3::Zero(),
+                             std::sqrt(d2)});
         }
       }
       const int end = static_cast<int>(feats.size());
@@ -173,11 +181,14 @@ void Solver::rebuildLists() {
       // Keys come out grouped by type but not sorted within VF/FV (outer loop on faces): sort the range.
       std::sort(feats.begin() + begin, feats.end(),
                 [](const FeaturePair& x, const FeaturePair& y) { return x.key < y.key; });
-      pairs.push_back({a, b, begin, end, Vec3::Zero(), Vec3::Zero(), false});
+      double d0_min = 1e300;
+      for (int f = begin; f < end; ++f) d0_min = std::min(d0_min, feats[f].d0);
+      pairs.push_back({a, b, begin, end, Vec3::Zero(), Vec3::Zero(), false, d0_min});
     }
   }
 
   // Move histories from the old lists: both are sorted by (a, b) and, within a pair, by key.
+  std::vector<std::uint8_t> touch(feats.size(), 0);
   size_t op = 0;
   for (GrainPair& p : pairs) {
     while (op < pairs_.size() && (pairs_[op].a < p.a || (pairs_[op].a == p.a && pairs_[op].b < p.b))) ++op;
@@ -189,11 +200,25 @@ void Solver::rebuildLists() {
     int of = o.begin;
     for (int f = p.begin; f < p.end && of < o.end; ++f) {
       while (of < o.end && features_[of].key < feats[f].key) ++of;
-      if (of < o.end && features_[of].key == feats[f].key) feats[f].xi = features_[of].xi;
+      if (of < o.end && features_[of].key == feats[f].key) {
+        feats[f].xi = features_[of].xi;
+        touch[f] = feat_touch_[of];
+      }
     }
   }
   pairs_.swap(pairs);
   features_.swap(feats);
+  feat_touch_.swap(touch);
+  feat_d0_.resize(features_.size());
+  feat_ref_.resize(features_.size());
+  feat_type_.resize(features_.size());
+  for (size_t f = 0; f < features_.size(); ++f) {
+    feat_ref_[f] = {features_[f].fa, features_[f].fb};
+    feat_type_[f] = static_cast<std::uint8_t>(features_[f].key >> (2 * kLocalBits));
+    float d = static_cast<float>(features_[f].d0);
+    if (static_cast<double>(d) > features_[f].d0) d = std::nextafter(d, 0.0f);  // conservative: round down
+    feat_d0_[f] = d;
+  }
   stats_.grain_pairs = static_cast<std::int64_t>(pairs_.size());
   stats_.feature_pairs = static_cast<std::int64_t>(features_.size());
 }

@@ -74,50 +74,75 @@ void Solver::polyContacts() {
   const std::vector<Vec3>& vw = w_.vert_world;
   std::int64_t active = 0;
   std::int64_t max_springs = 0;
+  std::int64_t evals = 0;
   for (GrainPair& p : pairs_) {
     const int a = p.a, b = p.b;
     const double r_sum = w_.radius[a] + w_.radius[b];
-    const double bsum = w_.bound_radius[a] + w_.bound_radius[b];
-    if ((w_.x[b] - w_.x[a]).squaredNorm() >= bsum * bsum) {
-      if (p.touching) {
-        for (int f = p.begin; f < p.end; ++f) features_[f].xi.setZero();
-        p.touching = false;
-      }
-      continue;
-    }
-    // Pass 1: closest points of every listed feature pair; count the touching ones.
+    // Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b apart: the
+    // relative motion bounds the change, so a column falling as a block does not widen the window.
+    const double slack = r_sum + (dx_[a] - dx_[b]).norm() + rot_[a] + rot_[b];
+    if (!p.touching && p.d0_min >= slack) continue;
+    // Pass 1: closest points of every listed feature pair that may touch; count the touching ones.
     touch_.clear();
     const double r2 = r_sum * r_sum;
     for (int f = p.begin; f < p.end; ++f) {
-      FeaturePair& fp = features_[f];
+      if (feat_d0_[f] >= slack) {
+        if (feat_touch_[f]) {
+          features_[f].xi.setZero();
+          feat_touch_[f] = 0;
+        }
+        continue;
+      }
+      const auto [fa, fb] = feat_ref_[f];
+      ++evals;
       Vec3 ca, cb;
-      switch (fp.key >> 42) {
+      switch (feat_type_[f]) {
         case kEdgeEdge: {
-          const auto& e1 = s.edge[fp.fa];
-          const auto& e2 = s.edge[fp.fb];
+          const auto& e1 = s.edge[fa];
+          const auto& e2 = s.edge[fb];
           closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
           break;
         }
         case kVertexFace: {
-          const int r0 = s.face_vert_begin[fp.fb];
-          ca = vw[fp.fa];
-          cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fb + 1] - r0,
-                                   w_.normal_world[fp.fb]);
+          const int r0 = s.face_vert_begin[fb];
+          ca = vw[fa];
+          // The distance to the polygon is at least the distance to its plane: one dot product rejects
+          // most listed vertex-face pairs.
+          const double h = (ca - vw[s.face_vert[r0]]).dot(w_.normal_world[fb]);
+          if (h * h >= r2) {
+            if (feat_touch_[f]) {
+              features_[f].xi.setZero();
+              feat_touch_[f] = 0;
+            }
+            continue;
+          }
+          cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fb + 1] - r0,
+                                   w_.normal_world[fb]);
           break;
         }
         default: {
-          const int r0 = s.face_vert_begin[fp.fa];
-          cb = vw[fp.fb];
-          ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fa + 1] - r0,
-                                   w_.normal_world[fp.fa]);
+          const int r0 = s.face_vert_begin[fa];
+          cb = vw[fb];
+          const double h = (cb - vw[s.face_vert[r0]]).dot(w_.normal_world[fa]);
+          if (h * h >= r2) {
+            if (feat_touch_[f]) {
+              features_[f].xi.setZero();
+              feat_touch_[f] = 0;
+            }
+            continue;
+          }
+          ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fa + 1] - r0,
+                                   w_.normal_world[fa]);
           break;
         }
       }
       const double d2 = (cb - ca).squaredNorm();
       if (d2 < r2) {
         touch_.push_back({f, ca, cb, d2});
-      } else {
-        fp.xi.setZero();
+        feat_touch_[f] = 1;
+      } else if (feat_touch_[f]) {
+        features_[f].xi.setZero();
+        feat_touch_[f] = 0;
       }
     }
     const int springs = static_cast<int>(touch_.size());
@@ -161,6 +186,7 @@ void Solver::polyContacts() {
   }
   stats_.active_contacts = active;
   stats_.max_springs_per_pair = max_springs;
+  stats_.feature_evals += evals;
 }
 
 void Solver::sphereWalls() {
@@ -265,6 +291,68 @@ void Solver::polyWalls() {
       }
     }
   }
+}
+
+double Solver::elasticEnergy() const {
+  double e = 0.0;
+  const ContactMaterial& m = params_.grain_grain;
+  auto spring = [](const ContactMaterial& mat, double overlap, const Vec3& xi) {
+    return 0.5 * mat.k_n * overlap * overlap + 0.5 * mat.k_t * xi.squaredNorm();
+  };
+  const bool poly = w_.shape == GrainShape::kSpheroPolyhedron;
+  const ShapeTable& s = w_.shapes;
+  const std::vector<Vec3>& vw = w_.vert_world;
+  for (const GrainPair& p : pairs_) {
+    const double r_sum = w_.radius[p.a] + w_.radius[p.b];
+    if (!poly) {
+      const double dist = (w_.x[p.b] - w_.x[p.a]).norm();
+      if (dist < r_sum) e += spring(m, r_sum - dist, p.xi);
+      continue;
+    }
+    for (int f = p.begin; f < p.end; ++f) {
+      const FeaturePair& fp = features_[f];
+      Vec3 ca, cb;
+      const std::uint64_t type = fp.key >> 42;
+      if (type == kEdgeEdge) {
+        closestSegmentSegment(vw[s.edge[fp.fa][0]], vw[s.edge[fp.fa][1]], vw[s.edge[fp.fb][0]], vw[s.edge[fp.fb][1]],
+                              ca, cb);
+      } else if (type == kVertexFace) {
+        const int r0 = s.face_vert_begin[fp.fb];
+        ca = vw[fp.fa];
+        cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fb + 1] - r0,
+                                 w_.normal_world[fp.fb]);
+      } else {
+        const int r0 = s.face_vert_begin[fp.fa];
+        cb = vw[fp.fb];
+        ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fa + 1] - r0,
+                                 w_.normal_world[fp.fa]);
+      }
+      const double dist = (cb - ca).norm();
+      if (dist < r_sum) e += spring(m, r_sum - dist, fp.xi);
+    }
+  }
+  for (int pass = 0; pass < 2; ++pass) {
+    const bool floor = pass == 0;
+    if (floor ? !params_.floor : !tube_) continue;
+    const ContactMaterial& mw = floor ? params_.grain_floor : params_.grain_tube;
+    const std::vector<Vec3>& xis = floor ? floor_xi_ : tube_xi_;
+    auto gapOf = [&](const Vec3& p) {
+      return floor ? p.z() : params_.tube_radius_m - std::hypot(p.x(), p.y());
+    };
+    for (int i = 0; i < w_.size(); ++i) {
+      const double r = w_.radius[i];
+      if (!poly) {
+        const double gap = gapOf(w_.x[i]);
+        if (gap < r) e += spring(mw, r - gap, xis[i]);
+        continue;
+      }
+      for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) {
+        const double gap = gapOf(vw[k]);
+        if (gap < r) e += spring(mw, r - gap, xis[k]);
+      }
+    }
+  }
+  return e;
 }
 
 }  // namespace runout::engine

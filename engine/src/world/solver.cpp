@@ -196,24 +196,31 @@ bool Solver::checks() {
   return true;
 }
 
-bool Solver::needsRebuild() const {
+bool Solver::needsRebuild() {
   // Largest displacement of any core vertex since the last rebuild is at most |dx| + 2 reach |q - q0|
   // (chord of the rotation; see docs/engine.md). Rebuild once it could exceed half the skin.
   const double half = 0.5 * params_.skin_m;
   const int n = w_.size();
   const bool poly = w_.shape == GrainShape::kSpheroPolyhedron;
+  bool rebuild = false;
+  disp_.resize(n);
+  dx_.resize(n);
+  rot_.resize(n);
   for (int i = 0; i < n; ++i) {
-    double d = (w_.x[i] - x_ref_[i]).norm();
+    dx_[i] = w_.x[i] - x_ref_[i];
+    double d = dx_[i].norm();
     if (poly) {
       const Quat& a = w_.q[i];
       const Quat& b = q_ref_[i];
       const double sign = a.dot(b) < 0.0 ? -1.0 : 1.0;
       const double dq2 = (a.coeffs() - sign * b.coeffs()).squaredNorm();
-      d += 2.0 * reach_[i] * std::sqrt(dq2);
+      rot_[i] = 2.0 * reach_[i] * std::sqrt(dq2);
+      d += rot_[i];
     }
-    if (d > half) return true;
+    disp_[i] = d;
+    rebuild |= d > half;
   }
-  return false;
+  return rebuild;
 }
 
 }  // namespace runout::engine

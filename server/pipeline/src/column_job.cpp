@@ -93,7 +93,10 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["contacts"] = {{"rebuilds", run.stats.rebuilds},
                    {"grain_pairs", run.stats.grain_pairs},
                    {"feature_pairs", run.stats.feature_pairs},
-                   {"active_contacts", run.stats.active_contacts}};
+                   {"active_contacts", run.stats.active_contacts},
+                   {"max_springs_per_pair", run.stats.max_springs_per_pair},
+                   {"feature_evals_per_step",
+                    run.steps > 0 ? static_cast<double>(run.stats.feature_evals) / run.steps : 0.0}};
   const double pss = run.wall_s > 0.0 ? static_cast<double>(w.size()) * run.steps / run.wall_s : 0.0;
   static const char* kStage[] = {"external", "broad", "contacts", "walls", "integrate", "checks"};
   json stages;

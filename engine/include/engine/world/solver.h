@@ -49,6 +49,7 @@ struct SolverStats {
   std::int64_t feature_pairs = 0;     ///< feature pairs in the Verlet list (last rebuild)
   std::int64_t active_contacts = 0;   ///< touching feature pairs / sphere pairs at the last step
   std::int64_t max_springs_per_pair = 0;  ///< most simultaneous feature contacts of one grain pair
+  std::int64_t feature_evals = 0;     ///< feature-pair distance evaluations, summed over all steps
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
 };
@@ -71,6 +72,11 @@ class Solver {
   const SolverStats& stats() const { return stats_; }
   const SolverFailure& failure() const { return failure_; }
 
+  /// Elastic energy stored in the contact springs of the current configuration: sum of k_n delta^2 / 2
+  /// over touching feature pairs (and wall contacts) plus k_t |xi|^2 / 2 of their tangential springs
+  /// [J]. Diagnostics and tests; walks all lists, not for the hot path.
+  double elasticEnergy() const;
+
   /// Force list rebuild on the next step (after the world was edited by hand).
   void invalidateLists() { need_rebuild_ = true; }
 
@@ -79,6 +85,7 @@ class Solver {
     std::uint64_t key;   ///< (type, local feature a, local feature b), sorted within a grain pair
     int fa, fb;          ///< global feature indices (edge/vertex/face by type)
     Vec3 xi;             ///< tangential history [m]
+    double d0;           ///< core feature distance at the last rebuild [m]
   };
   struct GrainPair {
     int a, b;            ///< a < b
@@ -86,11 +93,12 @@ class Solver {
     Vec3 xi;             ///< spheres: tangential history [m]
     Vec3 roll;           ///< spheres: rolling history [rad]
     bool touching;       ///< some feature touched at the last step (its histories may be non-zero)
+    double d0_min;       ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
   };
   enum FeatureType : std::uint64_t { kEdgeEdge = 0, kVertexFace = 1, kFaceVertex = 2 };
 
   void rebuildLists();
-  bool needsRebuild() const;
+  bool needsRebuild();
   void sphereContacts();
   void polyContacts();
   void sphereWalls();
@@ -114,9 +122,21 @@ class Solver {
 
   std::vector<GrainPair> pairs_;
   std::vector<FeaturePair> features_;
+  // Hot copies for the contact loop, which scans every listed feature pair each step: the full records
+  // (56 bytes) of a few 10^5 pairs stream megabytes per step, these 5 bytes a pair stay in cache.
+  std::vector<float> feat_d0_;            ///< d0 rounded down to float [m]
+  std::vector<std::uint8_t> feat_touch_;  ///< bit 0: touched at the last evaluation (xi may be non-zero)
+  std::vector<std::array<int, 2>> feat_ref_;  ///< (fa, fb) of each feature pair
+  std::vector<std::uint8_t> feat_type_;   ///< FeatureType of each feature pair
   std::vector<Vec3> x_ref_;            ///< (ngrain) positions at the last rebuild
   std::vector<Quat> q_ref_;            ///< (ngrain) orientations at the last rebuild
   std::vector<double> reach_;          ///< (ngrain) farthest core vertex from the centre [m]
+  /// (ngrain) bound on how far any core point of the grain moved since the last rebuild [m]. Two
+  /// features at distance d0 then are at least d0 - disp_a - disp_b apart now, which lets the contact
+  /// loop skip listed pairs that cannot touch without computing their distance.
+  std::vector<double> disp_;
+  std::vector<Vec3> dx_;     ///< (ngrain) x - x_ref [m]
+  std::vector<double> rot_;  ///< (ngrain) bound on the rotational displacement of a core point [m]
   // wall histories: per vertex for polyhedra, per grain for spheres
   std::vector<Vec3> floor_xi_, tube_xi_;      ///< tangential [m]
   std::vector<Vec3> floor_roll_, tube_roll_;  ///< rolling (spheres) [rad]

@@ -17,7 +17,7 @@ namespace runout::pipeline {
 /// Engine definition for a config (units converted: sphero-radius and skin relative to d).
 engine::ColumnDef toColumnDef(const proto::ColumnConfig& config);
 
-/// The summary of a finished run: every field of docs/summary.md. Timing fields (wall_s,
+/// The summary of a finished run: every field listed in README.md (Outputs). Timing fields (wall_s,
 /// particle_steps_per_s, stage_s) sit under "timing" apart from the deterministic ones, so two runs
 /// of one config compare equal once "timing" is dropped.
 nlohmann::json summarize(const proto::ColumnConfig& config, const engine::ColumnRun& run);
