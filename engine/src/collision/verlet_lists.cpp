@@ -140,6 +140,8 @@ void Solver::rebuildLists() {
         for (int eb = s.edge_begin[b]; eb < s.edge_begin[b + 1]; ++eb) {
           const auto& e2 = s.edge[eb];
           if (!keptB(e2[0]) && !keptB(e2[1])) continue;
+          const double sph = s.edge_half_len[ea] + s.edge_half_len[eb] + reach;
+          if ((vw[e1[0]] + vw[e1[1]] - vw[e2[0]] - vw[e2[1]]).squaredNorm() >= 4.0 * sph * sph) continue;
           Vec3 ca, cb;
           closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
           const double d2 = (cb - ca).squaredNorm();
@@ -155,6 +157,8 @@ void Solver::rebuildLists() {
         const int rn = s.face_vert_begin[fb + 1] - r0;
         for (int k = va0; k < va1; ++k) {
           if (!keptA(k)) continue;
+          const double h = (vw[k] - vw[s.face_vert[r0]]).dot(w_.normal_world[fb]);
+          if (h * h >= reach2) continue;
           const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fb]);
           const double d2 = (vw[k] - c).squaredNorm();
           if (d2 < reach2)
@@ -169,6 +173,8 @@ void Solver::rebuildLists() {
         const int rn = s.face_vert_begin[fa + 1] - r0;
         for (int k = vb0; k < vb1; ++k) {
           if (!keptB(k)) continue;
+          const double h = (vw[k] - vw[s.face_vert[r0]]).dot(w_.normal_world[fa]);
+          if (h * h >= reach2) continue;
           const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fa]);
           const double d2 = (vw[k] - c).squaredNorm();
           if (d2 < reach2)

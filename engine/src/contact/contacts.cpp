@@ -100,6 +100,15 @@ void Solver::polyContacts() {
         case kEdgeEdge: {
           const auto& e1 = s.edge[fa];
           const auto& e2 = s.edge[fb];
+          // Bounding spheres of the two edges: their gap is a lower bound of the edge distance.
+          const double reach = s.edge_half_len[fa] + s.edge_half_len[fb] + r_sum;
+          if ((vw[e1[0]] + vw[e1[1]] - vw[e2[0]] - vw[e2[1]]).squaredNorm() >= 4.0 * reach * reach) {
+            if (feat_touch_[f]) {
+              features_[f].xi.setZero();
+              feat_touch_[f] = 0;
+            }
+            continue;
+          }
           closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
           break;
         }

@@ -59,7 +59,10 @@ int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass
     s.face_vert_begin.push_back(static_cast<int>(s.face_vert.size()));
     s.face_normal_body.push_back(nrm.normalized());
   }
-  for (const auto& [i, j] : edges) s.edge.push_back({base + i, base + j});
+  for (const auto& [i, j] : edges) {
+    s.edge.push_back({base + i, base + j});
+    s.edge_half_len.push_back(0.5 * (core.vertices[i] - core.vertices[j]).norm());
+  }
   s.vert_begin.push_back(s.vertCount());
   s.edge_begin.push_back(s.edgeCount());
   s.face_begin.push_back(s.faceCount());

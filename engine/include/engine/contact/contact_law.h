@@ -46,7 +46,7 @@ struct ContactGeom {
 /// Normal and tangential force on body B (the force on A is its negative), advancing the tangential
 /// history xi. `vrel` is the velocity of B's material point relative to A's at the contact [m/s].
 /// `g_n` is the normal damping coefficient [kg/s]. Returns the normal force magnitude through fn_out.
-inline Vec3 evalContact(const ContactGeom& g, const ContactMaterial& m, double g_n, const Vec3& vrel, double dt,
+[[gnu::always_inline]] inline Vec3 evalContact(const ContactGeom& g, const ContactMaterial& m, double g_n, const Vec3& vrel, double dt,
                         Vec3& xi, double& fn_out) {
   const double vn = vrel.dot(g.n);  // > 0: separating
   double fn = m.k_n * g.overlap - g_n * vn;
@@ -77,7 +77,7 @@ inline Vec3 evalContact(const ContactGeom& g, const ContactMaterial& m, double g
 /// It acts on the whole relative rotation, rolling and twisting (spin about n) alike: without the
 /// twisting part, spheres knocked into spin about the vertical keep spinning on the floor forever and
 /// the pile never reaches the kinetic-energy stop threshold (measured on the example sphere column).
-inline Vec3 evalRolling(const Vec3& n, double k_t, double mu_roll, double r_eff, double fn, const Vec3& wrel,
+[[gnu::always_inline]] inline Vec3 evalRolling(const Vec3& n, double k_t, double mu_roll, double r_eff, double fn, const Vec3& wrel,
                         double dt, Vec3& theta) {
   (void)n;
   const double k_r = k_t * r_eff * r_eff;

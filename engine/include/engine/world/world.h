@@ -21,6 +21,7 @@ struct ShapeTable {
   std::vector<int> face_begin;                 ///< (ngrain+1) first face of each grain
   std::vector<Vec3> vert_body;                 ///< (nvert) core vertices, body frame [m]
   std::vector<std::array<int, 2>> edge;        ///< (nedge) global vertex indices
+  std::vector<double> edge_half_len;           ///< (nedge) half the edge length [m]
   std::vector<int> face_vert_begin;            ///< (nface+1) first entry of each face in face_vert
   std::vector<int> face_vert;                  ///< face vertex rings, CCW from outside, global indices
   std::vector<Vec3> face_normal_body;          ///< (nface) unit outward normals, body frame
