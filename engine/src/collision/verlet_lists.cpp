@@ -106,6 +106,8 @@ void Solver::rebuildLists() {
   } else {
     const ShapeTable& s = w_.shapes;
     const std::vector<Vec3>& vw = w_.vert_world;
+    face_c_.resize(s.faceCount());
+    for (int f = 0; f < s.faceCount(); ++f) face_c_[f] = w_.normal_world[f].dot(vw[s.face_vert[s.face_vert_begin[f]]]);
     for (const auto& [a, b] : cand) {
       const double r_sum = w_.radius[a] + w_.radius[b];
       const double reach = r_sum + skin;
@@ -121,25 +123,55 @@ void Solver::rebuildLists() {
       for (int k = va0; k < va1; ++k) max_a = std::max(max_a, proj_a_[k - va0] = u.dot(vw[k] - w_.x[a]));
       for (int k = vb0; k < vb1; ++k) min_b = std::min(min_b, proj_b_[k - vb0] = u.dot(vw[k] - w_.x[a]));
       if (min_b - max_a >= reach) continue;
+      // Cull by the other core dilated by `reach` as a sharp polyhedron (every face plane moved out by
+      // reach): it contains core (+) ball(reach), so a feature outside it cannot come within reach.
+      // Vertices by their face-plane distances, edges by clipping the segment (Cyrus-Beck).
+      auto insideDilated = [&](const Vec3& p, int g) {
+        for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f)
+          if (w_.normal_world[f].dot(p) - face_c_[f] >= reach) return false;
+        return true;
+      };
+      auto segmentMeetsDilated = [&](const Vec3& p0, const Vec3& p1, int g) {
+        double t_lo = 0.0, t_hi = 1.0;
+        const Vec3 dp = p1 - p0;
+        for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
+          const double num = face_c_[f] + reach - w_.normal_world[f].dot(p0);
+          const double den = w_.normal_world[f].dot(dp);
+          if (den == 0.0) {
+            if (num <= 0.0) return false;
+          } else if (den > 0.0) {
+            t_hi = std::min(t_hi, num / den);
+          } else {
+            t_lo = std::max(t_lo, num / den);
+          }
+          if (t_lo > t_hi) return false;
+        }
+        return true;
+      };
       keep_a_.resize(va1 - va0);
       keep_b_.resize(vb1 - vb0);
-      for (int k = va0; k < va1; ++k) keep_a_[k - va0] = proj_a_[k - va0] > min_b - reach;
-      for (int k = vb0; k < vb1; ++k) keep_b_[k - vb0] = proj_b_[k - vb0] < max_a + reach;
+      for (int k = va0; k < va1; ++k)
+        keep_a_[k - va0] = proj_a_[k - va0] > min_b - reach && insideDilated(vw[k], b);
+      for (int k = vb0; k < vb1; ++k)
+        keep_b_[k - vb0] = proj_b_[k - vb0] < max_a + reach && insideDilated(vw[k], a);
       auto keptA = [&](int gv) { return keep_a_[gv - va0] != 0; };
       auto keptB = [&](int gv) { return keep_b_[gv - vb0] != 0; };
-      auto faceKept = [&](int f, bool on_a) {
-        for (int k = s.face_vert_begin[f]; k < s.face_vert_begin[f + 1]; ++k)
-          if (on_a ? keptA(s.face_vert[k]) : keptB(s.face_vert[k])) return true;
-        return false;
-      };
+      edges_a_.clear();
+      edges_b_.clear();
+      for (int e = s.edge_begin[a]; e < s.edge_begin[a + 1]; ++e) {
+        const auto& ed = s.edge[e];
+        if (keptA(ed[0]) || keptA(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], b)) edges_a_.push_back(e);
+      }
+      for (int e = s.edge_begin[b]; e < s.edge_begin[b + 1]; ++e) {
+        const auto& ed = s.edge[e];
+        if (keptB(ed[0]) || keptB(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], a)) edges_b_.push_back(e);
+      }
       const int begin = static_cast<int>(feats.size());
       // edge-edge
-      for (int ea = s.edge_begin[a]; ea < s.edge_begin[a + 1]; ++ea) {
+      for (int ea : edges_a_) {
         const auto& e1 = s.edge[ea];
-        if (!keptA(e1[0]) && !keptA(e1[1])) continue;
-        for (int eb = s.edge_begin[b]; eb < s.edge_begin[b + 1]; ++eb) {
+        for (int eb : edges_b_) {
           const auto& e2 = s.edge[eb];
-          if (!keptB(e2[0]) && !keptB(e2[1])) continue;
           const double sph = s.edge_half_len[ea] + s.edge_half_len[eb] + reach;
           if ((vw[e1[0]] + vw[e1[1]] - vw[e2[0]] - vw[e2[1]]).squaredNorm() >= 4.0 * sph * sph) continue;
           Vec3 ca, cb;
@@ -152,7 +184,6 @@ void Solver::rebuildLists() {
       }
       // vertex of A against face of B
       for (int fb = s.face_begin[b]; fb < s.face_begin[b + 1]; ++fb) {
-        if (!faceKept(fb, false)) continue;
         const int r0 = s.face_vert_begin[fb];
         const int rn = s.face_vert_begin[fb + 1] - r0;
         for (int k = va0; k < va1; ++k) {
@@ -168,7 +199,6 @@ void Solver::rebuildLists() {
       }
       // face of A against vertex of B
       for (int fa = s.face_begin[a]; fa < s.face_begin[a + 1]; ++fa) {
-        if (!faceKept(fa, true)) continue;
         const int r0 = s.face_vert_begin[fa];
         const int rn = s.face_vert_begin[fa + 1] - r0;
         for (int k = vb0; k < vb1; ++k) {

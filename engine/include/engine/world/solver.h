@@ -146,6 +146,8 @@ class Solver {
   std::vector<int> cell_start_, cell_grain_, grain_cell_;
   std::vector<double> proj_a_, proj_b_;            ///< rebuild scratch: vertex projections
   std::vector<char> keep_a_, keep_b_;              ///< rebuild scratch: surviving vertices
+  std::vector<int> edges_a_, edges_b_;             ///< rebuild scratch: surviving edges
+  std::vector<double> face_c_;                     ///< rebuild scratch: (nface) plane offsets n.x [m]
 };
 
 }  // namespace runout::engine
