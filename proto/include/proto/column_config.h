@@ -40,7 +40,7 @@ struct ColumnConfig {
   double mu_tube = 0.0;              ///< grain-tube friction coefficient, [0, 2]
   double mu_roll = 0.1;              ///< spheres only: rolling-resistance coefficient, [0, 1]
   double dt_safety = 0.05;           ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
-  double skin_rel = 0.1;             ///< Verlet skin / d, (0, 1]
+  double skin_rel = 0.05;            ///< Verlet skin / d, (0, 1]
   double stop_ke_fraction = 1e-5;    ///< at rest when KE < this * released potential energy, (0, 0.1]
   double stop_hold_s = 0.05;         ///< ... held for this long [s], [0, 10]
   double t_max_s = 5.0;              ///< hard stop in simulated time [s], (0, 1000]

@@ -31,7 +31,7 @@ struct ColumnDef {
   double mu_tube = 0.0;
   double mu_roll = 0.1;             ///< spheres only
   double dt_safety = 0.05;          ///< dt = dt_safety sqrt(m_min / k_n)
-  double skin_m = 2e-4;
+  double skin_m = 1e-4;
   double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * potential energy at release
   double stop_hold_s = 0.05;        ///< ... for this long [s]
   double t_max_s = 5.0;             ///< simulated time limit after release [s]
