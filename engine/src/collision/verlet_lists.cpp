@@ -29,7 +29,6 @@ void Solver::rebuildLists() {
   need_rebuild_ = false;
   x_ref_ = w_.x;
   q_ref_ = w_.q;
-  disp_.assign(n, 0.0);
   dx_.assign(n, Vec3::Zero());
   rot_.assign(n, 0.0);
   if (n == 0) return;
@@ -102,7 +101,8 @@ void Solver::rebuildLists() {
   std::vector<FeaturePair> feats;
   pairs.reserve(cand.size());
   if (!poly) {
-    for (const auto& [a, b] : cand) pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false, 0.0});
+    for (const auto& [a, b] : cand) pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false, 0.0,
+                                             std::sqrt(w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]))});
   } else {
     const ShapeTable& s = w_.shapes;
     const std::vector<Vec3>& vw = w_.vert_world;
@@ -219,7 +219,8 @@ void Solver::rebuildLists() {
                 [](const FeaturePair& x, const FeaturePair& y) { return x.key < y.key; });
       double d0_min = 1e300;
       for (int f = begin; f < end; ++f) d0_min = std::min(d0_min, feats[f].d0);
-      pairs.push_back({a, b, begin, end, Vec3::Zero(), Vec3::Zero(), false, d0_min});
+      pairs.push_back({a, b, begin, end, Vec3::Zero(), Vec3::Zero(), false, d0_min,
+                       std::sqrt(w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]))});
     }
   }
 

@@ -20,6 +20,7 @@ void Solver::sphereContacts() {
   const double dt = params_.dt_s;
   const ContactMaterial& m = params_.grain_grain;
   const double two_zeta_sqrt_k = 2.0 * zeta_gg_ * std::sqrt(m.k_n);
+  const bool rolling = m.mu_roll > 0.0;
   const double max_rel = params_.max_overlap_rel * 0.5;  // spheres: of r_A + r_B, half the polyhedral limit
   std::int64_t active = 0;
   for (GrainPair& p : pairs_) {
@@ -49,14 +50,13 @@ void Solver::sphereContacts() {
     const Vec3 ra = g.point - w_.x[a];
     const Vec3 rb = g.point - w_.x[b];
     const Vec3 vrel = (w_.v[b] + w_.omega[b].cross(rb)) - (w_.v[a] + w_.omega[a].cross(ra));
-    const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
     double fn = 0.0;
-    const Vec3 f = evalContact(g, m, two_zeta_sqrt_k * std::sqrt(m_eff), vrel, dt, p.xi, fn);
+    const Vec3 f = evalContact(g, m, two_zeta_sqrt_k * p.sqrt_m_eff, vrel, dt, p.xi, fn);
     w_.force[b] += f;
     w_.force[a] -= f;
     w_.torque[b] += rb.cross(f);
     w_.torque[a] -= ra.cross(f);
-    if (m.mu_roll > 0.0) {
+    if (rolling) {
       const double r_eff = w_.radius[a] * w_.radius[b] / r_sum;
       const Vec3 mr = evalRolling(g.n, m.k_t, m.mu_roll, r_eff, fn, w_.omega[a] - w_.omega[b], dt, p.roll);
       w_.torque[a] += mr;

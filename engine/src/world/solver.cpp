@@ -201,24 +201,23 @@ bool Solver::needsRebuild() {
   // (chord of the rotation; see docs/engine.md). Rebuild once it could exceed half the skin.
   const double half = 0.5 * params_.skin_m;
   const int n = w_.size();
-  const bool poly = w_.shape == GrainShape::kSpheroPolyhedron;
+  if (w_.shape == GrainShape::kSphere) {
+    const double half2 = half * half;
+    for (int i = 0; i < n; ++i)
+      if ((w_.x[i] - x_ref_[i]).squaredNorm() > half2) return true;
+    return false;
+  }
   bool rebuild = false;
-  disp_.resize(n);
   dx_.resize(n);
   rot_.resize(n);
   for (int i = 0; i < n; ++i) {
     dx_[i] = w_.x[i] - x_ref_[i];
-    double d = dx_[i].norm();
-    if (poly) {
-      const Quat& a = w_.q[i];
-      const Quat& b = q_ref_[i];
-      const double sign = a.dot(b) < 0.0 ? -1.0 : 1.0;
-      const double dq2 = (a.coeffs() - sign * b.coeffs()).squaredNorm();
-      rot_[i] = 2.0 * reach_[i] * std::sqrt(dq2);
-      d += rot_[i];
-    }
-    disp_[i] = d;
-    rebuild |= d > half;
+    const Quat& a = w_.q[i];
+    const Quat& b = q_ref_[i];
+    const double sign = a.dot(b) < 0.0 ? -1.0 : 1.0;
+    const double dq2 = (a.coeffs() - sign * b.coeffs()).squaredNorm();
+    rot_[i] = 2.0 * reach_[i] * std::sqrt(dq2);
+    rebuild |= dx_[i].norm() + rot_[i] > half;
   }
   return rebuild;
 }

@@ -94,6 +94,7 @@ class Solver {
     Vec3 roll;           ///< spheres: rolling history [rad]
     bool touching;       ///< some feature touched at the last step (its histories may be non-zero)
     double d0_min;       ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
+    double sqrt_m_eff;   ///< sqrt(m_a m_b / (m_a + m_b)) [kg^0.5]
   };
   enum FeatureType : std::uint64_t { kEdgeEdge = 0, kVertexFace = 1, kFaceVertex = 2 };
 
@@ -131,10 +132,9 @@ class Solver {
   std::vector<Vec3> x_ref_;            ///< (ngrain) positions at the last rebuild
   std::vector<Quat> q_ref_;            ///< (ngrain) orientations at the last rebuild
   std::vector<double> reach_;          ///< (ngrain) farthest core vertex from the centre [m]
-  /// (ngrain) bound on how far any core point of the grain moved since the last rebuild [m]. Two
-  /// features at distance d0 then are at least d0 - disp_a - disp_b apart now, which lets the contact
-  /// loop skip listed pairs that cannot touch without computing their distance.
-  std::vector<double> disp_;
+  /// Motion since the last rebuild, for polyhedra: features d0 apart then are at least
+  /// d0 - |dx_a - dx_b| - rot_a - rot_b apart now, which lets the contact loop skip listed pairs that
+  /// cannot touch without computing their distance.
   std::vector<Vec3> dx_;     ///< (ngrain) x - x_ref [m]
   std::vector<double> rot_;  ///< (ngrain) bound on the rotational displacement of a core point [m]
   // wall histories: per vertex for polyhedra, per grain for spheres
