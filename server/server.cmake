@@ -5,3 +5,6 @@ add_library(runout_pipeline STATIC
 target_include_directories(runout_pipeline PUBLIC ${CMAKE_CURRENT_LIST_DIR}/pipeline/include)
 target_link_libraries(runout_pipeline PUBLIC runout_engine runout_proto runout_analysis runout_shared_base
                       nlohmann_json::nlohmann_json)
+
+# Job store (SQLite) and the rest of runoutd are defined in their own files as they land.
+include(${CMAKE_CURRENT_LIST_DIR}/store/store.cmake OPTIONAL)
