@@ -36,6 +36,7 @@ void Solver::sphereContacts() {
       }
       continue;
     }
+    const bool first = !p.touching;
     p.touching = true;
     ++active;
     const double dist = std::sqrt(d2);
@@ -51,7 +52,7 @@ void Solver::sphereContacts() {
     const Vec3 rb = g.point - w_.x[b];
     const Vec3 vrel = (w_.v[b] + w_.omega[b].cross(rb)) - (w_.v[a] + w_.omega[a].cross(ra));
     double fn = 0.0;
-    const Vec3 f = evalContact(g, m, two_zeta_sqrt_k * p.sqrt_m_eff, vrel, dt, p.xi, fn);
+    const Vec3 f = evalContact(g, m, two_zeta_sqrt_k * p.sqrt_m_eff, vrel, dt, first, p.xi, fn);
     w_.force[b] += f;
     w_.force[a] -= f;
     w_.torque[b] += rb.cross(f);
@@ -147,7 +148,7 @@ void Solver::polyContacts() {
       }
       const double d2 = (cb - ca).squaredNorm();
       if (d2 < r2) {
-        touch_.push_back({f, ca, cb, d2});
+        touch_.push_back({f, ca, cb, d2, feat_touch_[f] == 0});
         feat_touch_[f] = 1;
       } else if (feat_touch_[f]) {
         features_[f].xi.setZero();
@@ -182,7 +183,7 @@ void Solver::polyContacts() {
       const Vec3 rb = g.point - w_.x[b];
       const Vec3 vrel = (w_.v[b] + w_.omega[b].cross(rb)) - (w_.v[a] + w_.omega[a].cross(ra));
       double fn = 0.0;
-      const Vec3 f = evalContact(g, m, g_n, vrel, dt, features_[t.feature].xi, fn);
+      const Vec3 f = evalContact(g, m, g_n, vrel, dt, t.first, features_[t.feature].xi, fn);
       fb_sum += f;
       tb_sum += rb.cross(f);
       fa_sum -= f;
@@ -201,14 +202,14 @@ void Solver::polyContacts() {
 void Solver::sphereWalls() {
   const int n = w_.size();
   const double dt = params_.dt_s;
-  const double margin = params_.skin_m;
-  for (int pass = 0; pass < 2; ++pass) {
+    for (int pass = 0; pass < 2; ++pass) {
     const bool floor = pass == 0;
     if (floor ? !params_.floor : !tube_) continue;
     const ContactMaterial& m = floor ? params_.grain_floor : params_.grain_tube;
     const double zeta = floor ? zeta_gf_ : zeta_gt_;
     std::vector<Vec3>& xis = floor ? floor_xi_ : tube_xi_;
     std::vector<Vec3>& rolls = floor ? floor_roll_ : tube_roll_;
+    std::vector<std::uint8_t>& touching = floor ? floor_touch_ : tube_touch_;
     for (int i = 0; i < n; ++i) {
       const double r = w_.radius[i];
       ContactGeom g;
@@ -222,12 +223,15 @@ void Solver::sphereWalls() {
         g.n = rho > 0.0 ? Vec3(w_.x[i].x() / rho, w_.x[i].y() / rho, 0.0) : Vec3(1, 0, 0);
       }
       if (gap >= r) {
-        if (gap < r + margin) {
+        if (touching[i]) {
           xis[i].setZero();
           rolls[i].setZero();
+          touching[i] = 0;
         }
         continue;
       }
+      const bool first = touching[i] == 0;
+      touching[i] = 1;
       g.overlap = r - gap;
       if (g.overlap > params_.max_overlap_rel * r) {
         fail(i, -1, floor ? "overlap with the floor beyond the limit (time step too large or k_n too low)"
@@ -238,7 +242,7 @@ void Solver::sphereWalls() {
       const Vec3 ra = g.point - w_.x[i];
       const Vec3 vrel = -(w_.v[i] + w_.omega[i].cross(ra));  // wall (B) relative to grain (A)
       double fn = 0.0;
-      const Vec3 f = evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, xis[i], fn);
+      const Vec3 f = evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, first, xis[i], fn);
       w_.force[i] -= f;
       w_.torque[i] -= ra.cross(f);
       if (m.mu_roll > 0.0) w_.torque[i] += evalRolling(g.n, m.k_t, m.mu_roll, r, fn, w_.omega[i], dt, rolls[i]);
@@ -258,6 +262,7 @@ void Solver::polyWalls() {
     const ContactMaterial& m = floor ? params_.grain_floor : params_.grain_tube;
     const double zeta = floor ? zeta_gf_ : zeta_gt_;
     std::vector<Vec3>& xis = floor ? floor_xi_ : tube_xi_;
+    std::vector<std::uint8_t>& touching = floor ? floor_touch_ : tube_touch_;
     const double R = params_.tube_radius_m;
     for (int i = 0; i < n; ++i) {
       const double gap_c = floor ? w_.x[i].z() : R - std::hypot(w_.x[i].x(), w_.x[i].y());
@@ -270,7 +275,12 @@ void Solver::polyWalls() {
       auto gapOf = [&](const Vec3& p) { return floor ? p.z() : R - std::hypot(p.x(), p.y()); };
       int springs = 0;
       for (int k = v0; k < v1; ++k) {
-        if (gapOf(vw[k]) < r) ++springs; else xis[k].setZero();
+        if (gapOf(vw[k]) < r) {
+          ++springs;
+        } else if (touching[k]) {
+          xis[k].setZero();
+          touching[k] = 0;
+        }
       }
       if (springs == 0) continue;
       const double g_n = 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i] / springs);
@@ -294,7 +304,8 @@ void Solver::polyWalls() {
         const Vec3 ra = g.point - w_.x[i];
         const Vec3 vrel = -(w_.v[i] + w_.omega[i].cross(ra));
         double fn = 0.0;
-        const Vec3 f = evalContact(g, m, g_n, vrel, dt, xis[k], fn);
+        const Vec3 f = evalContact(g, m, g_n, vrel, dt, touching[k] == 0, xis[k], fn);
+        touching[k] = 1;
         w_.force[i] -= f;
         w_.torque[i] -= ra.cross(f);
       }

@@ -61,11 +61,15 @@ Solver::Solver(World& world, const SolverParams& params) : w_(world), params_(pa
     }
     floor_xi_.assign(s.vertCount(), Vec3::Zero());
     tube_xi_.assign(s.vertCount(), Vec3::Zero());
+    floor_touch_.assign(s.vertCount(), 0);
+    tube_touch_.assign(s.vertCount(), 0);
   } else {
     floor_xi_.assign(n, Vec3::Zero());
     tube_xi_.assign(n, Vec3::Zero());
     floor_roll_.assign(n, Vec3::Zero());
     tube_roll_.assign(n, Vec3::Zero());
+    floor_touch_.assign(n, 0);
+    tube_touch_.assign(n, 0);
   }
   updateWorldGeometry(w_);
   updateAngularVelocity(w_);
@@ -75,6 +79,7 @@ void Solver::removeTube() {
   tube_ = false;
   for (auto& x : tube_xi_) x.setZero();
   for (auto& x : tube_roll_) x.setZero();
+  for (auto& x : tube_touch_) x = 0;
   primed_ = false;  // forces must be re-evaluated without the tube
 }
 
@@ -85,14 +90,15 @@ double Solver::gnFor(const ContactMaterial& m, double m_eff, int springs) const 
   return 2.0 * m.zeta * std::sqrt(m.k_n * m_eff / springs);
 }
 
-void Solver::fail(int grain, int other, const std::string& what) {
+void Solver::fail(int grain, int other, const std::string& what, bool during_step) {
   if (failure_.failed) return;
   failure_.failed = true;
-  failure_.step = stats_.steps;
+  failure_.step = stats_.steps + (during_step ? 1 : 0);
   failure_.grain = grain;
   failure_.other = other;
   std::ostringstream os;
-  os << "step " << stats_.steps << " (t = " << time_ << " s), grain " << grain;
+  os << "step " << failure_.step << " (t = " << (during_step ? time_ + params_.dt_s : time_) << " s), grain "
+     << grain;
   if (other >= 0) os << " and grain " << other;
   os << ": " << what;
   failure_.message = os.str();
@@ -185,11 +191,12 @@ bool Solver::checks() {
   for (int i = 0; i < n; ++i) {
     if (!w_.x[i].allFinite() || !w_.v[i].allFinite() || !w_.L[i].allFinite()) {
       fail(i, -1, "position or velocity is not finite (time step too large or stiffness too high for "
-                  "the lightest grain; lower dt_safety or k_n_N_m)");
+                  "the lightest grain; lower dt_safety or k_n_N_m)",
+           false);
       return false;
     }
     if (params_.floor && w_.x[i].z() < -params_.floor_escape_m) {
-      fail(i, -1, "fell through the floor (tunnelling: the time step is too large for the impact speed)");
+      fail(i, -1, "fell through the floor (tunnelling: the time step is too large for the impact speed)", false);
       return false;
     }
   }

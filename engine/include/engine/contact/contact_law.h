@@ -5,6 +5,7 @@
 // sphero-polyhedral feature sum.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "engine/base/math.h"
@@ -45,10 +46,19 @@ struct ContactGeom {
 
 /// Normal and tangential force on body B (the force on A is its negative), advancing the tangential
 /// history xi. `vrel` is the velocity of B's material point relative to A's at the contact [m/s].
-/// `g_n` is the normal damping coefficient [kg/s]. Returns the normal force magnitude through fn_out.
-[[gnu::always_inline]] inline Vec3 evalContact(const ContactGeom& g, const ContactMaterial& m, double g_n, const Vec3& vrel, double dt,
-                        Vec3& xi, double& fn_out) {
+/// `g_n` is the normal damping coefficient [kg/s]. `first_step`: the contact began during this step.
+/// Returns the normal force magnitude through fn_out.
+///
+/// On its first step a contact has existed only for about overlap / |v_n| of the step, but an explicit
+/// scheme applies its dashpot for the whole step: with strong damping (e = 0.1 needs zeta = 1.24) that
+/// first-order error alone moved the rebound by up to -10 % at dt = 0.05 sqrt(m/k), depending on where
+/// in the step the grains met. The dashpot of the first step is therefore weighted by the fraction of
+/// the step spent in contact.
+[[gnu::always_inline]] inline Vec3 evalContact(const ContactGeom& g, const ContactMaterial& m, double g_n,
+                                               const Vec3& vrel, double dt, bool first_step, Vec3& xi,
+                                               double& fn_out) {
   const double vn = vrel.dot(g.n);  // > 0: separating
+  if (first_step && vn < 0.0) g_n *= std::min(1.0, g.overlap / (-vn * dt));
   double fn = m.k_n * g.overlap - g_n * vn;
   if (fn < 0.0) fn = 0.0;  // no tension
   fn_out = fn;

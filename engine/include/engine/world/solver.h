@@ -108,7 +108,8 @@ class Solver {
   void integrateSecondHalf();
   bool checks();
   void computeForces();
-  void fail(int grain, int other, const std::string& what);
+  /// Record a failure. `during_step`: found while computing the step in progress (else after it).
+  void fail(int grain, int other, const std::string& what, bool during_step = true);
   double gnFor(const ContactMaterial& m, double m_eff, int springs) const;
 
   World& w_;
@@ -140,8 +141,9 @@ class Solver {
   // wall histories: per vertex for polyhedra, per grain for spheres
   std::vector<Vec3> floor_xi_, tube_xi_;      ///< tangential [m]
   std::vector<Vec3> floor_roll_, tube_roll_;  ///< rolling (spheres) [rad]
+  std::vector<std::uint8_t> floor_touch_, tube_touch_;  ///< touching at the last step
   // scratch for the two-pass feature loop (no allocation per step once grown)
-  struct Touch { int feature; Vec3 ca, cb; double dist2; };
+  struct Touch { int feature; Vec3 ca, cb; double dist2; bool first; };
   std::vector<Touch> touch_;
   std::vector<int> cell_start_, cell_grain_, grain_cell_;
   std::vector<double> proj_a_, proj_b_;            ///< rebuild scratch: vertex projections
