@@ -1,0 +1,342 @@
+// runout_bench: engine throughput on the paper's example column (examples/column-*.json: R_i/d = 5,
+// alpha = 2, d = 2 mm, mu_p = mu_w = 0.4, e = 0.1). For each grain model it builds the column, releases it
+// (the tube is deleted at t = 0, as in runColumn) and times a fixed number of steps, `repeat` times, each
+// on a freshly built column. Reported per repeat and as the median: particle-steps/s (grains x steps /
+// wall seconds of the stepping loop), wall, steps, grains, the solver's stage times
+// (SolverStats::stage_s), list rebuilds, grain and feature pairs (listed, and evaluated per step), and
+// memory per grain.
+//
+// It drives engine::Solver directly rather than runScene: the window is then exactly `steps` steps (no
+// stop rule, no t_max rounding) and the wall time excludes building the column, which for Voronoi grains
+// (CGAL) costs more than a short window of steps.
+//
+// Usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] [--json]
+//   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains)
+//   --repeat  repeats per model (default 3)
+//   --config  a column config (docs/config.md) instead of the built-in example scene; the model is the
+//             config's grain_model and --model is ignored
+//   --json    one JSON object on stdout instead of the human lines
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "engine/scene/column.h"
+#include "engine/world/solver.h"
+#include "proto/column_config.h"
+#include "server/pipeline/column_job.h"
+
+namespace {
+
+using runout::engine::ColumnDef;
+using runout::engine::GrainShape;
+using runout::engine::SolverStats;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kStageNames[SolverStats::kStageCount] = {"external", "broad",     "contacts",
+                                                               "walls",    "integrate", "checks"};
+
+/// Resident and peak resident set size of this process [bytes], from /proc/self/status.
+struct Rss {
+  long rss_bytes = 0;  ///< VmRSS
+  long hwm_bytes = 0;  ///< VmHWM (peak)
+};
+
+Rss readRss() {
+  Rss r;
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line)) {
+    long kb = 0;
+    if (std::sscanf(line.c_str(), "VmRSS: %ld kB", &kb) == 1) r.rss_bytes = kb * 1024;
+    if (std::sscanf(line.c_str(), "VmHWM: %ld kB", &kb) == 1) r.hwm_bytes = kb * 1024;
+  }
+  return r;
+}
+
+template <class T>
+std::size_t bytesOf(const std::vector<T>& v) {
+  return v.capacity() * sizeof(T);
+}
+
+/// Heap bytes held by the World's arrays and shape table (capacities, not sizes): the exact footprint of
+/// the state, next to the RSS numbers that also see allocator slack and pages.
+std::size_t worldBytes(const runout::engine::World& w) {
+  const runout::engine::ShapeTable& s = w.shapes;
+  return bytesOf(w.mass) + bytesOf(w.inv_mass) + bytesOf(w.inertia) + bytesOf(w.radius) +
+         bytesOf(w.bound_radius) + bytesOf(w.volume) + bytesOf(w.x) + bytesOf(w.v) + bytesOf(w.q) +
+         bytesOf(w.L) + bytesOf(w.omega) + bytesOf(w.force) + bytesOf(w.torque) + bytesOf(w.vert_world) +
+         bytesOf(w.normal_world) + bytesOf(s.vert_begin) + bytesOf(s.edge_begin) + bytesOf(s.face_begin) +
+         bytesOf(s.vert_body) + bytesOf(s.edge) + bytesOf(s.face_vert_begin) + bytesOf(s.face_vert) +
+         bytesOf(s.face_normal_body);
+}
+
+/// The example scene of examples/column-sphere.json / column-voronoi.json as an engine definition.
+ColumnDef exampleDef(GrainShape model) {
+  ColumnDef d;
+  d.model = model;
+  d.d_m = 0.002;
+  d.R_i_m = 5 * d.d_m;
+  d.H_i_m = 2 * d.R_i_m;
+  d.kept_fraction = 0.8;
+  d.regularity = 0.5;
+  d.sphero_radius_m = 0.05 * d.d_m;
+  d.density_kg_m3 = 2650.0;
+  d.restitution = 0.1;
+  d.k_n_N_m = 4e3;
+  d.k_t_ratio = 0.5;
+  d.mu_p = 0.4;
+  d.mu_w = 0.4;
+  d.mu_tube = 0.0;
+  d.mu_roll = 0.1;
+  d.dt_safety = 0.05;
+  d.skin_m = 0.1 * d.d_m;
+  d.seed = 1;
+  return d;
+}
+
+struct RepeatResult {
+  int n_grains = 0;
+  std::int64_t steps = 0;
+  double dt_s = 0.0;
+  double build_s = 0.0;  ///< building the column (not in wall_s)
+  double wall_s = 0.0;   ///< the stepping loop
+  double particle_steps_per_s = 0.0;
+  SolverStats stats;
+  bool failed = false;
+  std::string failure;
+  double final_kinetic_J = 0.0;
+  Rss before, after_build, after_run;
+  std::size_t world_bytes = 0;
+};
+
+RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
+  RepeatResult r;
+  r.before = readRss();
+  const auto b0 = Clock::now();
+  runout::engine::ColumnScene scene = runout::engine::buildColumn(def);
+  r.build_s = std::chrono::duration<double>(Clock::now() - b0).count();
+  r.after_build = readRss();
+  r.world_bytes = worldBytes(scene.world);
+  r.n_grains = scene.world.size();
+  r.dt_s = scene.params.dt_s;
+  {
+    runout::engine::Solver solver(scene.world, scene.params);
+    solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
+    const auto t0 = Clock::now();
+    std::int64_t k = 0;
+    for (; k < steps; ++k) {
+      if (!solver.step()) break;
+    }
+    r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    r.steps = k;
+    r.stats = solver.stats();
+    r.failed = solver.failure().failed;
+    r.failure = solver.failure().message;
+    r.final_kinetic_J = runout::engine::kineticEnergy(scene.world).total();
+    r.after_run = readRss();  // solver lists still alive
+  }
+  r.particle_steps_per_s = r.wall_s > 0.0 ? static_cast<double>(r.n_grains) * r.steps / r.wall_s : 0.0;
+  return r;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+nlohmann::json repeatJson(const RepeatResult& r) {
+  nlohmann::json stages;
+  for (int k = 0; k < SolverStats::kStageCount; ++k) stages[kStageNames[k]] = r.stats.stage_s[k];
+  return {{"particle_steps_per_s", r.particle_steps_per_s},
+          {"wall_s", r.wall_s},
+          {"build_s", r.build_s},
+          {"steps", r.steps},
+          {"n_grains", r.n_grains},
+          {"stage_s", stages},
+          {"rebuilds", r.stats.rebuilds},
+          {"grain_pairs", r.stats.grain_pairs},
+          {"feature_pairs", r.stats.feature_pairs},
+          {"active_contacts", r.stats.active_contacts},
+          {"feature_evals_per_step",
+           r.steps > 0 ? static_cast<double>(r.stats.feature_evals) / static_cast<double>(r.steps) : 0.0},
+          {"max_springs_per_pair", r.stats.max_springs_per_pair},
+          {"final_kinetic_J", r.final_kinetic_J},
+          {"failed", r.failed},
+          {"failure", r.failure}};
+}
+
+/// Memory per grain from the first repeat (later repeats reuse freed heap and see ~0).
+nlohmann::json memoryJson(const RepeatResult& r) {
+  const double n = std::max(1, r.n_grains);
+  return {
+      {"world_arrays_bytes_per_grain", static_cast<double>(r.world_bytes) / n},
+      {"rss_after_build_bytes_per_grain",
+       static_cast<double>(r.after_build.rss_bytes - r.before.rss_bytes) / n},
+      {"hwm_build_bytes_per_grain", static_cast<double>(r.after_build.hwm_bytes - r.before.hwm_bytes) / n},
+      {"rss_after_run_bytes_per_grain", static_cast<double>(r.after_run.rss_bytes - r.before.rss_bytes) / n},
+      {"hwm_run_bytes_per_grain", static_cast<double>(r.after_run.hwm_bytes - r.before.hwm_bytes) / n},
+      {"note",
+       "world_arrays: capacity x element size of every World / ShapeTable vector (exact state footprint); "
+       "rss_after_build: VmRSS after buildColumn minus before (the built world as resident, with allocator "
+       "slack); hwm_build: VmHWM increase over buildColumn (transient peak, CGAL for Voronoi); rss/hwm_run: "
+       "the same after the timed steps with the solver's contact lists alive. First repeat; "
+       "/proc/self/status"}};
+}
+
+struct ModelResult {
+  std::string model;
+  std::vector<RepeatResult> repeats;
+};
+
+void printHuman(const ModelResult& m) {
+  const RepeatResult& r0 = m.repeats.front();
+  std::printf("== %s: %d grains, dt = %.4g s, %lld steps per repeat (%.4g s simulated)\n", m.model.c_str(),
+              r0.n_grains, r0.dt_s, static_cast<long long>(r0.steps),
+              r0.dt_s * static_cast<double>(r0.steps));
+  std::vector<double> pss;
+  for (std::size_t i = 0; i < m.repeats.size(); ++i) {
+    const RepeatResult& r = m.repeats[i];
+    pss.push_back(r.particle_steps_per_s);
+    std::printf(
+        "  repeat %zu: %.4g particle-steps/s, wall %.3f s (build %.3f s), %lld steps, rebuilds %lld, "
+        "grain pairs %lld, feature pairs %lld (%.0f evaluated per step), active contacts %lld%s\n",
+        i + 1, r.particle_steps_per_s, r.wall_s, r.build_s, static_cast<long long>(r.steps),
+        static_cast<long long>(r.stats.rebuilds), static_cast<long long>(r.stats.grain_pairs),
+        static_cast<long long>(r.stats.feature_pairs),
+        r.steps > 0 ? static_cast<double>(r.stats.feature_evals) / static_cast<double>(r.steps) : 0.0,
+        static_cast<long long>(r.stats.active_contacts), r.failed ? "  FAILED" : "");
+    std::printf("            stages [s]:");
+    for (int k = 0; k < SolverStats::kStageCount; ++k)
+      std::printf(" %s %.3f", kStageNames[k], r.stats.stage_s[k]);
+    std::printf("\n");
+    if (r.failed) std::printf("            failure: %s\n", r.failure.c_str());
+  }
+  std::printf("  median: %.4g particle-steps/s\n", median(pss));
+  const nlohmann::json mem = memoryJson(r0);
+  std::printf(
+      "  memory per grain (first repeat): world arrays %.0f B; VmRSS after build +%.0f B; VmHWM over build "
+      "+%.0f B; VmRSS after run +%.0f B; VmHWM over build+run +%.0f B\n",
+      mem["world_arrays_bytes_per_grain"].get<double>(), mem["rss_after_build_bytes_per_grain"].get<double>(),
+      mem["hwm_build_bytes_per_grain"].get<double>(), mem["rss_after_run_bytes_per_grain"].get<double>(),
+      mem["hwm_run_bytes_per_grain"].get<double>());
+}
+
+nlohmann::json modelJson(const ModelResult& m) {
+  std::vector<double> pss, wall;
+  nlohmann::json reps = nlohmann::json::array();
+  for (const RepeatResult& r : m.repeats) {
+    pss.push_back(r.particle_steps_per_s);
+    wall.push_back(r.wall_s);
+    reps.push_back(repeatJson(r));
+  }
+  const RepeatResult& r0 = m.repeats.front();
+  return {{"n_grains", r0.n_grains},
+          {"steps", r0.steps},
+          {"dt_s", r0.dt_s},
+          {"simulated_s", r0.dt_s * static_cast<double>(r0.steps)},
+          {"median_particle_steps_per_s", median(pss)},
+          {"median_wall_s", median(wall)},
+          {"repeats", reps},
+          {"memory", memoryJson(r0)}};
+}
+
+int usage(const char* msg) {
+  std::cerr << "runout_bench: " << msg
+            << "\nusage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
+               "[--json]\n";
+  return 2;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string model = "both";
+  std::int64_t steps = -1;
+  int repeat = 3;
+  bool json = false;
+  std::string config_path;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    auto value = [&](const char* name) -> const char* {
+      if (i + 1 >= argc) {
+        std::cerr << "runout_bench: " << name << " needs a value\n";
+        std::exit(2);
+      }
+      return argv[++i];
+    };
+    if (a == "--model") {
+      model = value("--model");
+    } else if (a == "--steps") {
+      steps = std::atoll(value("--steps"));
+      if (steps <= 0) return usage("--steps must be a positive integer");
+    } else if (a == "--repeat") {
+      repeat = std::atoi(value("--repeat"));
+      if (repeat <= 0) return usage("--repeat must be a positive integer");
+    } else if (a == "--config") {
+      config_path = value("--config");
+    } else if (a == "--json") {
+      json = true;
+    } else if (a == "-h" || a == "--help") {
+      std::cout
+          << "usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
+             "[--json]\n  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3\n";
+      return 0;
+    } else {
+      return usage(("unknown argument '" + a + "'").c_str());
+    }
+  }
+
+  std::vector<std::pair<std::string, ColumnDef>> defs;
+  if (!config_path.empty()) {
+    std::ifstream f(config_path, std::ios::binary);
+    if (!f) return usage(("cannot read " + config_path).c_str());
+    std::stringstream ss;
+    ss << f.rdbuf();
+    const auto cfg = runout::proto::decodeColumnConfig(ss.str());
+    if (!cfg) {
+      std::cerr << "runout_bench: " << config_path << ": " << cfg.error().describe() << "\n";
+      return 5;
+    }
+    const ColumnDef d = runout::pipeline::toColumnDef(*cfg);
+    defs.emplace_back(d.model == GrainShape::kSphere ? "sphere" : "voronoi", d);
+  } else {
+    if (model != "sphere" && model != "voronoi" && model != "both")
+      return usage("--model must be sphere, voronoi or both");
+    if (model != "voronoi") defs.emplace_back("sphere", exampleDef(GrainShape::kSphere));
+    if (model != "sphere") defs.emplace_back("voronoi", exampleDef(GrainShape::kSpheroPolyhedron));
+  }
+
+  std::vector<ModelResult> results;
+  bool any_failed = false;
+  for (const auto& [name, def] : defs) {
+    const std::int64_t n_steps = steps > 0 ? steps : (def.model == GrainShape::kSphere ? 20000 : 3000);
+    ModelResult m;
+    m.model = name;
+    for (int r = 0; r < repeat; ++r) {
+      m.repeats.push_back(runOnce(def, n_steps));
+      any_failed |= m.repeats.back().failed;
+    }
+    if (!json) printHuman(m);
+    results.push_back(std::move(m));
+  }
+  if (json) {
+    nlohmann::json out;
+    out["bench"] = "runout_bench";
+    out["version"] = RUNOUT_VERSION;
+    out["scene"] = config_path.empty() ? "example: R_i/d = 5, alpha = 2, d = 2 mm, mu_p = mu_w = 0.4, e = 0.1"
+                                       : config_path;
+    out["repeat"] = repeat;
+    for (const ModelResult& m : results) out["models"][m.model] = modelJson(m);
+    std::cout << out.dump() << "\n";
+  }
+  return any_failed ? 4 : 0;
+}
