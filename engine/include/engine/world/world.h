@@ -50,6 +50,7 @@ struct World {
   std::vector<Quat> q;         ///< orientation, body -> world (spheres: kept at identity)
   std::vector<Vec3> L;         ///< angular momentum about the centre, world frame [kg m^2/s]
   std::vector<Vec3> omega;     ///< angular velocity, world frame [1/s] (derived from L and q)
+  std::vector<Mat3> rot;       ///< rotation matrix of q, refreshed with the world geometry (polyhedra)
   std::vector<Vec3> force;     ///< accumulated force [N]
   std::vector<Vec3> torque;    ///< accumulated torque about the centre, world frame [N m]
 
@@ -73,10 +74,10 @@ KineticEnergy kineticEnergy(const World& world);
 /// Gravitational potential energy sum m g z [J] (floor at z = 0).
 double potentialEnergy(const World& world);
 
-/// Recompute omega (world frame) from L and q for every grain.
+/// Recompute omega (world frame) from L and the rotation matrices `rot` for every grain.
 void updateAngularVelocity(World& world);
 
-/// Recompute world vertices and face normals of every polyhedral grain from x and q.
+/// Recompute `rot`, world vertices and face normals of every polyhedral grain from x and q.
 void updateWorldGeometry(World& world);
 
 }  // namespace runout::engine
