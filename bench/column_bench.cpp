@@ -71,10 +71,10 @@ std::size_t worldBytes(const runout::engine::World& w) {
   const runout::engine::ShapeTable& s = w.shapes;
   return bytesOf(w.mass) + bytesOf(w.inv_mass) + bytesOf(w.inertia) + bytesOf(w.radius) +
          bytesOf(w.bound_radius) + bytesOf(w.volume) + bytesOf(w.x) + bytesOf(w.v) + bytesOf(w.q) +
-         bytesOf(w.L) + bytesOf(w.omega) + bytesOf(w.force) + bytesOf(w.torque) + bytesOf(w.vert_world) +
-         bytesOf(w.normal_world) + bytesOf(s.vert_begin) + bytesOf(s.edge_begin) + bytesOf(s.face_begin) +
-         bytesOf(s.vert_body) + bytesOf(s.edge) + bytesOf(s.face_vert_begin) + bytesOf(s.face_vert) +
-         bytesOf(s.face_normal_body);
+         bytesOf(w.L) + bytesOf(w.omega) + bytesOf(w.rot) + bytesOf(w.force) + bytesOf(w.torque) +
+         bytesOf(w.vert_world) + bytesOf(w.normal_world) + bytesOf(s.vert_begin) + bytesOf(s.edge_begin) +
+         bytesOf(s.face_begin) + bytesOf(s.vert_body) + bytesOf(s.edge) + bytesOf(s.face_vert_begin) +
+         bytesOf(s.face_vert) + bytesOf(s.face_normal_body);
 }
 
 /// The example scene of examples/column-sphere.json / column-voronoi.json as an engine definition.
@@ -123,7 +123,6 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
   runout::engine::ColumnScene scene = runout::engine::buildColumn(def);
   r.build_s = std::chrono::duration<double>(Clock::now() - b0).count();
   r.after_build = readRss();
-  r.world_bytes = worldBytes(scene.world);
   r.n_grains = scene.world.size();
   r.dt_s = scene.params.dt_s;
   {
@@ -140,7 +139,8 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
     r.failed = solver.failure().failed;
     r.failure = solver.failure().message;
     r.final_kinetic_J = runout::engine::kineticEnergy(scene.world).total();
-    r.after_run = readRss();  // solver lists still alive
+    r.after_run = readRss();                  // solver lists still alive
+    r.world_bytes = worldBytes(scene.world);  // after the solver sized the derived arrays (rot, ...)
   }
   r.particle_steps_per_s = r.wall_s > 0.0 ? static_cast<double>(r.n_grains) * r.steps / r.wall_s : 0.0;
   return r;
@@ -185,7 +185,8 @@ nlohmann::json memoryJson(const RepeatResult& r) {
       {"rss_after_run_bytes_per_grain", static_cast<double>(r.after_run.rss_bytes - r.before.rss_bytes) / n},
       {"hwm_run_bytes_per_grain", static_cast<double>(r.after_run.hwm_bytes - r.before.hwm_bytes) / n},
       {"note",
-       "world_arrays: capacity x element size of every World / ShapeTable vector (exact state footprint); "
+       "world_arrays: capacity x element size of every World / ShapeTable vector after the run (exact state "
+       "footprint, solver lists excluded); "
        "rss_after_build: VmRSS after buildColumn minus before (the built world as resident, with allocator "
        "slack); hwm_build: VmHWM increase over buildColumn (transient peak, CGAL for Voronoi); rss/hwm_run: "
        "the same after the timed steps with the solver's contact lists alive. First repeat; "
