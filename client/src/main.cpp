@@ -19,6 +19,12 @@ using runout::client::ExitCode;
 int runLocal(const std::string& config_path, const std::string& out_dir, bool json, bool quiet) {
   std::ifstream f(config_path, std::ios::binary);
   if (!f) {
+    if (json) {
+      std::cout << nlohmann::json{{"ok", false},
+                                  {"error", {{"code", "io"}, {"path", ""}, {"message", "cannot read " + config_path}}}}
+                       .dump()
+                << "\n";
+    }
     std::cerr << "runout run: cannot read " << config_path << "\n";
     return static_cast<int>(ExitCode::kUsage);
   }

@@ -1,4 +1,4 @@
-// Exit codes of the runout CLI (documented in README.md and docs/cli.md). Stable: scripts test them.
+// Exit codes of the runout CLI (documented in README.md). Stable: scripts test them.
 #pragma once
 
 namespace runout::client {

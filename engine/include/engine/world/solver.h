@@ -125,7 +125,8 @@ class Solver {
   std::vector<GrainPair> pairs_;
   std::vector<FeaturePair> features_;
   // Hot copies for the contact loop, which scans every listed feature pair each step: the full records
-  // (56 bytes) of a few 10^5 pairs stream megabytes per step, these 5 bytes a pair stay in cache.
+  // (48 bytes) of a few 10^5 pairs stream megabytes per step; the contact loop reads only these
+  // arrays (4 + 1 + 8 + 1 bytes a pair) and touches the record only for touching pairs.
   std::vector<float> feat_d0_;            ///< d0 rounded down to float [m]
   std::vector<std::uint8_t> feat_touch_;  ///< bit 0: touched at the last evaluation (xi may be non-zero)
   std::vector<std::array<int, 2>> feat_ref_;  ///< (fa, fb) of each feature pair
