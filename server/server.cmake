@@ -8,3 +8,4 @@ target_link_libraries(runout_pipeline PUBLIC runout_engine runout_proto runout_a
 
 # Job store (SQLite) and the rest of runoutd are defined in their own files as they land.
 include(${CMAKE_CURRENT_LIST_DIR}/store/store.cmake OPTIONAL)
+include(${CMAKE_CURRENT_LIST_DIR}/runoutd/runoutd.cmake OPTIONAL)
