@@ -16,6 +16,13 @@ std::string_view errorCodeName(ErrorCode code) {
     case ErrorCode::kCancelled: return "cancelled";
     case ErrorCode::kIo: return "io";
     case ErrorCode::kInternal: return "internal";
+    case ErrorCode::kBadEnvelope: return "bad_envelope";
+    case ErrorCode::kUnknownRequest: return "unknown_request";
+    case ErrorCode::kNotFound: return "not_found";
+    case ErrorCode::kForbidden: return "forbidden";
+    case ErrorCode::kConflict: return "conflict";
+    case ErrorCode::kUnavailable: return "unavailable";
+    case ErrorCode::kVersionMismatch: return "version_mismatch";
   }
   return "internal";
 }

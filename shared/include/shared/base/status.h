@@ -23,6 +23,14 @@ enum class ErrorCode {
   kCancelled,        ///< stopped on request
   kIo,               ///< a file could not be read or written
   kInternal,         ///< a bug: please report
+  // Service codes (proto/PROTOCOL.md, "Error codes").
+  kBadEnvelope,      ///< a message without the protocol signature frame or without its JSON frame
+  kUnknownRequest,   ///< a request type this server does not know
+  kNotFound,         ///< no such job, sweep or file
+  kForbidden,        ///< the job belongs to another user, or the user is not the authenticated one
+  kConflict,         ///< not possible in the job's current state, or an idempotency key reused differently
+  kUnavailable,      ///< the server cannot take the request now (shutting down, queue full): retry later
+  kVersionMismatch,  ///< the peer speaks another protocol version
 };
 
 /// Lower-case, stable name of a code, e.g. "out_of_range".
