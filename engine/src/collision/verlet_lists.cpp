@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "engine/collision/distance.h"
+#include "engine/collision/feature_pair.h"
 #include "engine/world/solver.h"
 
 namespace runout::engine {
@@ -167,51 +167,21 @@ void Solver::rebuildLists() {
         if (keptB(ed[0]) || keptB(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], a)) edges_b_.push_back(e);
       }
       const int begin = static_cast<int>(feats.size());
-      // edge-edge
-      for (int ea : edges_a_) {
-        const auto& e1 = s.edge[ea];
-        for (int eb : edges_b_) {
-          const auto& e2 = s.edge[eb];
-          const double sph = s.edge_half_len[ea] + s.edge_half_len[eb] + reach;
-          if ((vw[e1[0]] + vw[e1[1]] - vw[e2[0]] - vw[e2[1]]).squaredNorm() >= 4.0 * sph * sph) continue;
-          Vec3 ca, cb;
-          closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
-          const double d2 = (cb - ca).squaredNorm();
-          if (d2 < reach2)
-            feats.push_back({featureKey(kEdgeEdge, ea - s.edge_begin[a], eb - s.edge_begin[b]), ea, eb,
-                             Vec3::Zero(), std::sqrt(d2)});
-        }
-      }
-      // vertex of A against face of B
-      for (int fb = s.face_begin[b]; fb < s.face_begin[b + 1]; ++fb) {
-        const int r0 = s.face_vert_begin[fb];
-        const int rn = s.face_vert_begin[fb + 1] - r0;
-        for (int k = va0; k < va1; ++k) {
-          if (!keptA(k)) continue;
-          const double h = (vw[k] - vw[s.face_vert[r0]]).dot(w_.normal_world[fb]);
-          if (h * h >= reach2) continue;
-          const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fb]);
-          const double d2 = (vw[k] - c).squaredNorm();
-          if (d2 < reach2)
-            feats.push_back({featureKey(kVertexFace, k - va0, fb - s.face_begin[b]), k, fb, Vec3::Zero(),
-                             std::sqrt(d2)});
-        }
-      }
-      // face of A against vertex of B
-      for (int fa = s.face_begin[a]; fa < s.face_begin[a + 1]; ++fa) {
-        const int r0 = s.face_vert_begin[fa];
-        const int rn = s.face_vert_begin[fa + 1] - r0;
-        for (int k = vb0; k < vb1; ++k) {
-          if (!keptB(k)) continue;
-          const double h = (vw[k] - vw[s.face_vert[r0]]).dot(w_.normal_world[fa]);
-          if (h * h >= reach2) continue;
-          const Vec3 c = closestPointPolygon(vw[k], vw.data(), &s.face_vert[r0], rn, w_.normal_world[fa]);
-          const double d2 = (vw[k] - c).squaredNorm();
-          if (d2 < reach2)
-            feats.push_back({featureKey(kFaceVertex, fa - s.face_begin[a], k - vb0), fa, k, Vec3::Zero(),
-                             std::sqrt(d2)});
-        }
-      }
+      const Vec3* nw = w_.normal_world.data();
+      auto consider = [&](std::uint8_t type, int fa, int fb, int la, int lb) {
+        Vec3 ca, cb;
+        if (!featureClosestPoints(s, vw.data(), nw, type, fa, fb, reach, ca, cb)) return;
+        const double d2 = (cb - ca).squaredNorm();
+        if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, Vec3::Zero(), std::sqrt(d2)});
+      };
+      for (int ea : edges_a_)
+        for (int eb : edges_b_) consider(kEdgeEdge, ea, eb, ea - s.edge_begin[a], eb - s.edge_begin[b]);
+      for (int fb = s.face_begin[b]; fb < s.face_begin[b + 1]; ++fb)
+        for (int k = va0; k < va1; ++k)
+          if (keptA(k)) consider(kVertexFace, k, fb, k - va0, fb - s.face_begin[b]);
+      for (int fa = s.face_begin[a]; fa < s.face_begin[a + 1]; ++fa)
+        for (int k = vb0; k < vb1; ++k)
+          if (keptB(k)) consider(kFaceVertex, fa, k, fa - s.face_begin[a], k - vb0);
       const int end = static_cast<int>(feats.size());
       if (end == begin) continue;
       // Keys come out grouped by type but not sorted within VF/FV (outer loop on faces): sort the range.

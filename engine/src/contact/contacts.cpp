@@ -4,7 +4,7 @@
 // damping of each spring normalised by the number touching at once (Solver::gnFor).
 #include <cmath>
 
-#include "engine/collision/distance.h"
+#include "engine/collision/feature_pair.h"
 #include "engine/world/solver.h"
 
 namespace runout::engine {
@@ -97,54 +97,14 @@ void Solver::polyContacts() {
       const auto [fa, fb] = feat_ref_[f];
       ++evals;
       Vec3 ca, cb;
-      switch (feat_type_[f]) {
-        case kEdgeEdge: {
-          const auto& e1 = s.edge[fa];
-          const auto& e2 = s.edge[fb];
-          // Bounding spheres of the two edges: their gap is a lower bound of the edge distance.
-          const double reach = s.edge_half_len[fa] + s.edge_half_len[fb] + r_sum;
-          if ((vw[e1[0]] + vw[e1[1]] - vw[e2[0]] - vw[e2[1]]).squaredNorm() >= 4.0 * reach * reach) {
-            if (feat_touch_[f]) {
-              features_[f].xi.setZero();
-              feat_touch_[f] = 0;
-            }
-            continue;
-          }
-          closestSegmentSegment(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
-          break;
+      const bool may_touch =
+          featureClosestPoints(s, vw.data(), w_.normal_world.data(), feat_type_[f], fa, fb, r_sum, ca, cb);
+      if (!may_touch) {
+        if (feat_touch_[f]) {
+          features_[f].xi.setZero();
+          feat_touch_[f] = 0;
         }
-        case kVertexFace: {
-          const int r0 = s.face_vert_begin[fb];
-          ca = vw[fa];
-          // The distance to the polygon is at least the distance to its plane: one dot product rejects
-          // most listed vertex-face pairs.
-          const double h = (ca - vw[s.face_vert[r0]]).dot(w_.normal_world[fb]);
-          if (h * h >= r2) {
-            if (feat_touch_[f]) {
-              features_[f].xi.setZero();
-              feat_touch_[f] = 0;
-            }
-            continue;
-          }
-          cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fb + 1] - r0,
-                                   w_.normal_world[fb]);
-          break;
-        }
-        default: {
-          const int r0 = s.face_vert_begin[fa];
-          cb = vw[fb];
-          const double h = (cb - vw[s.face_vert[r0]]).dot(w_.normal_world[fa]);
-          if (h * h >= r2) {
-            if (feat_touch_[f]) {
-              features_[f].xi.setZero();
-              feat_touch_[f] = 0;
-            }
-            continue;
-          }
-          ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fa + 1] - r0,
-                                   w_.normal_world[fa]);
-          break;
-        }
+        continue;
       }
       const double d2 = (cb - ca).squaredNorm();
       if (d2 < r2) {
@@ -332,21 +292,8 @@ double Solver::elasticEnergy() const {
     for (int f = p.begin; f < p.end; ++f) {
       const FeaturePair& fp = features_[f];
       Vec3 ca, cb;
-      const std::uint64_t type = fp.key >> 42;
-      if (type == kEdgeEdge) {
-        closestSegmentSegment(vw[s.edge[fp.fa][0]], vw[s.edge[fp.fa][1]], vw[s.edge[fp.fb][0]], vw[s.edge[fp.fb][1]],
-                              ca, cb);
-      } else if (type == kVertexFace) {
-        const int r0 = s.face_vert_begin[fp.fb];
-        ca = vw[fp.fa];
-        cb = closestPointPolygon(ca, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fb + 1] - r0,
-                                 w_.normal_world[fp.fb]);
-      } else {
-        const int r0 = s.face_vert_begin[fp.fa];
-        cb = vw[fp.fb];
-        ca = closestPointPolygon(cb, vw.data(), &s.face_vert[r0], s.face_vert_begin[fp.fa + 1] - r0,
-                                 w_.normal_world[fp.fa]);
-      }
+      if (!featureClosestPoints(s, vw.data(), w_.normal_world.data(), feat_type_[f], fp.fa, fp.fb, r_sum, ca, cb))
+        continue;
       const double dist = (cb - ca).norm();
       if (dist < r_sum) e += spring(m, r_sum - dist, fp.xi);
     }

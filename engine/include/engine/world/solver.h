@@ -96,7 +96,6 @@ class Solver {
     double d0_min;       ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
     double sqrt_m_eff;   ///< sqrt(m_a m_b / (m_a + m_b)) [kg^0.5]
   };
-  enum FeatureType : std::uint64_t { kEdgeEdge = 0, kVertexFace = 1, kFaceVertex = 2 };
 
   void rebuildLists();
   bool needsRebuild();
@@ -130,7 +129,7 @@ class Solver {
   std::vector<float> feat_d0_;            ///< d0 rounded down to float [m]
   std::vector<std::uint8_t> feat_touch_;  ///< bit 0: touched at the last evaluation (xi may be non-zero)
   std::vector<std::array<int, 2>> feat_ref_;  ///< (fa, fb) of each feature pair
-  std::vector<std::uint8_t> feat_type_;   ///< FeatureType of each feature pair
+  std::vector<std::uint8_t> feat_type_;   ///< FeaturePairType of each feature pair
   std::vector<Vec3> x_ref_;            ///< (ngrain) positions at the last rebuild
   std::vector<Quat> q_ref_;            ///< (ngrain) orientations at the last rebuild
   std::vector<double> reach_;          ///< (ngrain) farthest core vertex from the centre [m]
