@@ -7,3 +7,4 @@ add_executable(test_store
 )
 target_link_libraries(test_store PRIVATE runout_store SQLite::SQLite3 GTest::gtest_main)
 gtest_discover_tests(test_store TEST_PREFIX "test_store." DISCOVERY_TIMEOUT 60)
+include(${CMAKE_CURRENT_LIST_DIR}/server_tests.cmake)

@@ -1,0 +1,99 @@
+// The request handlers of runoutd: one decoded request in, one reply out, plus the effects the transport
+// must carry out (register a watcher, stop a worker, schedule). No sockets here, so every request type is
+// testable alone against a JobStore in a temporary folder. The transport (server.cpp) owns the sockets;
+// proto/ owns the serialisation.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "proto/messages.h"
+#include "server/store/job_store.h"
+
+namespace runout::runoutd {
+
+/// What the store does not keep: each job's event sequence number and last progress (lost at a restart;
+/// a restarted server starts a job's seq again from a value derived from its record).
+class JobBook {
+ public:
+  /// The job's current seq (initialised from the record the first time the job is seen).
+  std::uint64_t seq(const store::JobRecord& job);
+  /// Bumps the job's seq by one (a state change or a progress report) and returns the new value.
+  std::uint64_t bump(const store::JobRecord& job);
+  /// The job's last progress (zeros when none was reported; fraction 1 once COMPLETED).
+  proto::Progress progress(const store::JobRecord& job) const;
+  /// Records a progress report.
+  void setProgress(const std::string& job_id, const proto::Progress& progress);
+  /// Forgets the progress of a job that left RUNNING (its seq is kept).
+  void clearProgress(const std::string& job_id);
+
+ private:
+  std::map<std::string, std::uint64_t> seq_;
+  std::map<std::string, proto::Progress> progress_;
+};
+
+/// The job status record of the protocol for a stored job.
+proto::JobStatus toJobStatus(const store::JobRecord& job, JobBook& book);
+
+/// Fixed facts the handlers answer with.
+struct HandlerConfig {
+  std::string server_version = "runoutd";  ///< hello's server_version
+  std::string engine_version;              ///< second cache key of every job
+  std::string data_dir;                    ///< results live in data_dir/runs/<id>/
+  proto::ServerLimits limits;              ///< what hello announces and the handlers enforce
+};
+
+/// What the transport must do after sending the reply.
+struct Effects {
+  std::optional<std::string> watch_job;       ///< register the requester as a watcher of this job
+  std::vector<std::string> stop_jobs;         ///< RUNNING jobs whose cancel was recorded: stop their workers
+  std::vector<store::JobRecord> changed;      ///< jobs whose state this request changed (send state events)
+  bool schedule = false;                      ///< new PENDING jobs exist
+};
+
+/// A reply and its effects.
+struct HandlerOutcome {
+  proto::Reply reply;
+  Effects effects;
+};
+
+/// Turns requests into store calls and replies. Holds references: the store and book outlive it.
+class RequestHandler {
+ public:
+  RequestHandler(store::JobStore& store, JobBook& book, HandlerConfig config);
+
+  /// A raw message (routing-id and delimiter frames already stripped): decodes it and handles it, or
+  /// answers the decode error (request_id "" when it could not be read).
+  HandlerOutcome handleFrames(const proto::Frames& frames);
+
+  /// A decoded request.
+  HandlerOutcome handle(const proto::Request& request);
+
+  const HandlerConfig& config() const { return config_; }
+
+ private:
+  HandlerOutcome hello(const proto::Request& r, const proto::HelloRequest& b);
+  HandlerOutcome submit(const proto::Request& r, const proto::SubmitRequest& b);
+  HandlerOutcome sweep(const proto::Request& r, const proto::SweepRequest& b);
+  HandlerOutcome status(const proto::Request& r, const proto::StatusRequest& b);
+  HandlerOutcome list(const proto::Request& r, const proto::ListRequest& b);
+  HandlerOutcome watch(const proto::Request& r, const proto::WatchRequest& b);
+  HandlerOutcome cancel(const proto::Request& r, const proto::CancelRequest& b);
+  HandlerOutcome result(const proto::Request& r, const proto::ResultRequest& b);
+  HandlerOutcome fetch(const proto::Request& r, const proto::FetchRequest& b);
+
+  /// A job of the requester, or the protocol error (not_found at /job_id for unknown and foreign ids).
+  Result<store::JobRecord> ownJob(const std::string& job_id, const std::string& user);
+
+  store::JobStore& store_;
+  JobBook& book_;
+  HandlerConfig config_;
+};
+
+/// The error reply for a store error: the store's "/id" path becomes the request's `path`.
+proto::Reply storeErrorReply(const std::string& request_id, Error error, const std::string& path);
+
+}  // namespace runout::runoutd

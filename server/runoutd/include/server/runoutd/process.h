@@ -1,0 +1,26 @@
+// Worker processes: fork+exec of runout-worker, and the readable reason of a process's end.
+#pragma once
+
+#include <sys/types.h>
+
+#include <string>
+#include <vector>
+
+#include "shared/base/status.h"
+
+namespace runout::runoutd {
+
+/// Starts `exe` with `args` (argv[1..]) in a new process: stdout and stderr go to `log_path` (appended),
+/// every other inherited descriptor is closed, and the child gets SIGKILL when runoutd dies
+/// (PR_SET_PDEATHSIG), so a crashed server leaves no worker writing into a job folder that the
+/// restarted server will rerun. Returns the pid.
+Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string>& args,
+                           const std::string& log_path);
+
+/// A waitpid status as a job's error: "worker exited with code 3", "worker killed by signal 9 (SIGKILL)".
+std::string describeExit(int wait_status);
+
+/// The folder of the running executable (/proc/self/exe), for finding runout-worker beside runoutd.
+std::string selfDir();
+
+}  // namespace runout::runoutd

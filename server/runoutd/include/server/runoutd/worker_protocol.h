@@ -1,0 +1,47 @@
+// The private protocol between runoutd and its runout-worker processes. A worker connects a DEALER
+// (routing id = workerIdentity(job, attempt)) to the server's worker ROUTER; every message is two frames:
+// kWorkerSignature, then one JSON object.
+//
+//   worker -> server  {"type":"ready",    "job_id", "attempt", "pid", "host"}
+//                     {"type":"progress", "job_id", "attempt", "fraction", "time_s", "kinetic_energy_J",
+//                                         "eta_s" (null when unknown), "steps"}
+//                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or null)}
+//   server -> worker  {"type":"cancel"}
+//
+// "status" of done is the engine's run status ("at_rest", "time_limit", "cancelled", "failed") or
+// "error" when no run happened (the config did not decode, a file could not be written).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+
+#include <nlohmann/json.hpp>
+
+#include "proto/messages.h"
+
+namespace runout::runoutd {
+
+/// Frame 0 of every worker message.
+inline constexpr std::string_view kWorkerSignature = "RUNOUTW1";
+
+/// The worker's ZeroMQ routing id: "<job_id>/<attempt>", so a message from an older attempt of the same
+/// job is never taken for the current one.
+std::string workerIdentity(std::string_view job_id, std::int64_t attempt);
+
+/// A decoded worker message.
+struct WorkerMessage {
+  enum class Kind { kReady, kProgress, kDone } kind = Kind::kReady;
+  std::string job_id;
+  std::int64_t attempt = 0;
+  proto::Progress progress;          ///< kProgress
+  std::string status;                ///< kDone
+  std::string message;               ///< kDone: the run's message or the error
+  nlohmann::json summary = nullptr;  ///< kDone: summary.json as written, or null
+};
+
+/// Parses the JSON frame of a worker message; nullopt for anything malformed (the server drops it).
+std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame);
+
+}  // namespace runout::runoutd

@@ -1,0 +1,27 @@
+# runoutd (the job service), runout-worker (one job attempt per process) and runout_service_bench.
+# Included from server/server.cmake. docs/server.md describes them.
+find_package(cppzmq REQUIRED)
+
+add_library(runout_runoutd STATIC
+  ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/process.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/server.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/worker_protocol.cpp
+)
+target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)
+target_link_libraries(runout_runoutd PUBLIC runout_store runout_proto runout_pipeline cppzmq Threads::Threads)
+
+add_executable(runoutd ${CMAKE_CURRENT_LIST_DIR}/src/runoutd_main.cpp)
+target_link_libraries(runoutd PRIVATE runout_runoutd)
+
+add_executable(runout-worker ${CMAKE_CURRENT_LIST_DIR}/src/worker_main.cpp)
+target_link_libraries(runout-worker PRIVATE runout_runoutd)
+# runoutd finds runout-worker beside itself.
+add_dependencies(runoutd runout-worker)
+
+# Status latency and submit throughput against a real runoutd (not a test: numbers depend on the machine).
+add_executable(runout_service_bench ${CMAKE_SOURCE_DIR}/bench/service_bench.cpp)
+target_link_libraries(runout_service_bench PRIVATE runout_proto cppzmq Threads::Threads)
+target_compile_definitions(runout_service_bench PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")
+add_dependencies(runout_service_bench runoutd)

@@ -1,0 +1,378 @@
+#include "server/runoutd/handlers.h"
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <system_error>
+#include <utility>
+
+namespace runout::runoutd {
+
+namespace fs = std::filesystem;
+using proto::Reply;
+
+namespace {
+
+proto::UnixMillis nowMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+HandlerOutcome ok(const proto::Request& r, proto::ReplyBody body) {
+  return HandlerOutcome{Reply{r.request_id, std::move(body)}, {}};
+}
+
+HandlerOutcome fail(const std::string& request_id, ErrorCode code, std::string message, std::string path) {
+  return HandlerOutcome{proto::errorReply(request_id, Error{code, std::move(message), std::move(path)}), {}};
+}
+
+HandlerOutcome failStore(const std::string& request_id, Error error, const std::string& path) {
+  return HandlerOutcome{storeErrorReply(request_id, std::move(error), path), {}};
+}
+
+/// A file name the protocol allows (PROTOCOL.md "file name"): no folders, no leading dot or dash.
+bool isFetchableName(const std::string& name) {
+  if (name.empty() || name.size() > 128 || name[0] == '.' || name[0] == '-') return false;
+  if (name.find(".tmp.") != std::string::npos) return false;  // a writer's temporary, not a result
+  return std::all_of(name.begin(), name.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
+           c == '-';
+  });
+}
+
+/// Every result file of a job folder, by name.
+std::vector<proto::FileInfo> listFiles(const std::string& dir) {
+  std::vector<proto::FileInfo> files;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (!entry.is_regular_file(ec) || !isFetchableName(name)) continue;
+    files.push_back({name, static_cast<std::uint64_t>(entry.file_size(ec))});
+  }
+  std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
+  return files;
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------------
+// JobBook
+
+std::uint64_t JobBook::seq(const store::JobRecord& job) {
+  auto it = seq_.find(job.id);
+  if (it == seq_.end()) {
+    // 1 at creation, one more per claim (PENDING -> RUNNING), one more on reaching a terminal state: the
+    // value the job would have had without progress events.
+    const std::uint64_t start = 1 + static_cast<std::uint64_t>(job.attempts) + (store::isTerminal(job.state) ? 1 : 0);
+    it = seq_.emplace(job.id, start).first;
+  }
+  return it->second;
+}
+
+std::uint64_t JobBook::bump(const store::JobRecord& job) {
+  seq(job);
+  return ++seq_[job.id];
+}
+
+proto::Progress JobBook::progress(const store::JobRecord& job) const {
+  proto::Progress p;
+  if (job.state == store::JobState::kCompleted) {
+    p.fraction = 1.0;
+    p.eta_s = 0.0;
+  }
+  if (auto it = progress_.find(job.id); it != progress_.end()) {
+    p = it->second;
+    if (job.state == store::JobState::kCompleted) p.fraction = 1.0;
+  }
+  return p;
+}
+
+void JobBook::setProgress(const std::string& job_id, const proto::Progress& progress) {
+  progress_[job_id] = progress;
+}
+
+void JobBook::clearProgress(const std::string& job_id) { progress_.erase(job_id); }
+
+proto::JobStatus toJobStatus(const store::JobRecord& job, JobBook& book) {
+  proto::JobStatus s;
+  s.job_id = job.id;
+  s.user = job.user;
+  s.state = proto::jobStateFromName(store::jobStateName(job.state)).value_or(proto::JobState::kFailed);
+  s.sweep_id = job.sweep_id;
+  s.created_at_ms = job.created_ms;
+  s.started_at_ms = job.started_ms;
+  s.finished_at_ms = job.finished_ms;
+  s.attempts = job.attempts;
+  s.seq = book.seq(job);
+  s.progress = book.progress(job);
+  s.error = job.error;
+  return s;
+}
+
+proto::Reply storeErrorReply(const std::string& request_id, Error error, const std::string& path) {
+  if (store::isNotFound(error)) {
+    error.path = path;
+  } else if (error.path != "/idempotency_key") {
+    error.path = "";
+  }
+  return proto::errorReply(request_id, std::move(error));
+}
+
+// ---------------------------------------------------------------------------------------------------
+// RequestHandler
+
+RequestHandler::RequestHandler(store::JobStore& store, JobBook& book, HandlerConfig config)
+    : store_(store), book_(book), config_(std::move(config)) {}
+
+HandlerOutcome RequestHandler::handleFrames(const proto::Frames& frames) {
+  auto request = proto::decodeRequestFrames(frames, config_.limits.max_message_bytes);
+  if (!request) {
+    // The request id is worth finding for the error reply when the body itself parsed.
+    std::string request_id;
+    if (auto envelope = proto::decodeEnvelope(frames, config_.limits.max_message_bytes)) {
+      request_id = proto::peekRequestId(envelope->body);
+    }
+    return HandlerOutcome{proto::errorReply(request_id, request.error()), {}};
+  }
+  return handle(*request);
+}
+
+HandlerOutcome RequestHandler::handle(const proto::Request& r) {
+  return std::visit(
+      [&](const auto& body) -> HandlerOutcome {
+        using T = std::decay_t<decltype(body)>;
+        if constexpr (std::is_same_v<T, proto::HelloRequest>) return hello(r, body);
+        if constexpr (std::is_same_v<T, proto::SubmitRequest>) return submit(r, body);
+        if constexpr (std::is_same_v<T, proto::SweepRequest>) return sweep(r, body);
+        if constexpr (std::is_same_v<T, proto::StatusRequest>) return status(r, body);
+        if constexpr (std::is_same_v<T, proto::ListRequest>) return list(r, body);
+        if constexpr (std::is_same_v<T, proto::WatchRequest>) return watch(r, body);
+        if constexpr (std::is_same_v<T, proto::CancelRequest>) return cancel(r, body);
+        if constexpr (std::is_same_v<T, proto::ResultRequest>) return result(r, body);
+        if constexpr (std::is_same_v<T, proto::FetchRequest>) return fetch(r, body);
+        if constexpr (std::is_same_v<T, proto::PingRequest>) return ok(r, proto::PingReply{nowMs()});
+      },
+      r.body);
+}
+
+Result<store::JobRecord> RequestHandler::ownJob(const std::string& job_id, const std::string& user) {
+  return store_.get(job_id, user);
+}
+
+HandlerOutcome RequestHandler::hello(const proto::Request& r, const proto::HelloRequest& b) {
+  if (b.protocol_version != proto::kProtocolVersion) {
+    return fail(r.request_id, ErrorCode::kVersionMismatch,
+                "this server speaks protocol version 1, not " + std::to_string(b.protocol_version),
+                "/protocol_version");
+  }
+  proto::HelloReply reply;
+  reply.server_version = config_.server_version;
+  reply.user = r.user;
+  reply.limits = config_.limits;
+  return ok(r, reply);
+}
+
+HandlerOutcome RequestHandler::submit(const proto::Request& r, const proto::SubmitRequest& b) {
+  store::JobSubmission s;
+  s.user = r.user;
+  s.config_json = proto::encodeColumnConfig(b.config);
+  s.engine_version = config_.engine_version;
+  s.idempotency_key = b.idempotency_key;
+  s.reuse_cached = true;
+  auto outcome = store_.submit(s);
+  if (!outcome) return failStore(r.request_id, outcome.error(), "");
+  proto::SubmitReply reply;
+  reply.job = toJobStatus(outcome->job, book_);
+  reply.duplicate = !outcome->created_new;
+  HandlerOutcome out = ok(r, reply);
+  out.effects.schedule = outcome->job.state == store::JobState::kPending;
+  return out;
+}
+
+HandlerOutcome RequestHandler::sweep(const proto::Request& r, const proto::SweepRequest& b) {
+  auto points = proto::expandSweep(b.base, b.grid, config_.limits.max_sweep_points);
+  if (!points) return HandlerOutcome{proto::errorReply(r.request_id, points.error()), {}};
+  store::SweepSubmission s;
+  s.user = r.user;
+  s.base_json = b.base.dump();
+  nlohmann::json grid = nlohmann::json::object();
+  for (const auto& [key, values] : b.grid) grid[key] = values;
+  s.grid_json = grid.dump();
+  s.idempotency_key = b.idempotency_key;
+  s.reuse_cached = true;
+  for (const auto& point : *points) {
+    s.configs.push_back({proto::encodeColumnConfig(point.config), "", config_.engine_version});
+  }
+  auto outcome = store_.createSweep(s);
+  if (!outcome) return failStore(r.request_id, outcome.error(), "");
+  proto::SweepReply reply;
+  reply.sweep_id = outcome->sweep.id;
+  reply.duplicate = !outcome->created_new;
+  for (std::size_t i = 0; i < outcome->jobs.size(); ++i) {
+    reply.jobs.push_back({outcome->jobs[i].id, i < points->size() ? (*points)[i].point : nlohmann::json(nullptr)});
+  }
+  HandlerOutcome out = ok(r, reply);
+  out.effects.schedule = true;
+  return out;
+}
+
+HandlerOutcome RequestHandler::status(const proto::Request& r, const proto::StatusRequest& b) {
+  auto job = ownJob(b.job_id, r.user);
+  if (!job) return failStore(r.request_id, job.error(), "/job_id");
+  return ok(r, proto::StatusReply{toJobStatus(*job, book_)});
+}
+
+HandlerOutcome RequestHandler::list(const proto::Request& r, const proto::ListRequest& b) {
+  if (b.owner && *b.owner != r.user) {
+    return fail(r.request_id, ErrorCode::kForbidden, "only an admin may list another user's jobs", "/owner");
+  }
+  if (b.limit > config_.limits.max_list_limit) {
+    return fail(r.request_id, ErrorCode::kOutOfRange,
+                std::to_string(b.limit) + " is out of range; allowed [1, " +
+                    std::to_string(config_.limits.max_list_limit) + "]",
+                "/limit");
+  }
+  std::size_t offset = 0;
+  if (b.cursor) {
+    const std::string& c = *b.cursor;
+    if (c.size() < 2 || c[0] != 'o' || !std::all_of(c.begin() + 1, c.end(), ::isdigit) || c.size() > 12) {
+      return fail(r.request_id, ErrorCode::kInvalidArgument, "not a cursor of this server: " + c, "/cursor");
+    }
+    offset = std::stoull(c.substr(1));
+  }
+  store::JobFilter filter;
+  filter.sweep_id = b.sweep_id;
+  if (b.states.size() == 1) filter.state = store::parseJobState(proto::jobStateName(b.states[0]));
+  // The store lists in submission order; the protocol wants newest first, so read all and reverse.
+  std::vector<store::JobRecord> all;
+  for (int page_offset = 0;; page_offset += store::kMaxListLimit) {
+    auto page = store_.list(r.user, filter, store::kMaxListLimit, page_offset);
+    if (!page) return failStore(r.request_id, page.error(), "");
+    all.insert(all.end(), page->begin(), page->end());
+    if (static_cast<int>(page->size()) < store::kMaxListLimit) break;
+  }
+  std::vector<store::JobRecord> matching;
+  for (auto it = all.rbegin(); it != all.rend(); ++it) {
+    const bool state_ok =
+        b.states.empty() || std::any_of(b.states.begin(), b.states.end(), [&](proto::JobState s) {
+          return proto::jobStateName(s) == store::jobStateName(it->state);
+        });
+    if (state_ok) matching.push_back(*it);
+  }
+  proto::ListReply reply;
+  const std::size_t end = std::min(matching.size(), offset + static_cast<std::size_t>(b.limit));
+  for (std::size_t i = offset; i < end; ++i) reply.jobs.push_back(toJobStatus(matching[i], book_));
+  if (end < matching.size()) reply.next_cursor = "o" + std::to_string(end);
+  return ok(r, reply);
+}
+
+HandlerOutcome RequestHandler::watch(const proto::Request& r, const proto::WatchRequest& b) {
+  auto job = ownJob(b.job_id, r.user);
+  if (!job) return failStore(r.request_id, job.error(), "/job_id");
+  HandlerOutcome out = ok(r, proto::WatchReply{toJobStatus(*job, book_)});
+  if (!store::isTerminal(job->state)) out.effects.watch_job = job->id;
+  return out;
+}
+
+HandlerOutcome RequestHandler::cancel(const proto::Request& r, const proto::CancelRequest& b) {
+  std::vector<std::string> ids;
+  if (b.job_id) {
+    ids.push_back(*b.job_id);
+  } else if (b.sweep_id) {
+    auto sweep = store_.getSweep(*b.sweep_id, r.user);
+    if (!sweep) return failStore(r.request_id, sweep.error(), "/sweep_id");
+    store::JobFilter filter;
+    filter.sweep_id = *b.sweep_id;
+    auto jobs = store_.list(r.user, filter, store::kMaxListLimit, 0);
+    if (!jobs) return failStore(r.request_id, jobs.error(), "");
+    for (const auto& j : *jobs) ids.push_back(j.id);
+  } else {
+    return fail(r.request_id, ErrorCode::kMissingField, "give job_id or sweep_id", "/job_id");
+  }
+  Effects effects;
+  proto::CancelReply reply;
+  for (const auto& id : ids) {
+    auto before = ownJob(id, r.user);
+    if (!before) return failStore(r.request_id, before.error(), "/job_id");
+    if (b.sweep_id && store::isTerminal(before->state)) {
+      reply.jobs.push_back(toJobStatus(*before, book_));
+      continue;
+    }
+    auto result = store_.requestCancel(id, r.user);
+    if (!result) return failStore(r.request_id, result.error(), "/job_id");
+    if (result->outcome == store::CancelOutcome::kRunning) {
+      effects.stop_jobs.push_back(id);
+    } else if (before->state != store::JobState::kCancelled) {
+      book_.bump(result->job);
+      effects.changed.push_back(result->job);
+    }
+    reply.jobs.push_back(toJobStatus(result->job, book_));
+  }
+  HandlerOutcome out = ok(r, reply);
+  out.effects = std::move(effects);
+  return out;
+}
+
+HandlerOutcome RequestHandler::result(const proto::Request& r, const proto::ResultRequest& b) {
+  auto job = ownJob(b.job_id, r.user);
+  if (!job) return failStore(r.request_id, job.error(), "/job_id");
+  if (job->state != store::JobState::kCompleted || !job->result_dir) {
+    return fail(r.request_id, ErrorCode::kConflict,
+                "job " + job->id + " is " + std::string(store::jobStateName(job->state)) + ", not COMPLETED",
+                "/job_id");
+  }
+  proto::ResultReply reply;
+  reply.job_id = job->id;
+  if (job->summary_json) {
+    reply.summary = nlohmann::json::parse(*job->summary_json, nullptr, false);
+    if (!reply.summary.is_object()) reply.summary = nlohmann::json::object();
+  }
+  reply.files = listFiles(*job->result_dir);
+  return ok(r, reply);
+}
+
+HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::FetchRequest& b) {
+  auto job = ownJob(b.job_id, r.user);
+  if (!job) return failStore(r.request_id, job.error(), "/job_id");
+  if (job->state != store::JobState::kCompleted || !job->result_dir) {
+    return fail(r.request_id, ErrorCode::kConflict,
+                "job " + job->id + " is " + std::string(store::jobStateName(job->state)) + ", not COMPLETED",
+                "/job_id");
+  }
+  if (b.max_bytes > config_.limits.max_chunk_bytes) {
+    return fail(r.request_id, ErrorCode::kOutOfRange,
+                std::to_string(b.max_bytes) + " is out of range; allowed [1, " +
+                    std::to_string(config_.limits.max_chunk_bytes) + "]",
+                "/max_bytes");
+  }
+  const fs::path path = fs::path(*job->result_dir) / b.file;
+  std::error_code ec;
+  if (!isFetchableName(b.file) || !fs::is_regular_file(path, ec)) {
+    return fail(r.request_id, ErrorCode::kNotFound, "job " + job->id + " has no file " + b.file, "/file");
+  }
+  const std::uint64_t total = fs::file_size(path, ec);
+  if (ec) return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file + ": " + ec.message(), "");
+  if (b.offset > total) {
+    return fail(r.request_id, ErrorCode::kOutOfRange,
+                std::to_string(b.offset) + " is past the end of " + b.file + " (" + std::to_string(total) +
+                    " bytes)",
+                "/offset");
+  }
+  proto::FetchReply reply;
+  reply.job_id = job->id;
+  reply.file = b.file;
+  reply.offset = b.offset;
+  reply.total_bytes = total;
+  const std::uint64_t size = std::min<std::uint64_t>(b.max_bytes, total - b.offset);
+  reply.chunk.resize(size);
+  std::ifstream in(path, std::ios::binary);
+  in.seekg(static_cast<std::streamoff>(b.offset));
+  if (size > 0 && !in.read(reply.chunk.data(), static_cast<std::streamsize>(size))) {
+    return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file, "");
+  }
+  reply.eof = b.offset + size == total;
+  return ok(r, reply);
+}
+
+}  // namespace runout::runoutd

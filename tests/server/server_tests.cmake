@@ -1,0 +1,19 @@
+# test_server: runoutd end to end (real runoutd and runout-worker processes over tcp://127.0.0.1 port 0)
+# and its request handlers alone. test_python_client: examples/python_client.py against a real runoutd.
+# Included from tests/server/tests.cmake. docs/server.md lists what each test shows.
+find_package(cppzmq REQUIRED)
+add_executable(test_server
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_handlers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_jobs.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_crash.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_errors.cpp
+)
+target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
+target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")
+add_dependencies(test_server runoutd runout-worker)
+gtest_discover_tests(test_server TEST_PREFIX "test_server." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+add_test(NAME test_python_client
+         COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/test_python_client.sh $<TARGET_FILE:runoutd>
+                 ${CMAKE_SOURCE_DIR}/examples/python_client.py)
+set_tests_properties(test_python_client PROPERTIES TIMEOUT 120)

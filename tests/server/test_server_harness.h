@@ -1,0 +1,275 @@
+// Test helpers for the runoutd tests: a real runoutd process on tcp://127.0.0.1 port 0 (the endpoint is
+// read from its first stdout line: no fixed port, no sleep) in a temporary data directory, and a small
+// DEALER client that sends requests, matches replies by request_id and queues watch events.
+#pragma once
+
+#include <dirent.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <deque>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+#include <zmq_addon.hpp>
+
+#include "proto/envelope.h"
+
+namespace runout::testing {
+
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+/// prefix followed by the decimal i ("k" + "7"). Built with append: GCC 12's -Wrestrict misfires on
+/// `"literal" + std::to_string(i)` at -O3.
+inline std::string numbered(const char* prefix, long long i) {
+  std::string s(prefix);
+  s.append(std::to_string(i));
+  return s;
+}
+
+/// A fresh folder under /tmp, removed by the destructor.
+class TempDir {
+ public:
+  TempDir() {
+    char tmpl[] = "/tmp/runoutd-test-XXXXXX";
+    const char* p = ::mkdtemp(tmpl);
+    if (p == nullptr) throw std::runtime_error("mkdtemp failed");
+    path_ = p;
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path_, ec);
+  }
+  const std::string& path() const { return path_; }
+
+ private:
+  std::string path_;
+};
+
+/// One runoutd process.
+class ServerProcess {
+ public:
+  ServerProcess(std::string data_dir, std::vector<std::string> extra_args = {})
+      : data_dir_(std::move(data_dir)), extra_(std::move(extra_args)) {
+    start();
+  }
+  ~ServerProcess() { terminate(); }
+
+  void start() {
+    int fds[2];
+    if (::pipe(fds) != 0) throw std::runtime_error("pipe failed");
+    std::vector<std::string> args = {RUNOUTD_PATH, "--bind", "tcp://127.0.0.1:0", "--data-dir", data_dir_,
+                                     "--endpoint-file", data_dir_ + "/endpoint"};
+    args.insert(args.end(), extra_.begin(), extra_.end());
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_ = ::fork();
+    if (pid_ == 0) {
+      ::dup2(fds[1], 1);
+      ::close(fds[0]);
+      ::close(fds[1]);
+      ::execv(argv[0], argv.data());
+      ::_exit(127);
+    }
+    ::close(fds[1]);
+    endpoint_.clear();
+    char c;
+    while (::read(fds[0], &c, 1) == 1 && c != '\n') endpoint_ += c;
+    ::close(fds[0]);  // runoutd prints nothing more on stdout
+    if (endpoint_.empty()) throw std::runtime_error("runoutd did not start");
+  }
+
+  /// SIGKILL, then reap.
+  void kill9() { stop(SIGKILL); }
+  /// SIGTERM (clean shutdown), then reap; returns the wait status.
+  int terminate() { return stop(SIGTERM); }
+
+  pid_t pid() const { return pid_; }
+  const std::string& endpoint() const { return endpoint_; }
+  const std::string& dataDir() const { return data_dir_; }
+
+  /// Pids of the runout-worker processes this server runs now.
+  std::vector<pid_t> workerPids() const {
+    std::vector<pid_t> out;
+    DIR* d = ::opendir("/proc");
+    if (d == nullptr) return out;
+    while (dirent* e = ::readdir(d)) {
+      const pid_t p = static_cast<pid_t>(std::atoi(e->d_name));
+      if (p <= 0) continue;
+      std::ifstream stat("/proc/" + std::string(e->d_name) + "/stat");
+      std::string line;
+      std::getline(stat, line);
+      const auto close = line.rfind(')');
+      if (close == std::string::npos || line.find("(runout-worker)") == std::string::npos) continue;
+      char state = 0;
+      int ppid = 0;
+      if (std::sscanf(line.c_str() + close + 1, " %c %d", &state, &ppid) == 2 && ppid == pid_ && state != 'Z') {
+        out.push_back(p);
+      }
+    }
+    ::closedir(d);
+    return out;
+  }
+
+ private:
+  int stop(int sig) {
+    if (pid_ <= 0) return 0;
+    ::kill(pid_, sig);
+    int status = 0;
+    ::waitpid(pid_, &status, 0);
+    pid_ = -1;
+    return status;
+  }
+
+  std::string data_dir_;
+  std::vector<std::string> extra_;
+  pid_t pid_ = -1;
+  std::string endpoint_;
+};
+
+/// A DEALER client speaking the protocol.
+class TestClient {
+ public:
+  TestClient(zmq::context_t& ctx, const std::string& endpoint, std::string user = "alice")
+      : socket_(ctx, zmq::socket_type::dealer), user_(std::move(user)) {
+    socket_.set(zmq::sockopt::linger, 0);
+    socket_.connect(endpoint);
+  }
+
+  /// Sends raw frames (no routing id: the DEALER adds none).
+  void sendFrames(const std::vector<std::string>& frames) {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      socket_.send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+    }
+  }
+
+  /// Receives the next message that is not an event (events are queued); nullopt on timeout.
+  std::optional<std::vector<std::string>> recvReplyFrames(std::chrono::milliseconds timeout = 10s) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      auto frames = recvRaw(deadline);
+      if (!frames) return std::nullopt;
+      json body = frames->size() > 1 ? json::parse((*frames)[1], nullptr, false) : json();
+      if (body.is_object() && body.value("type", "") == "event") {
+        events_.push_back(body);
+        continue;
+      }
+      return frames;
+    }
+  }
+
+  /// One request: fills request_id and user when absent; returns the reply with that request_id.
+  json request(json body, std::chrono::milliseconds timeout = 10s) {
+    if (!body.contains("request_id")) body["request_id"] = numbered("r", ++counter_);
+    if (!body.contains("user")) body["user"] = user_;
+    sendFrames(proto::encodeEnvelope(body));
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      auto frames = recvReplyFrames(std::max(left, 0ms));
+      if (!frames) throw std::runtime_error("no reply to " + body.dump());
+      json reply = json::parse((*frames)[1], nullptr, false);
+      if (frames->size() > 2) reply["__binary"] = (*frames)[2];
+      if (reply.value("request_id", "") == body["request_id"]) return reply;
+    }
+  }
+
+  /// The next watch event; nullopt on timeout.
+  std::optional<json> nextEvent(std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    while (events_.empty()) {
+      auto frames = recvRaw(deadline);
+      if (!frames) return std::nullopt;
+      json body = frames->size() > 1 ? json::parse((*frames)[1], nullptr, false) : json();
+      if (body.is_object() && body.value("type", "") == "event") events_.push_back(body);
+    }
+    json e = events_.front();
+    events_.pop_front();
+    return e;
+  }
+
+  /// Watches every job and returns each one's terminal state (job id -> state) once all are terminal;
+  /// throws on timeout.
+  std::map<std::string, json> waitTerminal(const std::vector<std::string>& ids, std::chrono::milliseconds timeout) {
+    std::map<std::string, json> done;
+    for (const auto& id : ids) {
+      json r = request({{"type", "watch"}, {"job_id", id}});
+      if (!r.value("ok", false)) throw std::runtime_error("watch failed: " + r.dump());
+      const std::string state = r["job"]["state"];
+      if (state == "COMPLETED" || state == "FAILED" || state == "CANCELLED") done[id] = r["job"];
+    }
+    const auto deadline = Clock::now() + timeout;
+    while (done.size() < std::set<std::string>(ids.begin(), ids.end()).size()) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      auto e = nextEvent(std::max(left, 0ms));
+      if (!e) throw std::runtime_error("timed out with " + std::to_string(done.size()) + " jobs terminal");
+      const std::string state = (*e)["state"];
+      if (state == "COMPLETED" || state == "FAILED" || state == "CANCELLED") done[(*e)["job_id"]] = *e;
+    }
+    return done;
+  }
+
+  /// Waits for an event of `job_id` that satisfies pred; nullopt on timeout.
+  template <class Pred>
+  std::optional<json> waitEvent(const std::string& job_id, Pred pred, std::chrono::milliseconds timeout) {
+    const auto deadline = Clock::now() + timeout;
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      auto e = nextEvent(std::max(left, 0ms));
+      if (!e) return std::nullopt;
+      if ((*e)["job_id"] == job_id && pred(*e)) return e;
+    }
+  }
+
+  std::string submit(const json& config, const std::string& key) {
+    json r = request({{"type", "submit"}, {"idempotency_key", key}, {"config", config}});
+    if (!r.value("ok", false)) throw std::runtime_error("submit failed: " + r.dump());
+    return r["job"]["job_id"];
+  }
+
+ private:
+  std::optional<std::vector<std::string>> recvRaw(Clock::time_point deadline) {
+    for (;;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      zmq::pollitem_t item{socket_.handle(), 0, ZMQ_POLLIN, 0};
+      zmq::poll(&item, 1, std::max(left, 0ms));
+      if (!(item.revents & ZMQ_POLLIN)) return std::nullopt;
+      std::vector<zmq::message_t> parts;
+      if (!zmq::recv_multipart(socket_, std::back_inserter(parts), zmq::recv_flags::dontwait)) continue;
+      std::vector<std::string> frames;
+      for (auto& p : parts) frames.emplace_back(p.to_string());
+      return frames;
+    }
+  }
+
+  zmq::socket_t socket_;
+  std::string user_;
+  int counter_ = 0;
+  std::deque<json> events_;
+};
+
+/// A tiny sphere column (a few dozen grains): runs in well under a second.
+inline json tinySphere(std::uint64_t seed, double t_max_s = 0.02) {
+  return {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1}, {"t_max_s", t_max_s},
+          {"seed", seed}};
+}
+
+/// The small Voronoi column of the issue: R_i / d = 2.5, alpha = 1.
+inline json smallVoronoi(std::uint64_t seed, double t_max_s = 0.05) {
+  return {{"grain_model", "voronoi"}, {"d_m", 0.002}, {"R_i_over_d", 2.5}, {"alpha", 1}, {"t_max_s", t_max_s},
+          {"seed", seed}};
+}
+
+}  // namespace runout::testing
