@@ -5,6 +5,7 @@
 
 #include <csignal>
 
+#include "server/store/job_store.h"
 #include "test_server_harness.h"
 
 namespace runout::testing {
@@ -111,6 +112,16 @@ TEST(RunoutdCrash, SigtermRequeuesRunningJobsForTheNextStart) {
     const int status = server.terminate();
     EXPECT_TRUE(WIFEXITED(status));
     EXPECT_EQ(WEXITSTATUS(status), 0);
+  }
+  // Requeued on disk already, before any restart.
+  {
+    auto store = store::JobStore::open(dir.path());
+    ASSERT_TRUE(store.ok()) << store.error().describe();
+    for (const auto& id : ids) {
+      auto job = store->get(id, "alice");
+      ASSERT_TRUE(job.ok());
+      EXPECT_EQ(job->state, store::JobState::kPending) << id;
+    }
   }
   ServerProcess restarted(dir.path(), {"--jobs", "2"});
   zmq::context_t ctx;

@@ -533,8 +533,10 @@ void ServerImpl::killOverdue() {
 }
 
 void ServerImpl::shutdown() {
-  // Stop taking requests first, then stop the workers. Their jobs stay RUNNING in the store, and the
-  // next start's recoverAfterRestart() requeues them (PENDING, attempts kept): none lost, none doubled.
+  // Stop taking requests first, then stop the workers, then requeue their jobs: the store's recovery
+  // call turns every RUNNING job (all of them ours: the data-directory lock is held) into PENDING with
+  // its attempts kept, or CANCELLED when its cancel was recorded, in one transaction. A kill -9 skips
+  // this; the next start's recoverAfterRestart() does the same then. None lost, none doubled.
   clients_.close();
   for (auto& [pid, w] : workers_by_pid_) ::kill(pid, SIGKILL);
   for (auto& [pid, w] : workers_by_pid_) {
@@ -542,10 +544,17 @@ void ServerImpl::shutdown() {
     while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
     }
   }
-  std::cerr << "runoutd: stopped; " << workers_by_pid_.size() << " running job(s) will rerun at the next start"
-            << std::endl;
   workers_by_pid_.clear();
   workers_.close();
+  auto requeued = store_.recoverAfterRestart();
+  if (!requeued) {
+    std::cerr << "runoutd: requeue at shutdown failed (the next start retries): " << requeued.error().describe()
+              << std::endl;
+    return;
+  }
+  std::cerr << "runoutd: stopped; " << requeued->requeued.size() << " running job(s) requeued, "
+            << requeued->failed.size() << " failed after too many attempts, " << requeued->cancelled.size()
+            << " cancelled" << std::endl;
 }
 
 // ---------------------------------------------------------------------------------------------------
