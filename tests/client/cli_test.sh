@@ -4,6 +4,7 @@
 #     errors, the allowed range; with --json the same error comes as one JSON object on stdout;
 #   - an unreadable config file exits 2;
 #   - `runout --version` prints the version;
+#   - the same config twice gives the same summary (timing aside) and identical grains.csv;
 #   - a tiny sphere column runs, exits 0 with status at_rest or time_limit, and writes summary.json (with
 #     every documented field), config.json and grains.csv;
 #   - both examples/ configs are accepted and run (a copy with t_max_s = 0.005 s, so CI stays fast).
@@ -201,6 +202,27 @@ EOF
     fail "examples/${ex}.json: bad outputs (see above)"
   fi
 done
+
+# --- determinism: the same config and seed twice give the same summary (timing fields aside) and
+# bitwise-identical final grain states --------------------------------------------------------------
+checks=$((checks + 1))
+rc=0
+"${runout}" run "${work}/column-voronoi.json" -o "${work}/out-column-voronoi-2" -q >/dev/null 2>&1 || rc=$?
+if [[ "${rc}" != 0 ]]; then
+  fail "determinism rerun: exit ${rc}"
+elif ! cmp -s "${work}/out-column-voronoi/grains.csv" "${work}/out-column-voronoi-2/grains.csv"; then
+  fail "determinism: grains.csv differs between two runs of one config"
+elif ! "${py}" - "${work}/out-column-voronoi/summary.json" "${work}/out-column-voronoi-2/summary.json" <<'EOF'
+import json, sys
+a, b = (json.load(open(p)) for p in sys.argv[1:3])
+for s in (a, b):
+    for k in ("timing", "wall_s", "particle_steps_per_s"):
+        s.pop(k, None)
+sys.exit(0 if a == b else 1)
+EOF
+then
+  fail "determinism: summary.json differs (beyond timing) between two runs of one config"
+fi
 
 if ((failures)); then
   echo "cli_test: ${failures} failure(s) in ${checks} checks" >&2
