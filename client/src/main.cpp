@@ -1,113 +1,138 @@
-// runout: the command-line client. This commit has the local `run` command; the service commands
-// (submit, sweep, status, watch, ...) arrive with runoutd.
-#include <unistd.h>
-
+// runout: the command-line client. Wires the commands (client/commands.h) to CLI11: the local `run` and the
+// service commands that talk to runoutd. docs/cli.md is the manual; exit codes in client/exit_codes.h.
 #include <CLI/CLI.hpp>
-#include <cstdio>
-#include <fstream>
+#include <cstdlib>
 #include <iostream>
-#include <sstream>
 
+#include "client/args.h"
+#include "client/commands.h"
 #include "client/exit_codes.h"
-#include "proto/column_config.h"
-#include "server/pipeline/column_job.h"
 
 namespace {
 
 using runout::client::ExitCode;
 
-int runLocal(const std::string& config_path, const std::string& out_dir, bool json, bool quiet) {
-  std::ifstream f(config_path, std::ios::binary);
-  if (!f) {
-    if (json) {
-      std::cout << nlohmann::json{{"ok", false},
-                                  {"error", {{"code", "io"}, {"path", ""}, {"message", "cannot read " + config_path}}}}
-                       .dump()
-                << "\n";
-    }
-    std::cerr << "runout run: cannot read " << config_path << "\n";
-    return static_cast<int>(ExitCode::kUsage);
-  }
-  std::stringstream ss;
-  ss << f.rdbuf();
-  auto cfg = runout::proto::decodeColumnConfig(ss.str());
-  if (!cfg) {
-    if (json) {
-      std::cout << nlohmann::json{{"ok", false},
-                                  {"error",
-                                   {{"code", runout::errorCodeName(cfg.error().code)},
-                                    {"path", cfg.error().path},
-                                    {"message", cfg.error().message}}}}
-                       .dump()
-                << "\n";
-    }
-    std::cerr << "runout run: " << config_path << ": " << cfg.error().describe() << "\n";
-    return static_cast<int>(ExitCode::kInvalidConfig);
-  }
-  const bool tty = ::isatty(2) != 0;
-  auto progress = [&](const runout::engine::ColumnProgress& p) {
-    if (quiet) return true;
-    if (tty) {
-      std::fprintf(stderr, "\r  %5.1f %%  t = %.3f s  KE = %.3e J  steps = %lld   ", 100.0 * p.fraction, p.time_s,
-                   p.kinetic_energy_J, static_cast<long long>(p.steps));
-    } else {
-      std::fprintf(stderr, "progress %.3f t_s=%.4f ke_J=%.4e steps=%lld\n", p.fraction, p.time_s, p.kinetic_energy_J,
-                   static_cast<long long>(p.steps));
-    }
-    return true;
-  };
-  auto summary = runout::pipeline::runColumnJob(*cfg, out_dir, progress, tty ? 0.25 : 5.0);
-  if (tty && !quiet) std::fprintf(stderr, "\n");
-  if (!summary) {
-    std::cerr << "runout run: " << summary.error().describe() << "\n";
-    return static_cast<int>(ExitCode::kIo);
-  }
-  const nlohmann::json& s = *summary;
-  if (json) {
-    std::cout << s.dump() << "\n";
-  } else {
-    std::printf("status       %s\n", s["status"].get<std::string>().c_str());
-    if (!s["message"].get<std::string>().empty()) std::printf("message      %s\n", s["message"].get<std::string>().c_str());
-    std::printf("grains       %d (%s)\n", s["n_grains"].get<int>(), s["grain_model"].get<std::string>().c_str());
-    std::printf("column       R_i = %.4g m, H_i = %.4g m, alpha = %.3g, alpha_eff = %.3g\n", s["R_i_m"].get<double>(),
-                s["H_i_m"].get<double>(), s["alpha"].get<double>(), s["alpha_eff"].get<double>());
-    std::printf("run-out      R_inf = %.4g m, R = (R_inf - R_i)/R_i = %.4f\n", s["R_inf_m"].get<double>(),
-                s["runout"].get<double>());
-    std::printf("halt time    %.4f s (%lld steps of %.3g s)\n", s["halt_time_s"].get<double>(),
-                static_cast<long long>(s["steps"].get<std::int64_t>()), s["dt_s"].get<double>());
-    std::printf("speed        %.3g particle-steps/s, %.1f s wall\n", s["particle_steps_per_s"].get<double>(),
-                s["wall_s"].get<double>());
-    std::printf("outputs      %s/summary.json\n", out_dir.c_str());
-  }
-  const std::string status = s["status"].get<std::string>();
-  if (status == "failed") return static_cast<int>(ExitCode::kJobFailed);
-  if (status == "cancelled") return static_cast<int>(ExitCode::kCancelled);
-  return static_cast<int>(ExitCode::kOk);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"runout: granular column collapse with the discrete element method"};
+  namespace rc = runout::client;
+  CLI::App app{"runout: granular column collapse with the discrete element method, locally or on runoutd"};
   app.set_version_flag("--version", std::string(RUNOUT_VERSION));
   app.require_subcommand(1);
+  // Global options may also follow the subcommand: `runout status J --server tcp://...`.
+  app.fallthrough();
 
-  std::string config_path;
-  std::string out_dir = "runout-out";
-  bool json = false;
-  bool quiet = false;
-  CLI::App* run = app.add_subcommand("run", "run one column locally and write DIR/summary.json");
-  run->add_option("config", config_path, "column config (JSON; see docs/config.md)")->required();
-  run->add_option("-o,--out", out_dir, "output folder")->capture_default_str();
-  run->add_flag("--json", json, "print the summary as one JSON line");
-  run->add_flag("-q,--quiet", quiet, "no progress output");
+  rc::GlobalOptions o;
+  std::string server_flag;
+  std::string user_flag;
+  app.add_option("--server", server_flag, "runoutd endpoint (env RUNOUT_SERVER; default tcp://127.0.0.1:5555)");
+  app.add_option("--user", user_flag, "who asks (default $USER or the login name)");
+  app.add_option("--timeout-ms", o.timeout_ms, "wait this long for each reply before retrying [ms]")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{1}, std::int64_t{3600000}));
+  app.add_option("--retries", o.retries, "retries after the first attempt (Lazy Pirate, new socket each)")
+      ->capture_default_str()
+      ->check(CLI::Range(0, 1000));
+
+  auto common = [&](CLI::App* sub, const char* quiet_help) {
+    sub->add_flag("--json", o.json, "one JSON object per line on stdout (errors as {\"ok\": false, \"error\": ...})");
+    sub->add_flag("-q,--quiet", o.quiet, quiet_help);
+    return sub;
+  };
+
+  rc::RunArgs run_a;
+  CLI::App* run = common(app.add_subcommand("run", "run one column locally and write DIR/summary.json"),
+                         "no progress output");
+  run->add_option("config", run_a.config, "column config (JSON; see docs/config.md)")->required();
+  run->add_option("-o,--out", run_a.out_dir, "output folder")->capture_default_str();
+
+  rc::SubmitArgs submit_a;
+  CLI::App* submit = common(app.add_subcommand("submit", "submit column configs as jobs"), "print job ids only");
+  submit->add_option("config", submit_a.configs, "column config files ('-': stdin)")->required();
+  submit->add_option("--idempotency-key", submit_a.idempotency_key,
+                     "key that makes a retried submit return the first job (default: generated)");
+
+  rc::SweepArgs sweep_a;
+  CLI::App* sweep = common(app.add_subcommand("sweep", "submit the cartesian product of a grid over a base config"),
+                           "print job ids only");
+  sweep->add_option("base", sweep_a.base, "base column config (may lack keys the grid gives)")->required();
+  sweep->add_option("--grid", sweep_a.grid_file, "JSON file {key: [values], ...}");
+  sweep->add_option("--axis", sweep_a.axes, "NAME=v1,v2,... (repeatable)");
+  sweep->add_option("--idempotency-key", sweep_a.idempotency_key, "as for submit");
+
+  std::string job_id;
+  CLI::App* status = common(app.add_subcommand("status", "show one job"), "print the state only");
+  status->add_option("job", job_id, "job id")->required();
+
+  rc::ListArgs list_a;
+  CLI::App* list = common(app.add_subcommand("list", "list your jobs, newest first"), "print job ids only");
+  list->add_option("--state", list_a.states, "only jobs in this state (repeatable)");
+  list->add_option("--sweep", list_a.sweep_id, "only the jobs of this sweep");
+  list->add_option("--owner", list_a.owner, "another user's jobs (admins only)");
+  list->add_option("--limit", list_a.limit, "most jobs to list")
+      ->capture_default_str()
+      ->check(CLI::Range(std::int64_t{1}, runout::proto::kMaxListLimit));
+  list->add_option("--cursor", list_a.cursor, "continue a previous listing");
+
+  rc::WatchArgs watch_a;
+  CLI::App* watch = common(app.add_subcommand("watch", "follow a job until it ends"), "no progress; print the final state");
+  watch->add_option("job", watch_a.job_id, "job id")->required();
+  watch->add_flag("--exit-status", watch_a.exit_status, "exit 4 if the job FAILED, 6 if it was CANCELLED");
+  watch->add_option("--wait-timeout-s", watch_a.wait_timeout_s, "give up with exit 9 after this long [s]; 0: never")
+      ->check(CLI::NonNegativeNumber);
+  watch->add_flag("--no-progress", watch_a.no_progress, "no progress output");
+
+  rc::CancelArgs cancel_a;
+  CLI::App* cancel = common(app.add_subcommand("cancel", "cancel a job or a sweep"), "print job ids only");
+  cancel->add_option("job", cancel_a.job_id, "job id");
+  cancel->add_option("--sweep", cancel_a.sweep_id, "cancel every unfinished job of this sweep");
+
+  CLI::App* result = common(app.add_subcommand("result", "show a COMPLETED job's summary"), "print file names only");
+  result->add_option("job", job_id, "job id")->required();
+
+  rc::FetchArgs fetch_a;
+  CLI::App* fetch = common(app.add_subcommand("fetch", "download a COMPLETED job's files"), "print paths only");
+  fetch->add_option("job", fetch_a.job_id, "job id")->required();
+  fetch->add_option("-o,--out", fetch_a.out_dir, "folder to write into (created)")->required();
+  fetch->add_option("file", fetch_a.files, "files to fetch (default: all of the result's)");
+  fetch->add_option("--chunk-bytes", fetch_a.chunk_bytes, "bytes per request")
+      ->capture_default_str()
+      ->check(CLI::Range(std::uint64_t{1}, runout::proto::kMaxChunkBytes));
+
+  rc::ServerArgs server_a;
+  CLI::App* server = common(app.add_subcommand("server", "run a local runoutd in the foreground (args after --)"),
+                            "no banner");
+  server->add_option("--bind", server_a.bind, "endpoint to bind (default: --server's)");
+  server->add_option("--data-dir", server_a.data_dir,
+                     "job store and job folders (default $RUNOUT_DATA_DIR, $XDG_DATA_HOME/runout, ~/.local/share/runout)");
+  server->add_option("--endpoint-file", server_a.endpoint_file, "write the bound endpoint to this file");
+  server->allow_extras();
+
+  CLI::App* ping = common(app.add_subcommand("ping", "check that the server answers"), "no output");
 
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    const int rc = app.exit(e);
-    return rc == 0 ? 0 : static_cast<int>(ExitCode::kUsage);
+    const int code = app.exit(e);
+    return code == 0 ? 0 : rc::toInt(ExitCode::kUsage);
   }
-  if (run->parsed()) return runLocal(config_path, out_dir, json, quiet);
-  return static_cast<int>(ExitCode::kUsage);
+  o.server = rc::resolveServer(server_flag, std::getenv("RUNOUT_SERVER"));
+  o.user = rc::resolveUser(user_flag);
+  for (CLI::App* sub : app.get_subcommands()) o.command = sub->get_name();
+
+  if (run->parsed()) return rc::cmdRun(o, run_a);
+  if (submit->parsed()) return rc::cmdSubmit(o, submit_a);
+  if (sweep->parsed()) return rc::cmdSweep(o, sweep_a);
+  if (status->parsed()) return rc::cmdStatus(o, job_id);
+  if (list->parsed()) return rc::cmdList(o, list_a);
+  if (watch->parsed()) return rc::cmdWatch(o, watch_a);
+  if (cancel->parsed()) return rc::cmdCancel(o, cancel_a);
+  if (result->parsed()) return rc::cmdResult(o, job_id);
+  if (fetch->parsed()) return rc::cmdFetch(o, fetch_a);
+  if (ping->parsed()) return rc::cmdPing(o);
+  if (server->parsed()) {
+    server_a.extra = server->remaining();
+    return rc::cmdServer(o, server_a);
+  }
+  return rc::toInt(ExitCode::kUsage);
 }
