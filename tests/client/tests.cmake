@@ -18,3 +18,10 @@ gtest_discover_tests(test_client TEST_PREFIX "test_client." DISCOVERY_TIMEOUT 60
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
   target_compile_options(test_client PRIVATE -Wno-restrict)  # GCC bug 105329, see client/client.cmake
 endif()
+# Against the real server, when its target exists.
+if(TARGET runoutd)
+  add_test(NAME cli_service
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/service_test.sh $<TARGET_FILE:runout> $<TARGET_FILE:runoutd>
+                   ${CMAKE_SOURCE_DIR})
+  set_tests_properties(cli_service PROPERTIES TIMEOUT 300 LABELS "client;e2e")  # about 5 s
+endif()
