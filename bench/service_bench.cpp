@@ -56,10 +56,14 @@ int main(int argc, char** argv) {
   std::string endpoint;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string f = argv[i];
-    if (f == "--clients") clients = std::atoi(argv[i + 1]);
-    else if (f == "--status") n_status = std::atoi(argv[i + 1]);
-    else if (f == "--submits") n_submit = std::atoi(argv[i + 1]);
-    else if (f == "--endpoint") endpoint = argv[i + 1];
+    if (f == "--clients")
+      clients = std::atoi(argv[i + 1]);
+    else if (f == "--status")
+      n_status = std::atoi(argv[i + 1]);
+    else if (f == "--submits")
+      n_submit = std::atoi(argv[i + 1]);
+    else if (f == "--endpoint")
+      endpoint = argv[i + 1];
   }
   pid_t server = -1;
   std::string data_dir;
@@ -71,8 +75,8 @@ int main(int argc, char** argv) {
     server = ::fork();
     if (server == 0) {
       ::dup2(fds[1], 1);
-      ::execl(RUNOUTD_PATH, RUNOUTD_PATH, "--bind", "tcp://127.0.0.1:0", "--data-dir", data_dir.c_str(), "--jobs",
-              "0", static_cast<char*>(nullptr));
+      ::execl(RUNOUTD_PATH, RUNOUTD_PATH, "--bind", "tcp://127.0.0.1:0", "--data-dir", data_dir.c_str(),
+              "--jobs", "0", static_cast<char*>(nullptr));
       ::_exit(127);
     }
     ::close(fds[1]);
@@ -82,13 +86,17 @@ int main(int argc, char** argv) {
   std::cout << "runoutd at " << endpoint << ", " << clients << " clients\n";
 
   zmq::context_t ctx(2);
-  const json config = {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1}, {"t_max_s", 0.01}};
+  const json config = {
+      {"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1}, {"t_max_s", 0.01}};
   // One job to ask the status of.
   std::string job_id;
   {
     zmq::socket_t s(ctx, zmq::socket_type::dealer);
     s.connect(endpoint);
-    json r = request(s, {{"type", "submit"}, {"request_id", "r0"}, {"user", "bench"}, {"idempotency_key", "k0"},
+    json r = request(s, {{"type", "submit"},
+                         {"request_id", "r0"},
+                         {"user", "bench"},
+                         {"idempotency_key", "k0"},
                          {"config", config}});
     job_id = r["job"]["job_id"];
   }
@@ -128,8 +136,9 @@ int main(int argc, char** argv) {
     const double wall = std::chrono::duration<double>(Clock::now() - t0).count();
     std::vector<double> all;
     for (auto& v : lat) all.insert(all.end(), v.begin(), v.end());
-    std::printf("%-7s %6zu requests in %.2f s: %.0f req/s, latency p50 %.3f ms, p99 %.3f ms\n", name, all.size(), wall,
-                static_cast<double>(all.size()) / wall, percentile(all, 0.50), percentile(all, 0.99));
+    std::printf("%-7s %6zu requests in %.2f s: %.0f req/s, latency p50 %.3f ms, p99 %.3f ms\n", name,
+                all.size(), wall, static_cast<double>(all.size()) / wall, percentile(all, 0.50),
+                percentile(all, 0.99));
   };
   phase("status", std::max(1, n_status / clients), false);
   phase("submit", std::max(1, n_submit / clients), true);

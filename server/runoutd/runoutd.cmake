@@ -6,6 +6,7 @@ add_library(runout_runoutd STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/process.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/scheduler.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/server.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_protocol.cpp
 )

@@ -66,8 +66,10 @@ TEST(RunoutdCrash, KillNineWithRunningAndQueuedJobsThenRestart) {
   for (const auto& id : ids) {
     const json job = client.request({{"type", "status"}, {"job_id", id}})["job"];
     EXPECT_EQ(job["state"], "COMPLETED");
-    if (job["attempts"] == 2) ++rerun;
-    else EXPECT_EQ(job["attempts"], 1) << id;
+    if (job["attempts"] == 2)
+      ++rerun;
+    else
+      EXPECT_EQ(job["attempts"], 1) << id;
   }
   EXPECT_EQ(rerun, 3);
 }
@@ -81,11 +83,13 @@ TEST(RunoutdCrash, KillNineOfAWorkerFailsItsJobAndTheServerGoesOn) {
   long_job["stop_hold_s"] = 10.0;
   const std::string id = client.submit(long_job, "long");
   ASSERT_TRUE(client.request({{"type", "watch"}, {"job_id", id}})["ok"]);
-  ASSERT_TRUE(client.waitEvent(id, [](const json& e) { return e["kind"] == "progress"; }, 30s));
+  ASSERT_TRUE(client.waitEvent(
+      id, [](const json& e) { return e["kind"] == "progress"; }, 30s));
   const auto pids = server.workerPids();
   ASSERT_EQ(pids.size(), 1u);
   ASSERT_EQ(::kill(pids[0], SIGKILL), 0);
-  auto e = client.waitEvent(id, [](const json& ev) { return ev["state"] != "RUNNING"; }, 10s);
+  auto e = client.waitEvent(
+      id, [](const json& ev) { return ev["state"] != "RUNNING"; }, 10s);
   ASSERT_TRUE(e.has_value());
   EXPECT_EQ((*e)["state"], "FAILED");
   EXPECT_EQ((*e)["error"], "worker killed by signal 9 (SIGKILL)");
@@ -107,7 +111,8 @@ TEST(RunoutdCrash, SigtermRequeuesRunningJobsForTheNextStart) {
     ids.push_back(client.submit(secondSphere(2), "t2"));
     ASSERT_TRUE(client.request({{"type", "watch"}, {"job_id", ids[0]}})["ok"]);
     if (client.request({{"type", "status"}, {"job_id", ids[0]}})["job"]["state"] != "RUNNING") {
-      ASSERT_TRUE(client.waitEvent(ids[0], [](const json& e) { return e["state"] == "RUNNING"; }, 30s));
+      ASSERT_TRUE(client.waitEvent(
+          ids[0], [](const json& e) { return e["state"] == "RUNNING"; }, 30s));
     }
     const int status = server.terminate();
     EXPECT_TRUE(WIFEXITED(status));

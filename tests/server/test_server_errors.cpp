@@ -10,8 +10,8 @@ namespace {
 class RunoutdErrors : public ::testing::Test {
  protected:
   void SetUp() override {
-    server_ = std::make_unique<ServerProcess>(dir_.path(),
-                                              std::vector<std::string>{"--jobs", "0", "--max-message-bytes", "4096"});
+    server_ = std::make_unique<ServerProcess>(
+        dir_.path(), std::vector<std::string>{"--jobs", "0", "--max-message-bytes", "4096"});
     client_ = std::make_unique<TestClient>(ctx_, server_->endpoint());
   }
   void TearDown() override {
@@ -39,8 +39,8 @@ class RunoutdErrors : public ::testing::Test {
 };
 
 TEST_F(RunoutdErrors, MalformedFrames) {
-  EXPECT_EQ(rawError({"hello"})["error"]["code"], "bad_envelope");           // no signature
-  EXPECT_EQ(rawError({"RUNOUT01"})["error"]["code"], "bad_envelope");        // no JSON frame
+  EXPECT_EQ(rawError({"hello"})["error"]["code"], "bad_envelope");     // no signature
+  EXPECT_EQ(rawError({"RUNOUT01"})["error"]["code"], "bad_envelope");  // no JSON frame
   EXPECT_EQ(rawError({"RUNOUT02", "{}"})["error"]["code"], "version_mismatch");
   json binary = rawError({"RUNOUT01", R"({"type":"ping","request_id":"b1","user":"alice"})", "bytes"});
   EXPECT_EQ(binary["error"]["code"], "bad_envelope");  // requests carry no binary frames
@@ -61,10 +61,11 @@ TEST_F(RunoutdErrors, WrongTypes) {
   json s = client_->request({{"type", "submit"}, {"idempotency_key", "k"}, {"config", "not an object"}});
   EXPECT_EQ(s["error"]["code"], "wrong_type");
   json c = client_->request({{"type", "submit"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}});
-  c = client_->request({{"type", "submit"},
-                        {"idempotency_key", "k3"},
-                        {"config", {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1},
-                                    {"mu_p", 3.0}}}});
+  c = client_->request(
+      {{"type", "submit"},
+       {"idempotency_key", "k3"},
+       {"config",
+        {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1}, {"mu_p", 3.0}}}});
   EXPECT_EQ(c["error"]["code"], "out_of_range");
   EXPECT_EQ(c["error"]["path"], "/config/mu_p");
 }
@@ -94,8 +95,9 @@ TEST_F(RunoutdErrors, UnknownJobIds) {
     EXPECT_EQ(r["error"]["path"], "/job_id") << type;
   }
   EXPECT_EQ(client_->request({{"type", "cancel"}, {"sweep_id", "s-00000042"}})["error"]["code"], "not_found");
-  EXPECT_EQ(client_->request({{"type", "fetch"}, {"job_id", "j-1"}, {"file", "summary.json"}})["error"]["code"],
-            "not_found");
+  EXPECT_EQ(
+      client_->request({{"type", "fetch"}, {"job_id", "j-1"}, {"file", "summary.json"}})["error"]["code"],
+      "not_found");
 }
 
 TEST_F(RunoutdErrors, AnotherUsersJobIsNotFound) {
@@ -119,7 +121,8 @@ TEST_F(RunoutdErrors, IdempotencyKeyReusedWithAnotherConfig) {
 }
 
 TEST_F(RunoutdErrors, BadNamesAndVersions) {
-  EXPECT_EQ(client_->request({{"type", "status"}, {"job_id", "../etc"}})["error"]["code"], "invalid_argument");
+  EXPECT_EQ(client_->request({{"type", "status"}, {"job_id", "../etc"}})["error"]["code"],
+            "invalid_argument");
   EXPECT_EQ(client_->request({{"type", "ping"}, {"user", ""}})["error"]["code"], "invalid_argument");
   json v = client_->request({{"type", "hello"}, {"protocol_version", 2}});
   EXPECT_EQ(v["error"]["code"], "version_mismatch");

@@ -58,7 +58,8 @@ TEST_F(Handlers, SubmitStatusWatchCancel) {
 }
 
 TEST_F(Handlers, CancelOfARunningJobAsksTheTransportToStopIt) {
-  const std::string id = call({{"type", "submit"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}})["job"]["job_id"];
+  const std::string id =
+      call({{"type", "submit"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}})["job"]["job_id"];
   ASSERT_TRUE(store_->claimNext("w").ok());
   json c = call({{"type", "cancel"}, {"job_id", id}});
   EXPECT_EQ(c["jobs"][0]["state"], "RUNNING");
@@ -78,15 +79,16 @@ TEST_F(Handlers, DecodeErrorsAreReplies) {
 }
 
 TEST_F(Handlers, ResultOfAPendingJobIsAConflict) {
-  const std::string id = call({{"type", "submit"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}})["job"]["job_id"];
+  const std::string id =
+      call({{"type", "submit"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}})["job"]["job_id"];
   json r = call({{"type", "result"}, {"job_id", id}});
   EXPECT_EQ(r["error"]["code"], "conflict");
   EXPECT_NE(r["error"]["message"].get<std::string>().find("PENDING"), std::string::npos);
 }
 
 TEST(RunoutdOptions, ParsesFlagsAndRejectsBadOnes) {
-  auto o = runoutd::parseOptions({"runoutd", "--bind", "tcp://127.0.0.1:0", "--jobs", "3", "--data-dir", "/tmp/x",
-                                  "--max-message-bytes", "65536"});
+  auto o = runoutd::parseOptions({"runoutd", "--bind", "tcp://127.0.0.1:0", "--jobs", "3", "--data-dir",
+                                  "/tmp/x", "--max-message-bytes", "65536"});
   ASSERT_TRUE(o.ok());
   EXPECT_EQ(o->options.bind, "tcp://127.0.0.1:0");
   EXPECT_EQ(o->options.jobs, 3);

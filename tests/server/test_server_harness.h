@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -69,8 +70,8 @@ class ServerProcess {
   void start() {
     int fds[2];
     if (::pipe(fds) != 0) throw std::runtime_error("pipe failed");
-    std::vector<std::string> args = {RUNOUTD_PATH, "--bind", "tcp://127.0.0.1:0", "--data-dir", data_dir_,
-                                     "--endpoint-file", data_dir_ + "/endpoint"};
+    std::vector<std::string> args = {RUNOUTD_PATH, "--bind",          "tcp://127.0.0.1:0",    "--data-dir",
+                                     data_dir_,    "--endpoint-file", data_dir_ + "/endpoint"};
     args.insert(args.end(), extra_.begin(), extra_.end());
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -115,7 +116,8 @@ class ServerProcess {
       if (close == std::string::npos || line.find("(runout-worker)") == std::string::npos) continue;
       char state = 0;
       int ppid = 0;
-      if (std::sscanf(line.c_str() + close + 1, " %c %d", &state, &ppid) == 2 && ppid == pid_ && state != 'Z') {
+      if (std::sscanf(line.c_str() + close + 1, " %c %d", &state, &ppid) == 2 && ppid == pid_ &&
+          state != 'Z') {
         out.push_back(p);
       }
     }
@@ -151,7 +153,8 @@ class TestClient {
   /// Sends raw frames (no routing id: the DEALER adds none).
   void sendFrames(const std::vector<std::string>& frames) {
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      socket_.send(zmq::buffer(frames[i]), i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
+      socket_.send(zmq::buffer(frames[i]),
+                   i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
     }
   }
 
@@ -202,7 +205,8 @@ class TestClient {
 
   /// Watches every job and returns each one's terminal state (job id -> state) once all are terminal;
   /// throws on timeout.
-  std::map<std::string, json> waitTerminal(const std::vector<std::string>& ids, std::chrono::milliseconds timeout) {
+  std::map<std::string, json> waitTerminal(const std::vector<std::string>& ids,
+                                           std::chrono::milliseconds timeout) {
     std::map<std::string, json> done;
     for (const auto& id : ids) {
       json r = request({{"type", "watch"}, {"job_id", id}});
@@ -210,11 +214,27 @@ class TestClient {
       const std::string state = r["job"]["state"];
       if (state == "COMPLETED" || state == "FAILED" || state == "CANCELLED") done[id] = r["job"];
     }
+    const std::set<std::string> wanted(ids.begin(), ids.end());
     const auto deadline = Clock::now() + timeout;
-    while (done.size() < std::set<std::string>(ids.begin(), ids.end()).size()) {
+    while (done.size() < wanted.size()) {
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      auto e = nextEvent(std::max(left, 0ms));
-      if (!e) throw std::runtime_error("timed out with " + std::to_string(done.size()) + " jobs terminal");
+      if (left <= 0ms) throw std::runtime_error("timed out; not terminal: " + describeOpen(wanted, done));
+      // As PROTOCOL.md 5.6 asks of a client, never wait on events alone: after 5 s of silence, ask.
+      auto e = nextEvent(std::min<std::chrono::milliseconds>(left, 5s));
+      if (!e) {
+        for (const auto& id : wanted) {
+          if (done.count(id)) continue;
+          json job = request({{"type", "status"}, {"job_id", id}})["job"];
+          const std::string state = job.value("state", "");
+          if (state == "COMPLETED" || state == "FAILED" || state == "CANCELLED") {
+            ++missed_events_;
+            std::fprintf(stderr, "test client: %s became %s without an event\n", id.c_str(), state.c_str());
+            done[id] = job;
+          }
+        }
+        std::fprintf(stderr, "test client: 5 s without events; open: %s\n", describeOpen(wanted, done).c_str());
+        continue;
+      }
       const std::string state = (*e)["state"];
       if (state == "COMPLETED" || state == "FAILED" || state == "CANCELLED") done[(*e)["job_id"]] = *e;
     }
@@ -232,6 +252,9 @@ class TestClient {
       if ((*e)["job_id"] == job_id && pred(*e)) return e;
     }
   }
+
+  /// Terminal states learnt from status instead of an event (events lost); 0 when none was lost.
+  int missedEvents() const { return missed_events_; }
 
   std::string submit(const json& config, const std::string& key) {
     json r = request({{"type", "submit"}, {"idempotency_key", key}, {"config", config}});
@@ -254,22 +277,34 @@ class TestClient {
     }
   }
 
+  /// "id STATE attempts=N, ..." of the jobs not yet terminal.
+  std::string describeOpen(const std::set<std::string>& wanted, const std::map<std::string, json>& done) {
+    std::string out;
+    for (const auto& id : wanted) {
+      if (done.count(id)) continue;
+      json job = request({{"type", "status"}, {"job_id", id}})["job"];
+      out += id + " " + job.value("state", "?") + " attempts=" + std::to_string(job.value("attempts", -1)) + ", ";
+    }
+    return out;
+  }
+
   zmq::socket_t socket_;
   std::string user_;
+  int missed_events_ = 0;
   int counter_ = 0;
   std::deque<json> events_;
 };
 
 /// A tiny sphere column (a few dozen grains): runs in well under a second.
 inline json tinySphere(std::uint64_t seed, double t_max_s = 0.02) {
-  return {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1}, {"t_max_s", t_max_s},
-          {"seed", seed}};
+  return {{"grain_model", "sphere"}, {"d_m", 0.002}, {"R_i_over_d", 2}, {"alpha", 1},
+          {"t_max_s", t_max_s},      {"seed", seed}};
 }
 
 /// The small Voronoi column of the issue: R_i / d = 2.5, alpha = 1.
 inline json smallVoronoi(std::uint64_t seed, double t_max_s = 0.05) {
-  return {{"grain_model", "voronoi"}, {"d_m", 0.002}, {"R_i_over_d", 2.5}, {"alpha", 1}, {"t_max_s", t_max_s},
-          {"seed", seed}};
+  return {{"grain_model", "voronoi"}, {"d_m", 0.002}, {"R_i_over_d", 2.5}, {"alpha", 1},
+          {"t_max_s", t_max_s},       {"seed", seed}};
 }
 
 }  // namespace runout::testing

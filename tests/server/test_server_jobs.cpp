@@ -102,8 +102,8 @@ TEST(RunoutdJobs, SubmitWatchResultFetchVoronoi) {
   std::uint64_t offset = 0;
   int chunks = 0;
   for (;;) {
-    json r = client.request({{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset},
-                             {"max_bytes", 1000}});
+    json r = client.request(
+        {{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset}, {"max_bytes", 1000}});
     ASSERT_TRUE(r["ok"]) << r.dump();
     ASSERT_TRUE(r.contains("__binary"));
     const std::string chunk = r["__binary"];
@@ -119,11 +119,13 @@ TEST(RunoutdJobs, SubmitWatchResultFetchVoronoi) {
   EXPECT_GT(chunks, 1);
   EXPECT_EQ(fetched, readFile(dir.path() + "/runs/" + id + "/grains.csv"));
   // At the end: an empty last chunk; past it: out_of_range.
-  json at_end = client.request({{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset}});
+  json at_end =
+      client.request({{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset}});
   EXPECT_TRUE(at_end["ok"]);
   EXPECT_EQ(at_end["size_bytes"], 0);
   EXPECT_TRUE(at_end["eof"]);
-  json past = client.request({{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset + 1}});
+  json past =
+      client.request({{"type", "fetch"}, {"job_id", id}, {"file", "grains.csv"}, {"offset", offset + 1}});
   EXPECT_EQ(past["error"]["code"], "out_of_range");
   json missing = client.request({{"type", "fetch"}, {"job_id", id}, {"file", "nothing.txt"}});
   EXPECT_EQ(missing["error"]["code"], "not_found");
@@ -165,7 +167,8 @@ TEST(RunoutdJobs, SweepOfSixConfigs) {
   EXPECT_EQ(list["jobs"][0]["job_id"], ids.back());
   json page1 = client.request({{"type", "list"}, {"sweep_id", sweep_id}, {"limit", 4}});
   ASSERT_TRUE(page1["next_cursor"].is_string());
-  json page2 = client.request({{"type", "list"}, {"sweep_id", sweep_id}, {"limit", 4}, {"cursor", page1["next_cursor"]}});
+  json page2 = client.request(
+      {{"type", "list"}, {"sweep_id", sweep_id}, {"limit", 4}, {"cursor", page1["next_cursor"]}});
   EXPECT_EQ(page1["jobs"].size() + page2["jobs"].size(), 6u);
   EXPECT_TRUE(page2["next_cursor"].is_null());
 }
@@ -179,11 +182,13 @@ TEST(RunoutdJobs, CancelStopsARunningJobWithinASecond) {
   const std::string queued = client.submit(tinySphere(4), "queued");
   ASSERT_TRUE(client.request({{"type", "watch"}, {"job_id", id}})["ok"]);
   // Running and reporting progress: its worker is connected and simulating.
-  ASSERT_TRUE(client.waitEvent(id, [](const json& e) { return e["kind"] == "progress"; }, 30s));
+  ASSERT_TRUE(client.waitEvent(
+      id, [](const json& e) { return e["kind"] == "progress"; }, 30s));
   const auto t0 = Clock::now();
   json cancel = client.request({{"type", "cancel"}, {"job_id", id}});
   ASSERT_TRUE(cancel["ok"]) << cancel.dump();
-  auto e = client.waitEvent(id, [](const json& ev) { return ev["state"] != "RUNNING"; }, 10s);
+  auto e = client.waitEvent(
+      id, [](const json& ev) { return ev["state"] != "RUNNING"; }, 10s);
   ASSERT_TRUE(e.has_value());
   EXPECT_EQ((*e)["state"], "CANCELLED");
   EXPECT_LT(Clock::now() - t0, 1500ms);
@@ -208,7 +213,9 @@ TEST(RunoutdJobs, CancelPendingJobAndSweep) {
   auto e = client.nextEvent(5s);
   ASSERT_TRUE(e.has_value());
   EXPECT_EQ((*e)["state"], "CANCELLED");
-  json sweep = client.request({{"type", "sweep"}, {"idempotency_key", "s"}, {"base", tinySphere(1)},
+  json sweep = client.request({{"type", "sweep"},
+                               {"idempotency_key", "s"},
+                               {"base", tinySphere(1)},
                                {"grid", {{"seed", {5, 6, 7}}}}});
   ASSERT_TRUE(sweep["ok"]);
   json sc = client.request({{"type", "cancel"}, {"sweep_id", sweep["sweep_id"]}});
@@ -228,6 +235,7 @@ TEST(RunoutdJobs, HundredSmallSubmissionsAllComplete) {
   auto done = client.waitTerminal(ids, 120s);
   ASSERT_EQ(done.size(), 100u);
   for (const auto& [id, e] : done) EXPECT_EQ(e["state"], "COMPLETED") << id << " " << e.dump();
+  EXPECT_EQ(client.missedEvents(), 0);  // every terminal state came as an event
   json list = client.request({{"type", "list"}, {"states", {"COMPLETED"}}, {"limit", 1000}});
   EXPECT_EQ(list["jobs"].size(), 100u);
 }

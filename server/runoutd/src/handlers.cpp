@@ -15,7 +15,8 @@ using proto::Reply;
 namespace {
 
 proto::UnixMillis nowMs() {
-  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::system_clock::now().time_since_epoch())
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
       .count();
 }
 
@@ -36,8 +37,8 @@ bool isFetchableName(const std::string& name) {
   if (name.empty() || name.size() > 128 || name[0] == '.' || name[0] == '-') return false;
   if (name.find(".tmp.") != std::string::npos) return false;  // a writer's temporary, not a result
   return std::all_of(name.begin(), name.end(), [](char c) {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' || c == '_' ||
-           c == '-';
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' ||
+           c == '_' || c == '-';
   });
 }
 
@@ -64,7 +65,8 @@ std::uint64_t JobBook::seq(const store::JobRecord& job) {
   if (it == seq_.end()) {
     // 1 at creation, one more per claim (PENDING -> RUNNING), one more on reaching a terminal state: the
     // value the job would have had without progress events.
-    const std::uint64_t start = 1 + static_cast<std::uint64_t>(job.attempts) + (store::isTerminal(job.state) ? 1 : 0);
+    const std::uint64_t start =
+        1 + static_cast<std::uint64_t>(job.attempts) + (store::isTerminal(job.state) ? 1 : 0);
     it = seq_.emplace(job.id, start).first;
   }
   return it->second;
@@ -210,7 +212,8 @@ HandlerOutcome RequestHandler::sweep(const proto::Request& r, const proto::Sweep
   reply.sweep_id = outcome->sweep.id;
   reply.duplicate = !outcome->created_new;
   for (std::size_t i = 0; i < outcome->jobs.size(); ++i) {
-    reply.jobs.push_back({outcome->jobs[i].id, i < points->size() ? (*points)[i].point : nlohmann::json(nullptr)});
+    reply.jobs.push_back(
+        {outcome->jobs[i].id, i < points->size() ? (*points)[i].point : nlohmann::json(nullptr)});
   }
   HandlerOutcome out = ok(r, reply);
   out.effects.schedule = true;
@@ -354,10 +357,10 @@ HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::Fetch
   const std::uint64_t total = fs::file_size(path, ec);
   if (ec) return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file + ": " + ec.message(), "");
   if (b.offset > total) {
-    return fail(r.request_id, ErrorCode::kOutOfRange,
-                std::to_string(b.offset) + " is past the end of " + b.file + " (" + std::to_string(total) +
-                    " bytes)",
-                "/offset");
+    return fail(
+        r.request_id, ErrorCode::kOutOfRange,
+        std::to_string(b.offset) + " is past the end of " + b.file + " (" + std::to_string(total) + " bytes)",
+        "/offset");
   }
   proto::FetchReply reply;
   reply.job_id = job->id;

@@ -13,7 +13,8 @@ constexpr const char* kHelp =
     "               [--cancel-grace-s S] [--max-attempts N]\n"
     "  --bind               client ROUTER endpoint (default tcp://127.0.0.1:5555; port 0: any free port)\n"
     "  --endpoint-file      write the bound endpoint to FILE (atomically) once bound\n"
-    "  --data-dir           job store and runs/<id>/ (default $XDG_DATA_HOME/runout or ~/.local/share/runout)\n"
+    "  --data-dir           job store and runs/<id>/ (default $XDG_DATA_HOME/runout or "
+    "~/.local/share/runout)\n"
     "  --jobs               concurrent jobs, one worker process each (default: core count; 0: queue only)\n"
     "  --max-message-bytes  largest client message, all frames (default 8388608)\n"
     "  --worker-exe         the runout-worker executable (default: next to runoutd)\n"
@@ -75,7 +76,8 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
       }
       o.max_message_bytes = static_cast<std::size_t>(number);
     } else if (flag == "--progress-interval-s") {
-      if (!numeric || !(number >= 0.05 && number <= 60)) return bad("--progress-interval-s must be in [0.05, 60]");
+      if (!numeric || !(number >= 0.05 && number <= 60))
+        return bad("--progress-interval-s must be in [0.05, 60]");
       o.progress_interval_s = number;
     } else if (flag == "--cancel-grace-s") {
       if (!numeric || !(number >= 0 && number <= 60)) return bad("--cancel-grace-s must be in [0, 60]");

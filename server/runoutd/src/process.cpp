@@ -64,7 +64,8 @@ std::string describeExit(int wait_status) {
   if (WIFSIGNALED(wait_status)) {
     const int sig = WTERMSIG(wait_status);
     const char* abbrev = sigabbrev_np(sig);
-    return "worker killed by signal " + std::to_string(sig) + (abbrev ? std::string(" (SIG") + abbrev + ")" : "");
+    return "worker killed by signal " + std::to_string(sig) +
+           (abbrev ? std::string(" (SIG") + abbrev + ")" : "");
   }
   return "worker ended with wait status " + std::to_string(wait_status);
 }

@@ -32,13 +32,20 @@ struct Args {
 bool parseArgs(int argc, char** argv, Args& a) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i], value = argv[i + 1];
-    if (flag == "--endpoint") a.endpoint = value;
-    else if (flag == "--job-id") a.job_id = value;
-    else if (flag == "--attempt") a.attempt = std::stoll(value);
-    else if (flag == "--config") a.config = value;
-    else if (flag == "--out-dir") a.out_dir = value;
-    else if (flag == "--progress-interval-s") a.progress_interval_s = std::stod(value);
-    else return false;
+    if (flag == "--endpoint")
+      a.endpoint = value;
+    else if (flag == "--job-id")
+      a.job_id = value;
+    else if (flag == "--attempt")
+      a.attempt = std::stoll(value);
+    else if (flag == "--config")
+      a.config = value;
+    else if (flag == "--out-dir")
+      a.out_dir = value;
+    else if (flag == "--progress-interval-s")
+      a.progress_interval_s = std::stod(value);
+    else
+      return false;
   }
   return !a.endpoint.empty() && !a.job_id.empty() && !a.config.empty() && !a.out_dir.empty();
 }

@@ -41,7 +41,8 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
     const auto status = j.find("status");
     if (status == j.end() || !status->is_string()) return std::nullopt;
     m.status = status->get<std::string>();
-    if (const auto msg = j.find("message"); msg != j.end() && msg->is_string()) m.message = msg->get<std::string>();
+    if (const auto msg = j.find("message"); msg != j.end() && msg->is_string())
+      m.message = msg->get<std::string>();
     if (const auto s = j.find("summary"); s != j.end() && s->is_object()) m.summary = *s;
   } else {
     return std::nullopt;

@@ -48,10 +48,10 @@ struct HandlerConfig {
 
 /// What the transport must do after sending the reply.
 struct Effects {
-  std::optional<std::string> watch_job;       ///< register the requester as a watcher of this job
-  std::vector<std::string> stop_jobs;         ///< RUNNING jobs whose cancel was recorded: stop their workers
-  std::vector<store::JobRecord> changed;      ///< jobs whose state this request changed (send state events)
-  bool schedule = false;                      ///< new PENDING jobs exist
+  std::optional<std::string> watch_job;   ///< register the requester as a watcher of this job
+  std::vector<std::string> stop_jobs;     ///< RUNNING jobs whose cancel was recorded: stop their workers
+  std::vector<store::JobRecord> changed;  ///< jobs whose state this request changed (send state events)
+  bool schedule = false;                  ///< new PENDING jobs exist
 };
 
 /// A reply and its effects.

@@ -14,12 +14,12 @@ struct ServerOptions {
   std::string bind = "tcp://127.0.0.1:5555";  ///< client ROUTER endpoint; port 0 picks a free port
   std::string endpoint_file;                  ///< when set: the bound endpoint is written here (atomically)
   std::string data_dir;                       ///< job store and runs/; empty: defaultDataDir()
-  int jobs = 0;                               ///< concurrent jobs (worker processes); < 0: core count; 0: queue only
+  int jobs = 0;  ///< concurrent jobs (worker processes); < 0: core count; 0: queue only
   std::size_t max_message_bytes = std::size_t{8} << 20;  ///< largest client message, all frames [bytes]
-  std::string worker_exe;                     ///< runout-worker; empty: next to runoutd
-  double progress_interval_s = 1.0;           ///< how often a worker reports progress [s]
-  double cancel_grace_s = 1.0;                ///< SIGKILL a cancelled worker after this long [s]
-  int max_attempts = 3;                       ///< attempts before an interrupted job FAILS instead of rerunning
+  std::string worker_exe;                                ///< runout-worker; empty: next to runoutd
+  double progress_interval_s = 1.0;                      ///< how often a worker reports progress [s]
+  double cancel_grace_s = 1.0;                           ///< SIGKILL a cancelled worker after this long [s]
+  int max_attempts = 3;  ///< attempts before an interrupted job FAILS instead of rerunning
 };
 
 /// $XDG_DATA_HOME/runout, else $HOME/.local/share/runout, else ./runout-data.

@@ -5,7 +5,8 @@
 //   worker -> server  {"type":"ready",    "job_id", "attempt", "pid", "host"}
 //                     {"type":"progress", "job_id", "attempt", "fraction", "time_s", "kinetic_energy_J",
 //                                         "eta_s" (null when unknown), "steps"}
-//                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or null)}
+//                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or
+//                     null)}
 //   server -> worker  {"type":"cancel"}
 //
 // "status" of done is the engine's run status ("at_rest", "time_limit", "cancelled", "failed") or
@@ -13,11 +14,10 @@
 #pragma once
 
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <string_view>
-
-#include <nlohmann/json.hpp>
 
 #include "proto/messages.h"
 

@@ -1,0 +1,113 @@
+// Internal to runoutd: the state of one server, shared by the transport (server.cpp: the poll loop, client
+// messages, events, shutdown) and the scheduler (scheduler.cpp: claiming jobs, worker processes and their
+// messages, job completion). Not installed; include only from server/runoutd/src.
+#pragma once
+
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+#include <zmq.hpp>
+
+#include "server/runoutd/handlers.h"
+#include "server/runoutd/options.h"
+#include "server/runoutd/worker_protocol.h"
+#include "server/store/job_store.h"
+
+namespace runout::runoutd {
+
+using Clock = std::chrono::steady_clock;
+
+/// Wall clock [unix ms].
+inline std::int64_t unixMs() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+/// The name of this machine, for manifests.
+inline std::string hostName() {
+  char buf[256] = {};
+  if (::gethostname(buf, sizeof buf - 1) != 0) return "unknown";
+  return buf;
+}
+
+/// A frame as a string.
+inline std::string sendable(const zmq::message_t& m) {
+  return std::string(static_cast<const char*>(m.data()), m.size());
+}
+
+/// A worker process and the job attempt it runs.
+struct Worker {
+  std::string job_id;
+  std::string user;
+  std::int64_t attempt = 0;
+  pid_t pid = -1;
+  std::string identity;         ///< its DEALER routing id
+  std::int64_t started_ms = 0;  ///< [unix ms]
+  bool finalized = false;       ///< its job reached a terminal state already
+  bool cancel_requested = false;
+  std::optional<Clock::time_point> kill_at;     ///< SIGKILL it then if still alive
+  std::optional<Clock::time_point> last_event;  ///< last progress event sent to watchers
+};
+
+/// A client that watches a job: its events go to this routing id with the watch's request_id.
+struct Watcher {
+  std::string routing_id;
+  bool delimiter = false;  ///< a REQ client: echo the empty frame
+  std::string request_id;
+};
+
+/// Everything one runoutd holds; used from the poll-loop thread only.
+class ServerImpl {
+ public:
+  ServerImpl(ServerOptions options, store::JobStore store)
+      : options_(std::move(options)), store_(std::move(store)) {}
+
+  Result<bool> start();
+  int run();
+  std::string endpoint_;
+
+ private:
+  void onClientMessage(std::vector<zmq::message_t>& parts);
+  void onWorkerMessage(std::vector<zmq::message_t>& parts);
+  void applyEffects(const Effects& effects);
+  void schedule();
+  void launch(const store::JobRecord& job);
+  void reap();
+  void killOverdue();
+  void finishFromDone(Worker& w, const WorkerMessage& done);
+  void finishFromExit(Worker& w, int wait_status);
+  void complete(Worker& w, const nlohmann::json& summary);
+  void failJob(Worker& w, const std::string& reason);
+  void cancelJob(Worker& w);
+  void emitState(const store::JobRecord& job);
+  void emitEvent(const store::JobRecord& job, proto::EventKind kind);
+  bool sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply);
+  void shutdown();
+  std::string runDir(const std::string& job_id) const {
+    return (std::filesystem::path(options_.data_dir) / "runs" / job_id).string();
+  }
+
+  ServerOptions options_;
+  store::JobStore store_;
+  JobBook book_;
+  std::unique_ptr<RequestHandler> handler_;
+  zmq::context_t ctx_{1};
+  zmq::socket_t clients_{ctx_, zmq::socket_type::router};
+  zmq::socket_t workers_{ctx_, zmq::socket_type::router};
+  std::string worker_endpoint_;
+  std::map<pid_t, Worker> workers_by_pid_;
+  std::map<std::string, pid_t> pid_by_identity_;
+  std::map<std::string, std::vector<Watcher>> watchers_;
+  bool schedule_needed_ = true;
+  std::string host_ = hostName();
+};
+
+}  // namespace runout::runoutd
