@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
   server->add_option("--data-dir", server_a.data_dir,
                      "job store and job folders (default $RUNOUT_DATA_DIR, $XDG_DATA_HOME/runout, ~/.local/share/runout)");
   server->add_option("--endpoint-file", server_a.endpoint_file, "write the bound endpoint to this file");
-  server->allow_extras();
+  server->add_option("args", server_a.extra, "more runoutd arguments, after --");
 
   CLI::App* ping = common(app.add_subcommand("ping", "check that the server answers"), "no output");
 
@@ -131,7 +131,6 @@ int main(int argc, char** argv) {
   if (fetch->parsed()) return rc::cmdFetch(o, fetch_a);
   if (ping->parsed()) return rc::cmdPing(o);
   if (server->parsed()) {
-    server_a.extra = server->remaining();
     return rc::cmdServer(o, server_a);
   }
   return rc::toInt(ExitCode::kUsage);

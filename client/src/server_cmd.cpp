@@ -31,7 +31,7 @@ std::string findRunoutd() {
   if (!ec) {
     const fs::path dir = self.parent_path();
     for (const fs::path& p : {dir / "runoutd", dir / ".." / "server" / "runoutd", dir / ".." / "server" / "runoutd" / "runoutd"}) {
-      if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0) return p.string();
+      if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0) return p.lexically_normal().string();
     }
   }
   return "runoutd";
@@ -52,7 +52,9 @@ int cmdServer(const GlobalOptions& o, const ServerArgs& args) {
   for (std::string& s : argv_s) argv.push_back(s.data());
   argv.push_back(nullptr);
   if (!o.quiet && !o.json) {
-    std::cerr << "runout server: " << bin << " --bind " << argv_s[2] << " --data-dir " << data_dir << "\n";
+    std::cerr << "runout server:";
+    for (const std::string& a : argv_s) std::cerr << " " << a;
+    std::cerr << "\n";
   }
   ::execvp(argv[0], argv.data());
   Error e;

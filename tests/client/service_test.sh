@@ -8,6 +8,7 @@
 #   - a repeated idempotency key returns the first job (duplicate), and a submit retried while the server
 #     is stopped (SIGSTOP: the first attempts time out) makes exactly one job;
 #   - sweep with --axis, list --sweep, cancel --sweep;
+#   - `runout server` starts runoutd (found beside runout) and it answers a ping;
 #   - exit codes: 3 with no server on the port, 5 for an invalid config, 8 for an unknown job and for
 #     another user's job (status, watch, result, fetch).
 # Usage: service_test.sh RUNOUT RUNOUTD SOURCE_DIR
@@ -178,6 +179,22 @@ expect_rc unreachable 3 "${runout}" ping --server "tcp://127.0.0.1:${free_port}"
   json_lines "${work}/unreachable.out" 'assert lines[0]["error"]["code"] == "unreachable", lines' || fail "unreachable --json"; }
 expect_rc usage 2 "${runout}" status
 expect_rc usage_state 2 ro list --state DONE
+
+# --- runout server: execs the runoutd beside runout (the build tree's ../server/) ------------------------
+mkfifo "${work}/server2.out"
+"${runout}" server --bind tcp://127.0.0.1:0 --data-dir "${work}/data2" -q >"${work}/server2.out" 2>"${work}/server2.log" &
+server2_pid=$!
+exec 4<"${work}/server2.out"
+checks=$((checks + 1))
+if read -r -t 60 endpoint2 <&4; then
+  cat <&4 >/dev/null &
+  expect_rc server_ping 0 "${runout}" ping --server "${endpoint2}"
+  [[ -d "${work}/data2" ]] || fail "runout server: --data-dir not passed on"
+else
+  fail "runout server printed no endpoint: $(cat "${work}/server2.log")"
+fi
+kill "${server2_pid}" 2>/dev/null || true
+wait "${server2_pid}" 2>/dev/null || true
 
 if ((failures)); then
   echo "service_test: ${failures} failure(s) in ${checks} checks; server log:" >&2
