@@ -2,10 +2,12 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/signalfd.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstring>
 #include <iostream>
 #include <zmq_addon.hpp>
 
@@ -19,33 +21,34 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Signals reach the poll loop through a self-pipe: the handler writes the signal number, the loop
-// polls the read end next to the sockets (no EINTR juggling, no timer).
-int g_signal_pipe[2] = {-1, -1};
+// SIGTERM, SIGINT and SIGCHLD are blocked in every thread (blockServerSignals runs before the ZeroMQ
+// context starts its I/O threads, which inherit the mask) and read from a signalfd that the poll loop
+// watches beside the sockets. A signal handler instead would make any libzmq call fail with EINTR when a
+// worker exits at the wrong moment (zmq_msg_recv documents EINTR even with ZMQ_DONTWAIT), and the
+// resulting zmq::error_t would end the server.
+int g_signal_fd = -1;
 
-void onSignal(int sig) {
-  const int saved = errno;
-  const char byte = static_cast<char>(sig);
-  [[maybe_unused]] const ssize_t n = ::write(g_signal_pipe[1], &byte, 1);
-  errno = saved;
-}
-
-Result<bool> installSignalPipe() {
-  if (g_signal_pipe[0] < 0) {
-    if (::pipe2(g_signal_pipe, O_NONBLOCK | O_CLOEXEC) != 0) {
-      return Error{ErrorCode::kIo, "cannot create the signal pipe", ""};
-    }
-  }
-  struct sigaction sa {};
-  sa.sa_handler = onSignal;
-  sigemptyset(&sa.sa_mask);
-  sa.sa_flags = SA_RESTART;
-  for (int sig : {SIGTERM, SIGINT, SIGCHLD}) ::sigaction(sig, &sa, nullptr);
-  ::signal(SIGPIPE, SIG_IGN);
-  return true;
+sigset_t serverSignals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGCHLD);
+  return set;
 }
 
 }  // namespace
+
+Result<bool> blockServerSignals() {
+  const sigset_t set = serverSignals();
+  if (::pthread_sigmask(SIG_BLOCK, &set, nullptr) != 0)
+    return Error{ErrorCode::kInternal, "cannot block signals", ""};
+  if (g_signal_fd < 0) g_signal_fd = ::signalfd(-1, &set, SFD_NONBLOCK | SFD_CLOEXEC);
+  if (g_signal_fd < 0)
+    return Error{ErrorCode::kIo, std::string("signalfd failed: ") + std::strerror(errno), ""};
+  ::signal(SIGPIPE, SIG_IGN);
+  return true;
+}
 
 Result<bool> ServerImpl::start() {
   HandlerConfig hc;
@@ -80,7 +83,7 @@ Result<bool> ServerImpl::start() {
     auto w = pipeline::writeFileAtomic(options_.endpoint_file, endpoint_ + "\n");
     if (!w) return w.error();
   }
-  return installSignalPipe();
+  return true;
 }
 
 int ServerImpl::run() {
@@ -100,34 +103,37 @@ int ServerImpl::run() {
     }
     zmq::pollitem_t items[] = {{clients_.handle(), 0, ZMQ_POLLIN, 0},
                                {workers_.handle(), 0, ZMQ_POLLIN, 0},
-                               {nullptr, g_signal_pipe[0], ZMQ_POLLIN, 0}};
+                               {nullptr, g_signal_fd, ZMQ_POLLIN, 0}};
     try {
       zmq::poll(items, 3, std::chrono::milliseconds(timeout_ms));
     } catch (const zmq::error_t& e) {
       if (e.num() != EINTR) throw;
     }
     if (items[2].revents & ZMQ_POLLIN) {
-      char buf[64];
-      ssize_t n;
-      while ((n = ::read(g_signal_pipe[0], buf, sizeof buf)) > 0) {
-        for (ssize_t i = 0; i < n; ++i) {
-          if (buf[i] == SIGTERM || buf[i] == SIGINT) stop = true;
-        }
+      signalfd_siginfo info{};
+      while (::read(g_signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
+        if (info.ssi_signo == SIGTERM || info.ssi_signo == SIGINT) stop = true;
+        // SIGCHLD needs nothing here: reap() below runs every turn.
       }
     }
     if (stop) break;
-    // Workers first: a done message that arrived with the exit is taken before the exit status.
-    for (int budget = 0; budget < 1000; ++budget) {
-      std::vector<zmq::message_t> parts;
-      if (!zmq::recv_multipart(workers_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-      onWorkerMessage(parts);
-    }
-    reap();
-    killOverdue();
-    for (int budget = 0; budget < 1000; ++budget) {
-      std::vector<zmq::message_t> parts;
-      if (!zmq::recv_multipart(clients_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-      onClientMessage(parts);
+    try {
+      // Workers first: a done message that arrived with the exit is taken before the exit status.
+      for (int budget = 0; budget < 1000; ++budget) {
+        std::vector<zmq::message_t> parts;
+        if (!zmq::recv_multipart(workers_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+        onWorkerMessage(parts);
+      }
+      reap();
+      killOverdue();
+      for (int budget = 0; budget < 1000; ++budget) {
+        std::vector<zmq::message_t> parts;
+        if (!zmq::recv_multipart(clients_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
+        onClientMessage(parts);
+      }
+    } catch (const zmq::error_t& e) {
+      // Not expected (signals are blocked, sends are DONTWAIT); one bad turn must not end the server.
+      std::cerr << "runoutd: ZeroMQ error in the poll loop (going on): " << e.what() << std::endl;
     }
   }
   shutdown();
@@ -267,6 +273,8 @@ Result<std::unique_ptr<Server>> Server::create(const ServerOptions& options) {
               << recovered->failed.size() << " failed, " << recovered->cancelled.size() << " cancelled"
               << std::endl;
   }
+  // Before the ZeroMQ context (a member of ServerImpl) starts threads: they inherit the signal mask.
+  if (auto blocked = blockServerSignals(); !blocked) return blocked.error();
   auto impl = std::make_unique<ServerImpl>(options, std::move(*store));
   if (auto started = impl->start(); !started) return started.error();
   return std::unique_ptr<Server>(new Server(std::move(impl)));

@@ -24,6 +24,10 @@ namespace runout::runoutd {
 
 using Clock = std::chrono::steady_clock;
 
+/// Blocks SIGTERM, SIGINT and SIGCHLD in the calling thread (and the threads it starts later) and opens
+/// the signalfd the poll loop reads them from. Call before the ZeroMQ context starts.
+Result<bool> blockServerSignals();
+
 /// Wall clock [unix ms].
 inline std::int64_t unixMs() {
   return std::chrono::duration_cast<std::chrono::milliseconds>(
