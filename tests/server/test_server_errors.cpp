@@ -88,6 +88,37 @@ TEST_F(RunoutdErrors, MessageOverTheSizeLimit) {
   EXPECT_EQ(hello["limits"]["max_message_bytes"], 4096);
 }
 
+TEST_F(RunoutdErrors, FarLargerMessageDropsOnlyThatConnection) {
+  // Past ZMQ_MAXMSGSIZE (the limit plus 64 KiB) the connection is dropped instead of read: no reply.
+  TestClient flood(ctx_, server_->endpoint());
+  json huge = {
+      {"type", "ping"}, {"request_id", "huge"}, {"user", "alice"}, {"pad", std::string(200000, 'x')}};
+  flood.sendFrames(proto::encodeEnvelope(huge));
+  EXPECT_FALSE(flood.recvReplyFrames(500ms).has_value());
+  // Everyone else is served (TearDown pings too).
+  EXPECT_TRUE(client_->request({{"type", "ping"}})["ok"]);
+}
+
+TEST_F(RunoutdErrors, ReqSocketsWork) {
+  // A REQ client's empty delimiter frame is accepted and echoed back.
+  zmq::socket_t req(ctx_, zmq::socket_type::req);
+  req.set(zmq::sockopt::linger, 0);
+  req.connect(server_->endpoint());
+  const auto frames = proto::encodeEnvelope({{"type", "ping"}, {"request_id", "q1"}, {"user", "alice"}});
+  req.send(zmq::buffer(frames[0]), zmq::send_flags::sndmore);
+  req.send(zmq::buffer(frames[1]), zmq::send_flags::none);
+  zmq::pollitem_t item{req.handle(), 0, ZMQ_POLLIN, 0};
+  zmq::poll(&item, 1, 10s);
+  ASSERT_TRUE(item.revents & ZMQ_POLLIN);
+  std::vector<zmq::message_t> parts;
+  ASSERT_TRUE(zmq::recv_multipart(req, std::back_inserter(parts)));
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].to_string(), "RUNOUT01");
+  const json body = json::parse(parts[1].to_string());
+  EXPECT_EQ(body["request_id"], "q1");
+  EXPECT_TRUE(body["ok"]);
+}
+
 TEST_F(RunoutdErrors, UnknownJobIds) {
   for (const char* type : {"status", "watch", "cancel", "result"}) {
     json r = client_->request({{"type", type}, {"job_id", "j-99999999"}});
