@@ -7,6 +7,8 @@
 // quantities derived from several fields (R_i / d, alpha, the grain-count estimate).
 #include "proto/column_config.h"
 
+#include "json_fields.h"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -22,6 +24,11 @@
 
 namespace runout::proto {
 namespace {
+
+// Shared with the message codecs (json_fields.h).
+using detail::describeValue;
+using detail::formatNumber;
+using detail::makeError;
 
 using Json = nlohmann::json;
 
@@ -118,14 +125,6 @@ constexpr std::array<Alias, 12> kAliases = {{
 // ---------------------------------------------------------------------------------------------------
 // Formatting
 
-/// Shortest text that reads back as the same double ("0.002", "1e-06", "4000").
-std::string formatNumber(double v) {
-  std::array<char, 64> buf{};
-  auto [end, ec] = std::to_chars(buf.data(), buf.data() + buf.size(), v);
-  if (ec != std::errc()) return "?";
-  return std::string(buf.data(), end);
-}
-
 std::string describeInterval(const Interval& r) {
   return std::string(r.lo_open ? "(" : "[") + formatNumber(r.lo) + ", " + formatNumber(r.hi) +
          (r.hi_open ? ")" : "]");
@@ -154,21 +153,6 @@ std::string pointerTo(std::string_view key) {
   return out;
 }
 
-/// What a value is, for "expected X, got Y" messages: numbers show themselves, others their type.
-std::string describeValue(const Json& v) {
-  if (v.is_number_float()) return formatNumber(v.get<double>());
-  if (v.is_number_unsigned()) return std::to_string(v.get<std::uint64_t>());
-  if (v.is_number_integer()) return std::to_string(v.get<std::int64_t>());
-  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
-  if (v.is_null()) return "null";
-  if (v.is_string()) return "a string";
-  if (v.is_array()) return "an array";
-  return "an object";
-}
-
-Error makeError(ErrorCode code, std::string path, std::string message) {
-  return Error{code, std::move(message), std::move(path)};
-}
 
 Error wrongType(std::string_view key, std::string_view expected, const Json& v) {
   return makeError(ErrorCode::kWrongType, pointerTo(key),
