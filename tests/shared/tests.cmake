@@ -1,0 +1,6 @@
+add_executable(test_analysis
+  ${CMAKE_CURRENT_LIST_DIR}/test_fits.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_correlation.cpp
+)
+target_link_libraries(test_analysis PRIVATE runout_analysis GTest::gtest_main)
+gtest_discover_tests(test_analysis TEST_PREFIX "test_analysis.")
