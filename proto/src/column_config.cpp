@@ -138,20 +138,8 @@ bool inInterval(const Interval& r, double v, double slack = 0.0) {
   return above_lo && below_hi;
 }
 
-/// RFC 6901 reference token: "~" -> "~0", "/" -> "~1".
-std::string pointerTo(std::string_view key) {
-  std::string out = "/";
-  for (char c : key) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
+/// RFC 6901 path of a top-level key: "~" -> "~0", "/" -> "~1".
+std::string pointerTo(std::string_view key) { return detail::childPath("", key); }
 
 
 Error wrongType(std::string_view key, std::string_view expected, const Json& v) {
