@@ -1,0 +1,85 @@
+// What a run records besides its final state: time series of the energy budget and the front, snapshots
+// of the grains, one contact snapshot, the velocities for the displacement correlation. Each record is
+// made only when RecordDef asks for it ("model only what the scene requires": a job that asks for
+// nothing pays nothing). Plain data; the pipeline turns it into the HDF5 results file
+// (docs/results-format.md).
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "engine/base/math.h"
+
+namespace runout::engine {
+
+/// What to record during a run. Times are simulated seconds after release (t = 0 at release).
+struct RecordDef {
+  /// Time series (energy budget, front radius) every this many seconds; <= 0: no time series. Energy
+  /// dissipation is accumulated by the solver only when the series is on.
+  double series_interval_s = 0.0;
+  /// Grain snapshots (positions, orientations, velocities, angular velocities) at these times; a time
+  /// beyond the end of the run is skipped.
+  std::vector<double> snapshot_times_s;
+  /// Also a snapshot of the final state.
+  bool final_snapshot = false;
+  /// Contact snapshot (pairs, points, forces) at this time; < 0: none.
+  double contact_snapshot_s = -1.0;
+  /// Grain state for the displacement correlation G(z) at this time (PHYSICS.md 5: 0.05 s); < 0: none.
+  double correlation_time_s = -1.0;
+};
+
+/// One sample of the time series. Energies in J; the budget closes when
+/// ke_trans + ke_rot + potential + elastic + dissipated_damping + dissipated_friction + dissipated_rolling
+/// stays equal to its value at release (floor and tube work nothing: they do not move).
+struct SeriesSample {
+  double t_s = 0.0;                  ///< time after release [s]
+  double ke_trans_J = 0.0;           ///< sum 1/2 m v^2
+  double ke_rot_J = 0.0;             ///< sum 1/2 omega . L
+  double potential_J = 0.0;          ///< sum m g z (z from the floor)
+  double elastic_J = 0.0;            ///< energy stored in the normal and tangential springs
+  double dissipated_damping_J = 0.0; ///< work done against the normal and tangential dashpots since release
+  double dissipated_friction_J = 0.0;///< work lost to Coulomb sliding since release
+  double dissipated_rolling_J = 0.0; ///< spheres: work lost to rolling/twisting plastic slip since release
+  double front_radius_m = 0.0;       ///< largest horizontal distance of a grain centre from the axis [m]
+  std::int64_t active_contacts = 0;  ///< touching feature (or sphere) contacts
+};
+
+/// The state of every grain at one time.
+struct GrainSnapshot {
+  double t_s = 0.0;
+  std::vector<Vec3> x;      ///< centre of mass [m]
+  std::vector<Quat> q;      ///< orientation body -> world
+  std::vector<Vec3> v;      ///< velocity [m/s]
+  std::vector<Vec3> omega;  ///< angular velocity, world frame [1/s]
+};
+
+/// Index of the other body for a grain-wall contact.
+inline constexpr int kContactFloor = -1;
+inline constexpr int kContactTube = -2;
+
+/// One touching contact: for polyhedra one feature-pair spring (a grain pair may have several), for
+/// spheres one contact.
+struct ContactRecord {
+  int i = 0;        ///< first grain
+  int j = 0;        ///< second grain, or kContactFloor / kContactTube
+  Vec3 point;       ///< contact point (middle of the two closest points) [m]
+  Vec3 force;       ///< total force on grain i from j (normal + tangential) [N]
+  double overlap_m = 0.0;  ///< normal overlap [m]
+};
+
+struct ContactSnapshot {
+  double t_s = 0.0;
+  std::vector<ContactRecord> contacts;
+  std::vector<Vec3> x;  ///< grain centres at t_s [m], for the force network
+};
+
+/// Everything recorded during one run, in time order.
+struct RunRecord {
+  std::vector<SeriesSample> series;
+  std::vector<GrainSnapshot> snapshots;
+  std::optional<ContactSnapshot> contacts;
+  std::optional<GrainSnapshot> correlation;  ///< grain state at correlation_time_s
+};
+
+}  // namespace runout::engine
