@@ -122,12 +122,14 @@ ColumnScene buildColumn(const ColumnDef& def) {
   return scene;
 }
 
-ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress, double progress_interval_s) {
-  return runScene(buildColumn(def), def, progress, progress_interval_s);
+ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress, double progress_interval_s,
+                    const RecordDef& record) {
+  return runScene(buildColumn(def), def, progress, progress_interval_s, record);
 }
 
 ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgressFn& progress,
-                   double progress_interval_s) {
+                   double progress_interval_s, const RecordDef& record) {
+  (void)record;  // recording is not implemented yet: the run records nothing
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   ColumnRun run;

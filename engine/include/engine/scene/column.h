@@ -7,6 +7,7 @@
 #include <functional>
 #include <string>
 
+#include "engine/scene/record.h"
 #include "engine/world/solver.h"
 #include "engine/world/world.h"
 
@@ -94,14 +95,15 @@ struct ColumnRun {
   std::int64_t steps = 0;             ///< steps after release (plus settling steps)
   double wall_s = 0.0;
   SolverStats stats;
+  RunRecord record;                   ///< what RecordDef asked for (empty when nothing was asked)
 };
 
 /// Build, settle (if asked), release and run to rest or t_max.
 ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress = {},
-                    double progress_interval_s = 1.0);
+                    double progress_interval_s = 1.0, const RecordDef& record = {});
 
 /// Run an already built scene (tests and benchmarks build by hand).
 ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgressFn& progress = {},
-                   double progress_interval_s = 1.0);
+                   double progress_interval_s = 1.0, const RecordDef& record = {});
 
 }  // namespace runout::engine
