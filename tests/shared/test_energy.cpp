@@ -55,8 +55,9 @@ TEST(EnergyBudget, ResidualIsTheLargestDriftAndCountersMayStartLate) {
   const Series s = collapse(err, 0.25);
   const EnergyBudget b = energyBudget(s.kt, s.kr, s.pot, s.el, s.dd, s.df, s.dr);
   ASSERT_TRUE(b.ok) << b.message;
-  // max |err sin(20 t)| over t = k/100 is err cos(0.0292) = 0.99957 err (k = 8: 20 t = 1.6, near pi/2).
-  EXPECT_NEAR(b.max_residual_J, err * std::cos(1.6 - 1.5707963267948966), 1e-12);
+  // E_total(t) - E_total(0) = err sin(20 t) at t = k/100; the largest is at k = 55 (20 t = 11, near 7 pi/2).
+  EXPECT_NEAR(b.max_residual_J, err * std::abs(std::sin(11.0)), 1e-12);
+  EXPECT_GT(std::abs(std::sin(11.0)), 0.9999);
   // The counters' starting value (0.25 J each) is not counted as dissipated in this record.
   EXPECT_NEAR(b.dissipated_J, 1.0 - std::exp(-5.0) + 0.01 + err * std::sin(20.0), 1e-9);
   EXPECT_NEAR(b.closure_rel, b.max_residual_J / b.dissipated_J, 1e-15);
