@@ -4,7 +4,9 @@
 // Validation reports the first error only, in a fixed order so the same document always gets the same
 // answer: document size, JSON syntax, top-level type, schema id, unknown and duplicate keys, required keys
 // and their alternatives, then each value (type, then range) in the order of the struct, then the
-// quantities derived from several fields (R_i / d, alpha, the grain-count estimate).
+// quantities derived from several fields (R_i / d, alpha, the grain-count estimate, the number of
+// time-series samples). The recording fields come after max_grains; their times are checked against
+// t_max_s, which is read before them.
 #include "proto/column_config.h"
 
 #include "json_fields.h"
@@ -52,6 +54,7 @@ struct Interval {
 
 constexpr Interval closedInterval(double lo, double hi) { return {lo, hi, false, false}; }
 constexpr Interval openLeft(double lo, double hi) { return {lo, hi, true, false}; }
+constexpr Interval openInterval(double lo, double hi) { return {lo, hi, true, true}; }
 
 /// A real-valued optional (or, for d_m, required) field stored directly in the struct.
 struct RealField {
@@ -90,6 +93,15 @@ constexpr Interval kAlphaRange = openLeft(0.0, 100.0);             // H_i / R_i
 constexpr std::int64_t kMaxGrainsLo = 1;
 constexpr std::int64_t kMaxGrainsHi = 10'000'000;
 
+// Recording and analysis (docs/config.md, "Recording and analysis").
+constexpr Interval kSeriesIntervalRange = closedInterval(0.0, 10.0);  // series_interval_s [s]
+constexpr double kMaxSeriesSamples = 1e6;                              // t_max_s / series_interval_s
+constexpr std::size_t kMaxSnapshots = 1000;                            // snapshot_times_s entries
+constexpr double kNoTime = -1.0;                                       // contact_snapshot_s, correlation_t_s
+constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);              // runout_bin_rel
+constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);     // runout_threshold
+constexpr Interval kBetaRange = closedInterval(0.0, 10.0);             // alpha_eff_beta
+
 // Every key the schema knows, for unknown-key detection and suggestions.
 const std::vector<std::string_view>& knownKeys() {
   static const std::vector<std::string_view> keys = [] {
@@ -97,6 +109,11 @@ const std::vector<std::string_view>& knownKeys() {
     for (const RealField& f : kRealFields) k.push_back(f.key);
     k.push_back("seed");
     k.push_back("max_grains");
+    for (std::string_view key : {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s",
+                                 "correlation_t_s", "runout_bin_rel", "runout_threshold", "alpha_eff_beta",
+                                 "results_h5"}) {
+      k.push_back(key);
+    }
     return k;
   }();
   return keys;
@@ -107,7 +124,7 @@ struct Alias {
   std::string_view alias;
   std::string_view key;
 };
-constexpr std::array<Alias, 12> kAliases = {{
+constexpr std::array<Alias, 16> kAliases = {{
     {"e", "restitution"},
     {"cor", "restitution"},
     {"mu", "mu_p"},
@@ -120,6 +137,10 @@ constexpr std::array<Alias, 12> kAliases = {{
     {"dt", "dt_safety"},
     {"model", "grain_model"},
     {"shape", "grain_model"},
+    {"snapshots", "snapshot_times_s"},
+    {"beta", "alpha_eff_beta"},
+    {"hdf5", "results_h5"},
+    {"h5", "results_h5"},
 }};
 
 // ---------------------------------------------------------------------------------------------------
@@ -257,6 +278,62 @@ Result<std::uint64_t> readSeed(std::string_view key, const Json& v) {
                       integerRange<std::uint64_t>(0, std::numeric_limits<std::uint64_t>::max()));
   }
   return static_cast<std::uint64_t>(*x);
+}
+
+Result<bool> readBool(std::string_view key, const Json& v) {
+  if (!v.is_boolean()) return wrongType(key, "true or false", v);
+  return v.get<bool>();
+}
+
+/// "-1 (none) or [0, t_max_s = 5]": the allowed values of an optional time after release.
+std::string describeOptionalTime(double t_max_s) {
+  return "-1 (none) or [0, " + formatNumber(t_max_s) + "] (t_max_s)";
+}
+
+/// A time after release that may be -1 (none): exactly -1, or in [0, t_max_s].
+Result<double> readOptionalTime(std::string_view key, const Json& v, double t_max_s) {
+  Result<double> x = readReal(key, v);
+  if (!x) return x;
+  if (*x == kNoTime) return x;
+  if (!inInterval(closedInterval(0.0, t_max_s), *x)) {
+    return outOfRange(key, formatNumber(*x), describeOptionalTime(t_max_s));
+  }
+  return x;
+}
+
+/// snapshot_times_s: an array of at most kMaxSnapshots numbers in [0, t_max_s], strictly increasing (so a
+/// config names each snapshot once and its canonical form is the order the file stores them in).
+Result<std::vector<double>> readSnapshotTimes(std::string_view key, const Json& v, double t_max_s) {
+  if (!v.is_array()) return wrongType(key, "an array of numbers", v);
+  if (v.size() > kMaxSnapshots) {
+    return makeError(ErrorCode::kLimitExceeded, pointerTo(key),
+                     "has " + std::to_string(v.size()) + " entries; at most " + std::to_string(kMaxSnapshots));
+  }
+  std::vector<double> times;
+  times.reserve(v.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    const std::string path = detail::childPath(pointerTo(key), k);
+    const Json& e = v[k];
+    if (!e.is_number()) {
+      return makeError(ErrorCode::kWrongType, path, "expected a number, got " + describeValue(e));
+    }
+    const double t = e.get<double>();
+    if (!std::isfinite(t)) {
+      return makeError(ErrorCode::kWrongType, path, "expected a finite number, got " + describeValue(e));
+    }
+    const Interval range = closedInterval(0.0, t_max_s);
+    if (!inInterval(range, t)) {
+      return makeError(ErrorCode::kOutOfRange, path,
+                       formatNumber(t) + " is out of range; allowed " + describeInterval(range) + " (t_max_s)");
+    }
+    if (!times.empty() && t <= times.back()) {
+      return makeError(ErrorCode::kOutOfRange, path,
+                       formatNumber(t) + " is not after the previous entry " + formatNumber(times.back()) +
+                           "; give the times in strictly increasing order");
+    }
+    times.push_back(t);
+  }
+  return times;
 }
 
 Result<std::int64_t> readMaxGrains(std::string_view key, const Json& v) {
@@ -423,6 +500,53 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     config.max_grains = *max_grains;
   }
 
+  // Recording and analysis, in the order of the struct; t_max_s is known by now.
+  if (const Json* v = member(doc, "series_interval_s")) {
+    Result<double> x = readRealInRange("series_interval_s", *v, kSeriesIntervalRange);
+    if (!x) return x.error();
+    config.series_interval_s = *x;
+  }
+  if (const Json* v = member(doc, "snapshot_times_s")) {
+    Result<std::vector<double>> times = readSnapshotTimes("snapshot_times_s", *v, config.t_max_s);
+    if (!times) return times.error();
+    config.snapshot_times_s = std::move(*times);
+  }
+  if (const Json* v = member(doc, "final_snapshot")) {
+    Result<bool> b = readBool("final_snapshot", *v);
+    if (!b) return b.error();
+    config.final_snapshot = *b;
+  }
+  if (const Json* v = member(doc, "contact_snapshot_s")) {
+    Result<double> x = readOptionalTime("contact_snapshot_s", *v, config.t_max_s);
+    if (!x) return x.error();
+    config.contact_snapshot_s = *x;
+  }
+  if (const Json* v = member(doc, "correlation_t_s")) {
+    Result<double> x = readOptionalTime("correlation_t_s", *v, config.t_max_s);
+    if (!x) return x.error();
+    config.correlation_t_s = *x;
+  }
+  if (const Json* v = member(doc, "runout_bin_rel")) {
+    Result<double> x = readRealInRange("runout_bin_rel", *v, kRunoutBinRange);
+    if (!x) return x.error();
+    config.runout_bin_rel = *x;
+  }
+  if (const Json* v = member(doc, "runout_threshold")) {
+    Result<double> x = readRealInRange("runout_threshold", *v, kRunoutThresholdRange);
+    if (!x) return x.error();
+    config.runout_threshold = *x;
+  }
+  if (const Json* v = member(doc, "alpha_eff_beta")) {
+    Result<double> x = readRealInRange("alpha_eff_beta", *v, kBetaRange);
+    if (!x) return x.error();
+    config.alpha_eff_beta = *x;
+  }
+  if (const Json* v = member(doc, "results_h5")) {
+    Result<bool> b = readBool("results_h5", *v);
+    if (!b) return b.error();
+    config.results_h5 = *b;
+  }
+
   // Column radius: either form is range-checked on its own and on the derived other form.
   if (radius->first) {
     Result<double> r = readRealInRange("R_i_m", *radius->value, kRadiusRange);
@@ -478,6 +602,16 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                          std::to_string(config.max_grains) + "; raise /max_grains (at most " +
                          std::to_string(kMaxGrainsHi) + ") or make the column smaller or d_m larger");
   }
+
+  // Time-series length: the series is kept in memory until the run ends.
+  if (config.series_interval_s > 0.0) {
+    const double samples = config.t_max_s / config.series_interval_s;
+    if (samples > kMaxSeriesSamples) {
+      return makeError(ErrorCode::kLimitExceeded, "/series_interval_s",
+                       "t_max_s / series_interval_s = " + formatNumber(samples) + " samples, above the limit of " +
+                           formatNumber(kMaxSeriesSamples) + "; raise /series_interval_s or lower /t_max_s");
+    }
+  }
   return config;
 }
 
@@ -490,6 +624,15 @@ std::string encodeColumnConfig(const ColumnConfig& config) {
   for (const RealField& f : kRealFields) j[std::string(f.key)] = config.*f.member;
   j["seed"] = config.seed;
   j["max_grains"] = config.max_grains;
+  j["series_interval_s"] = config.series_interval_s;
+  j["snapshot_times_s"] = config.snapshot_times_s;
+  j["final_snapshot"] = config.final_snapshot;
+  j["contact_snapshot_s"] = config.contact_snapshot_s;
+  j["correlation_t_s"] = config.correlation_t_s;
+  j["runout_bin_rel"] = config.runout_bin_rel;
+  j["runout_threshold"] = config.runout_threshold;
+  j["alpha_eff_beta"] = config.alpha_eff_beta;
+  j["results_h5"] = config.results_h5;
   return j.dump();
 }
 

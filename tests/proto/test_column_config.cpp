@@ -8,6 +8,7 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "proto/column_config.h"
 
@@ -87,6 +88,15 @@ void expectSameConfig(const ColumnConfig& a, const ColumnConfig& b) {
   EXPECT_EQ(a.settle_s, b.settle_s);
   EXPECT_EQ(a.seed, b.seed);
   EXPECT_EQ(a.max_grains, b.max_grains);
+  EXPECT_EQ(a.series_interval_s, b.series_interval_s);
+  EXPECT_EQ(a.snapshot_times_s, b.snapshot_times_s);
+  EXPECT_EQ(a.final_snapshot, b.final_snapshot);
+  EXPECT_EQ(a.contact_snapshot_s, b.contact_snapshot_s);
+  EXPECT_EQ(a.correlation_t_s, b.correlation_t_s);
+  EXPECT_EQ(a.runout_bin_rel, b.runout_bin_rel);
+  EXPECT_EQ(a.runout_threshold, b.runout_threshold);
+  EXPECT_EQ(a.alpha_eff_beta, b.alpha_eff_beta);
+  EXPECT_EQ(a.results_h5, b.results_h5);
 }
 
 std::string readFile(const std::string& path) {
@@ -401,6 +411,15 @@ TEST(ColumnConfigEncode, RoundTripIsExact) {
   c.settle_s = 0.5;
   c.seed = 12345678901234567890ULL;
   c.max_grains = 123456;
+  c.series_interval_s = 0.0025;
+  c.snapshot_times_s = {0.0, 0.05, 0.1, 1.0 / 3.0};
+  c.final_snapshot = false;
+  c.contact_snapshot_s = 0.01;
+  c.correlation_t_s = 0.05;
+  c.runout_bin_rel = 0.5;
+  c.runout_threshold = 0.1;
+  c.alpha_eff_beta = 1.5;
+  c.results_h5 = false;
   const std::string text = encodeColumnConfig(c);
   const ColumnConfig back = expectOk(text);
   expectSameConfig(back, c);
@@ -419,6 +438,89 @@ TEST(ColumnConfigEncode, CanonicalFormHasSortedSiKeysOnly) {
   EXPECT_LT(text.find("\"H_i_m\""), text.find("\"R_i_m\""));
   EXPECT_LT(text.find("\"R_i_m\""), text.find("\"d_m\""));
   expectSameConfig(expectOk(text), c);
+}
+
+// --- recording and analysis fields
+// ----------------------------------------------------------------------------------
+
+TEST(ColumnConfigRecording, DefaultsAndValidValues) {
+  const ColumnConfig d = expectOk(Doc::minimal().text());
+  EXPECT_EQ(d.series_interval_s, 0.005);
+  EXPECT_TRUE(d.snapshot_times_s.empty());
+  EXPECT_TRUE(d.final_snapshot);
+  EXPECT_EQ(d.contact_snapshot_s, -1.0);
+  EXPECT_EQ(d.correlation_t_s, -1.0);
+  EXPECT_EQ(d.runout_bin_rel, 1.0);
+  EXPECT_EQ(d.runout_threshold, 0.05);
+  EXPECT_EQ(d.alpha_eff_beta, 2.0);
+  EXPECT_TRUE(d.results_h5);
+
+  const ColumnConfig c = expectOk(Doc::minimal()
+                                      .set("t_max_s", "1")
+                                      .set("series_interval_s", "0")
+                                      .set("snapshot_times_s", "[0, 0.5, 1]")
+                                      .set("final_snapshot", "false")
+                                      .set("contact_snapshot_s", "0")
+                                      .set("correlation_t_s", "1")
+                                      .set("runout_bin_rel", "10")
+                                      .set("runout_threshold", "0.5")
+                                      .set("alpha_eff_beta", "0")
+                                      .set("results_h5", "false")
+                                      .text());
+  EXPECT_EQ(c.series_interval_s, 0.0);
+  EXPECT_EQ(c.snapshot_times_s, (std::vector<double>{0.0, 0.5, 1.0}));
+  EXPECT_FALSE(c.final_snapshot);
+  EXPECT_EQ(c.contact_snapshot_s, 0.0);
+  EXPECT_EQ(c.correlation_t_s, 1.0);
+  EXPECT_EQ(c.runout_bin_rel, 10.0);
+  EXPECT_EQ(c.runout_threshold, 0.5);
+  EXPECT_EQ(c.alpha_eff_beta, 0.0);
+  EXPECT_FALSE(c.results_h5);
+  expectSameConfig(expectOk(encodeColumnConfig(c)), c);
+}
+
+TEST(ColumnConfigRecording, TypesAndRangesNameThePath) {
+  const Doc base = Doc::minimal().set("t_max_s", "1");
+  expectError(Doc(base).set("series_interval_s", "-0.1").text(), ErrorCode::kOutOfRange, "/series_interval_s");
+  expectError(Doc(base).set("series_interval_s", "\"x\"").text(), ErrorCode::kWrongType, "/series_interval_s");
+  Error e = expectError(Doc(base).set("series_interval_s", "1e-7").text(), ErrorCode::kLimitExceeded,
+                        "/series_interval_s");
+  EXPECT_NE(e.message.find("samples"), std::string::npos) << e.message;
+
+  expectError(Doc(base).set("snapshot_times_s", "0.1").text(), ErrorCode::kWrongType, "/snapshot_times_s");
+  expectError(Doc(base).set("snapshot_times_s", "[0.1, \"a\"]").text(), ErrorCode::kWrongType,
+              "/snapshot_times_s/1");
+  e = expectError(Doc(base).set("snapshot_times_s", "[0.1, 1.5]").text(), ErrorCode::kOutOfRange,
+                  "/snapshot_times_s/1");
+  EXPECT_NE(e.message.find("[0, 1]"), std::string::npos) << e.message;
+  expectError(Doc(base).set("snapshot_times_s", "[-0.1]").text(), ErrorCode::kOutOfRange, "/snapshot_times_s/0");
+  e = expectError(Doc(base).set("snapshot_times_s", "[0.2, 0.2]").text(), ErrorCode::kOutOfRange,
+                  "/snapshot_times_s/1");
+  EXPECT_NE(e.message.find("increasing"), std::string::npos) << e.message;
+  std::string many = "[";
+  for (int k = 0; k < 1001; ++k) many += (k ? ", " : "") + std::to_string(k * 1e-4);
+  many += "]";
+  expectError(Doc(base).set("snapshot_times_s", many).text(), ErrorCode::kLimitExceeded, "/snapshot_times_s");
+
+  expectError(Doc(base).set("final_snapshot", "1").text(), ErrorCode::kWrongType, "/final_snapshot");
+  expectError(Doc(base).set("results_h5", "\"yes\"").text(), ErrorCode::kWrongType, "/results_h5");
+
+  e = expectError(Doc(base).set("contact_snapshot_s", "-0.5").text(), ErrorCode::kOutOfRange,
+                  "/contact_snapshot_s");
+  EXPECT_NE(e.message.find("-1 (none) or [0, 1]"), std::string::npos) << e.message;
+  expectError(Doc(base).set("contact_snapshot_s", "1.01").text(), ErrorCode::kOutOfRange, "/contact_snapshot_s");
+  expectError(Doc(base).set("correlation_t_s", "2").text(), ErrorCode::kOutOfRange, "/correlation_t_s");
+  expectError(Doc(base).set("correlation_t_s", "null").text(), ErrorCode::kWrongType, "/correlation_t_s");
+
+  expectError(Doc(base).set("runout_bin_rel", "0").text(), ErrorCode::kOutOfRange, "/runout_bin_rel");
+  expectError(Doc(base).set("runout_bin_rel", "10.5").text(), ErrorCode::kOutOfRange, "/runout_bin_rel");
+  expectError(Doc(base).set("runout_threshold", "1").text(), ErrorCode::kOutOfRange, "/runout_threshold");
+  expectError(Doc(base).set("runout_threshold", "0").text(), ErrorCode::kOutOfRange, "/runout_threshold");
+  expectError(Doc(base).set("alpha_eff_beta", "-1").text(), ErrorCode::kOutOfRange, "/alpha_eff_beta");
+  expectError(Doc(base).set("alpha_eff_beta", "10.5").text(), ErrorCode::kOutOfRange, "/alpha_eff_beta");
+
+  e = expectError(Doc(base).set("snapshot", "[0.1]").text(), ErrorCode::kUnknownField, "/snapshot");
+  EXPECT_NE(e.message.find("snapshot_times_s"), std::string::npos) << e.message;
 }
 
 // --- shipped examples

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "shared/base/status.h"
 
@@ -47,6 +48,23 @@ struct ColumnConfig {
   double settle_s = 0.0;             ///< settle inside the tube before release [s], [0, 10]
   std::uint64_t seed = 1;            ///< RNG seed for seeds jitter, deletion, sphere placement, any uint64
   std::int64_t max_grains = 200000;  ///< refuse scenes estimated above this many grains, [1, 10^7]
+
+  // What the run records and how it is analysed (docs/config.md, "Recording and analysis"; the results
+  // file is docs/results-format.md). Times are simulated seconds after release.
+  /// time-series cadence (energy budget, front) [s], [0, 10]; 0 = no time series; at most 10^6 samples
+  /// over t_max_s
+  double series_interval_s = 0.005;
+  /// grain snapshots at these times [s]: at most 1000 entries, strictly increasing, each in [0, t_max_s]
+  std::vector<double> snapshot_times_s;
+  bool final_snapshot = true;        ///< also a snapshot of the final state
+  /// contact snapshot and strong force network at this time [s]: -1 = none, else [0, t_max_s]
+  double contact_snapshot_s = -1.0;
+  /// displacement correlation G(z) at this time [s]: -1 = none, else [0, t_max_s] (the paper: 0.05)
+  double correlation_t_s = -1.0;
+  double runout_bin_rel = 1.0;       ///< run-out histogram (and deposit profile) bin width / d, (0, 10]
+  double runout_threshold = 0.05;    ///< R_inf: largest r with P_dm >= this * max P_dm, (0, 1)
+  double alpha_eff_beta = 2.0;       ///< beta in alpha_eff = alpha (mu_w + beta mu_p)^(-1/2), [0, 10]
+  bool results_h5 = true;            ///< write results.h5 and results.xdmf
 };
 
 /// Parse and validate a JSON text (at most 1 MiB). Errors name the JSON path and the allowed range; the
