@@ -11,3 +11,6 @@ target_compile_features(runout_shared_base PUBLIC cxx_std_20)
 # defined in shared/analysis.cmake by its owner; it links runout_shared_base. Add it there, not here.
 include(${CMAKE_CURRENT_LIST_DIR}/analysis.cmake OPTIONAL)
 # ---------------------------------------------------------------------------------------------------
+
+# shared/h5io: the results file format (target runout_h5io); HDF5 is linked there only.
+include(${CMAKE_CURRENT_LIST_DIR}/h5io.cmake)
