@@ -70,8 +70,8 @@ TEST(StrongNetwork, FullLayersBelowAndHalfAboveGiveTheFullHeight) {
 
 TEST(StrongNetwork, AGapLayerStopsTheRegion) {
   // Every horizontal link strong except in layer 2: layers above 2 are spanned again but h_s stops at 2 d.
-  const Lattice L = lattice(
-      [](const Lattice& L, int a, int, bool horizontal) { return horizontal && L.gm[a] != 2; });
+  const Lattice L =
+      lattice([](const Lattice& L, int a, int, bool horizontal) { return horizontal && L.gm[a] != 2; });
   const StrongNetwork s = strongForceNetwork(L.links, L.x, L.y, L.z, kRi, kD);
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_TRUE(s.layer_spanned[1]);
@@ -85,7 +85,8 @@ TEST(StrongNetwork, AGapLayerStopsTheRegion) {
 TEST(StrongNetwork, VerticalLinksCountInBothLayersTheyCross) {
   // Only vertical links from layer 0 to layer 1 are strong: each lies half in layer 0 and half in layer 1,
   // so both layers are spanned, and h_s is capped by the highest strong centre (1.5 d), not the layer top.
-  const Lattice L = lattice([](const Lattice& L, int a, int, bool horizontal) { return !horizontal && L.gm[a] == 0; });
+  const Lattice L =
+      lattice([](const Lattice& L, int a, int, bool horizontal) { return !horizontal && L.gm[a] == 0; });
   const StrongNetwork s = strongForceNetwork(L.links, L.x, L.y, L.z, kRi, kD);
   ASSERT_TRUE(s.ok) << s.message;
   EXPECT_TRUE(s.layer_spanned[0]);
@@ -125,8 +126,8 @@ TEST(StrongNetwork, ARingAlongTheWallNeedsTheCentreToo) {
 
 TEST(StrongNetwork, OneChordCoversTheSectorsItCrosses) {
   // Grains 0 and 1 at r = 4 d, azimuth -60 and +60 degrees, z = d/2: their chord runs along x = 2 d, and its
-  // parts in the annulus r >= 3.5 d lie at azimuth [55.1, 60] and [-60, -55.1] degrees. Grains 2 and 3 carry a
-  // weak link so that <f> sits between the two forces.
+  // parts in the annulus r >= 3.5 d lie at azimuth [55.1, 60] and [-60, -55.1] degrees. Grains 2 and 3 carry
+  // a weak link so that <f> sits between the two forces.
   const double c = std::cos(std::numbers::pi / 3), sn = std::sin(std::numbers::pi / 3);
   const std::vector<double> x = {4 * kD * c, 4 * kD * c, 0.0, kD};
   const std::vector<double> y = {-4 * kD * sn, 4 * kD * sn, 0.0, 0.0};

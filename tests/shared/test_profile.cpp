@@ -9,8 +9,8 @@ namespace runout::analysis {
 namespace {
 
 TEST(DepositProfile, BinsByHorizontalDistanceAndTakesTheHighestTop) {
-  // Bin width 1 mm. Grains at r = 0.5 mm (two, tops 3 and 5 mm), r = 2.5 mm (top 1.5 mm), r = 2.9 mm placed on
-  // the diagonal (r = 2.9 mm, same bin, lower top), bin 1 empty.
+  // Bin width 1 mm. Grains at r = 0.5 mm (two, tops 3 and 5 mm), r = 2.5 mm (top 1.5 mm), r = 2.9 mm placed
+  // on the diagonal (r = 2.9 mm, same bin, lower top), bin 1 empty.
   const double s = 2.9e-3 / std::sqrt(2.0);
   const std::vector<double> x = {0.5e-3, 0.0, 2.5e-3, s};
   const std::vector<double> y = {0.0, -0.5e-3, 0.0, s};

@@ -11,10 +11,9 @@ EnergyBudget energyBudget(const std::vector<double>& ke_trans, const std::vector
                           const std::vector<double>& dissipated_friction,
                           const std::vector<double>& dissipated_rolling) {
   EnergyBudget b;
-  const std::vector<const std::vector<double>*> all = {&ke_trans,           &ke_rot,
-                                                       &potential,          &elastic,
-                                                       &dissipated_damping, &dissipated_friction,
-                                                       &dissipated_rolling};
+  const std::vector<const std::vector<double>*> all = {
+      &ke_trans,          &ke_rot, &potential, &elastic, &dissipated_damping, &dissipated_friction,
+      &dissipated_rolling};
   const std::size_t n = ke_trans.size();
   for (const auto* s : all) {
     if (s->size() != n) {

@@ -47,13 +47,15 @@ void cover(double ax, double ay, double bx, double by, const Geometry& g, Covera
     const double sweep = std::atan2(ux * vy - uy * vx, ux * vx + uy * vy);
     const double lo = std::min(tu, tu + sweep), hi = std::max(tu, tu + sweep);
     const double w = 2.0 * std::numbers::pi / g.sectors;
-    const long long k0 = static_cast<long long>(std::floor(lo / w)), k1 = static_cast<long long>(std::floor(hi / w));
+    const long long k0 = static_cast<long long>(std::floor(lo / w)),
+                    k1 = static_cast<long long>(std::floor(hi / w));
     for (long long k = k0; k <= k1 && k - k0 < g.sectors; ++k)
       c.sector[static_cast<std::size_t>(((k % g.sectors) + g.sectors) % g.sectors)] = 1;
   };
   const double rb2 = g.r_band * g.r_band;
   if (!(ee > 1e-30 * (rb2 + ax * ax + ay * ay))) {  // a vertical link: one point
-    if (ax * ax + ay * ay >= rb2) c.sector[static_cast<std::size_t>(sectorOf(std::atan2(ay, ax), g.sectors))] = 1;
+    if (ax * ax + ay * ay >= rb2)
+      c.sector[static_cast<std::size_t>(sectorOf(std::atan2(ay, ax), g.sectors))] = 1;
     return;
   }
   // |a + s e|^2 - r_band^2 = ee s^2 + 2 p s + q
@@ -126,8 +128,8 @@ StrongNetwork strongForceNetwork(const std::vector<ForceLink>& links, const std:
   // A positive floor on r_band keeps every annulus piece off the axis (see cover()); for a column thinner
   // than the band the annulus is then the whole disc less a point.
   g.r_band = std::max(R_i_m - (settings.wall_band_m > 0.0 ? settings.wall_band_m : 1.5 * d_m), 1e-9 * d_m);
-  g.r_centre = settings.require_centre ? (settings.centre_radius_m > 0.0 ? settings.centre_radius_m : d_m)
-                                       : -1.0;
+  g.r_centre =
+      settings.require_centre ? (settings.centre_radius_m > 0.0 ? settings.centre_radius_m : d_m) : -1.0;
   const int K = std::max(1, static_cast<int>(std::ceil(z_top / layer)));
   std::vector<Coverage> cov(static_cast<std::size_t>(K));
   for (Coverage& c : cov) c.sector.assign(static_cast<std::size_t>(g.sectors), 0);

@@ -11,17 +11,17 @@ namespace runout::analysis {
 /// dissipated_friction + dissipated_rolling, which is constant for an exact integrator (gravity is the only
 /// external force; the removed tube does no work after t = 0). All energies [J].
 struct EnergyBudget {
-  double initial_J = 0;       ///< E_total at the first sample [J]
-  double released_J = 0;      ///< potential at the first sample minus potential at the last [J]
-  double dissipated_J = 0;    ///< damping + friction + rolling dissipated between the first and last sample [J]
-  double max_residual_J = 0;  ///< max over samples of |E_total(t) - E_total(t0)| [J]
-  double closure_rel = 0;     ///< max_residual_J / dissipated_J [-]; 0 when nothing was dissipated
+  double initial_J = 0;     ///< E_total at the first sample [J]
+  double released_J = 0;    ///< potential at the first sample minus potential at the last [J]
+  double dissipated_J = 0;  ///< damping + friction + rolling dissipated between the first and last sample [J]
+  double max_residual_J = 0;     ///< max over samples of |E_total(t) - E_total(t0)| [J]
+  double closure_rel = 0;        ///< max_residual_J / dissipated_J [-]; 0 when nothing was dissipated
   double damping_fraction = 0;   ///< share of dissipated_J by normal/tangential viscous damping [-]
   double friction_fraction = 0;  ///< share of dissipated_J by Coulomb sliding [-]
   double rolling_fraction = 0;   ///< share of dissipated_J by rolling resistance [-]
-  int n = 0;                  ///< samples
-  bool ok = false;            ///< false: fewer than 2 samples, different lengths or a non-finite value
-  std::string message;        ///< why it failed; empty when ok
+  int n = 0;                     ///< samples
+  bool ok = false;               ///< false: fewer than 2 samples, different lengths or a non-finite value
+  std::string message;           ///< why it failed; empty when ok
 };
 
 /// Budget of the recorded series, one entry per sample, all the same length (>= 2) [J]. The dissipated

@@ -13,13 +13,13 @@ namespace runout::analysis {
 struct ForceLink {
   int i = 0;       ///< first grain (index into x, y, z)
   int j = 0;       ///< second grain; j < 0: a wall contact (floor -1, tube -2)
-  double f_N = 0;  ///< magnitude of the contact force [N] (normal, or total; the caller's choice, one for all)
+  double f_N = 0;  ///< magnitude of the contact force [N] (normal or total: one choice for all links)
 };
 
 /// How the layers and the cross-section are cut. Zeros select the defaults in terms of the grain size d.
 struct StrongNetworkSettings {
-  double layer_m = 0;          ///< layer thickness [m]; 0: d
-  int sectors = 8;             ///< equal azimuthal sectors of the outer annulus, sector s = [s, s+1) 2 pi / sectors from +x
+  double layer_m = 0;  ///< layer thickness [m]; 0: d
+  int sectors = 8;  ///< azimuthal sectors of the outer annulus; sector s: azimuth in [s, s+1) 2 pi / sectors
   double wall_band_m = 0;      ///< width of the outer annulus r >= R_i - wall_band_m [m]; 0: 1.5 d
   bool require_centre = true;  ///< a spanned layer must also reach the central disc r <= centre_radius_m
   double centre_radius_m = 0;  ///< radius of the central disc [m]; 0: d
@@ -27,13 +27,13 @@ struct StrongNetworkSettings {
 
 /// The strong network and the heights the paper reads off it.
 struct StrongNetwork {
-  double mean_force_N = 0;          ///< <f> over the merged grain-grain links [N]
-  int n_links = 0;                  ///< merged grain-grain links with f > 0
-  int n_walls = 0;                  ///< wall links (j < 0) seen; never part of the network or of <f>
-  int n_strong = 0;                 ///< merged grain-grain links with f > <f>
-  double h_s_m = 0;                 ///< height of the fully occupied strong region [m] (paper fig. 3, red box)
-  double strong_top_m = 0;          ///< highest centre z of any strong link [m] (paper fig. 3, blue line)
-  std::vector<double> layer_z_m;    ///< bottom of each layer, k layer_m [m]
+  double mean_force_N = 0;        ///< <f> over the merged grain-grain links [N]
+  int n_links = 0;                ///< merged grain-grain links with f > 0
+  int n_walls = 0;                ///< wall links (j < 0) seen; never part of the network or of <f>
+  int n_strong = 0;               ///< merged grain-grain links with f > <f>
+  double h_s_m = 0;               ///< height of the fully occupied strong region [m] (paper fig. 3, red box)
+  double strong_top_m = 0;        ///< highest centre z of any strong link [m] (paper fig. 3, blue line)
+  std::vector<double> layer_z_m;  ///< bottom of each layer, k layer_m [m]
   std::vector<bool> layer_spanned;  ///< whether the strong links span layer k (definition below)
   bool ok = false;                  ///< false: bad input, or no grain-grain link with f > 0; see message
   std::string message;              ///< why it failed; empty when ok
@@ -46,8 +46,8 @@ struct StrongNetwork {
 /// vector sum per pair passes one link per pair and the merge does nothing). Links with f_N <= 0 after the
 /// merge are not contacts and are dropped. Wall links (j < 0) are counted in n_walls and otherwise ignored:
 /// the paper draws the network as segments "linking the centroids of contacting particle pairs", and a wall
-/// has no centroid; they are left out of <f> too, so that the floor's large contacts under a tall column do not
-/// raise the threshold of the grain network they support.
+/// has no centroid; they are left out of <f> too, so that the floor's large contacts under a tall column do
+/// not raise the threshold of the grain network they support.
 ///
 /// Strong links: f > <f>, the mean over the merged grain-grain links (paper: "larger than the mean contact
 /// force"). A strong link is the straight segment between the two grain centres.
