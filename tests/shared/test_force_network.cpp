@@ -152,6 +152,27 @@ TEST(StrongNetwork, OneChordCoversTheSectorsItCrosses) {
   EXPECT_FALSE(strongForceNetwork(links, x, y, z, kRi, kD, centre).layer_spanned[0]);
 }
 
+TEST(StrongNetwork, ATiltedLinkCountsOnlyWithItsPartInEachLayer) {
+  // A strong link from the axis at z = d/2 to r = 4 d at z = 3/2 d: its part in layer 0 runs from r = 0 to 2
+  // d (centre, no rim), its part in layer 1 from 2 d to 4 d (rim, no centre). One sector, so the rim is one
+  // test.
+  const std::vector<double> x = {0.0, 4 * kD, -kD, -2 * kD}, y(4, 0.0),
+                            z = {0.5 * kD, 1.5 * kD, 0.5 * kD, 0.5 * kD};
+  const std::vector<ForceLink> links = {{0, 1, 5.0}, {2, 3, 1.0}};
+  StrongNetworkSettings one;
+  one.sectors = 1;
+  const StrongNetwork s = strongForceNetwork(links, x, y, z, kRi, kD, one);
+  ASSERT_TRUE(s.ok) << s.message;
+  ASSERT_EQ(s.layer_spanned.size(), 2u);
+  EXPECT_FALSE(s.layer_spanned[0]);
+  EXPECT_FALSE(s.layer_spanned[1]);
+  one.require_centre = false;
+  const StrongNetwork r = strongForceNetwork(links, x, y, z, kRi, kD, one);
+  EXPECT_FALSE(r.layer_spanned[0]);
+  EXPECT_TRUE(r.layer_spanned[1]);
+  EXPECT_EQ(r.h_s_m, 0.0);
+}
+
 TEST(StrongNetwork, MergesFeatureSpringsPerPairAndIgnoresWalls) {
   const std::vector<double> x = {0.0, kD, 2 * kD, 3 * kD}, y(4, 0.0), z(4, 0.5 * kD);
   // Pair {0, 1} has two feature springs of 6 N (listed both ways): merged to 12 N. Mean (12 + 5 + 5) / 3.
