@@ -10,6 +10,7 @@ add_library(runout_engine STATIC
   src/contact/contact_law.cpp
   src/contact/contacts.cpp
   src/scene/column.cpp
+  src/scene/run_recorder.cpp
 )
 target_include_directories(runout_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(runout_engine PUBLIC runout_shape Eigen3::Eigen Threads::Threads)

@@ -16,6 +16,29 @@ constexpr char kOverlapHint[] =
 
 }  // namespace
 
+void Solver::grainContacts() {
+  const int rec = (params_.track_energy ? kRecordEnergy : 0) | (capture_ ? kRecordContacts : 0);
+  const bool sphere = w_.shape == GrainShape::kSphere;
+  switch (rec) {
+    case 0: sphere ? sphereContacts<0>() : polyContacts<0>(); break;
+    case 1: sphere ? sphereContacts<1>() : polyContacts<1>(); break;
+    case 2: sphere ? sphereContacts<2>() : polyContacts<2>(); break;
+    default: sphere ? sphereContacts<3>() : polyContacts<3>(); break;
+  }
+}
+
+void Solver::wallContacts() {
+  const int rec = (params_.track_energy ? kRecordEnergy : 0) | (capture_ ? kRecordContacts : 0);
+  const bool sphere = w_.shape == GrainShape::kSphere;
+  switch (rec) {
+    case 0: sphere ? sphereWalls<0>() : polyWalls<0>(); break;
+    case 1: sphere ? sphereWalls<1>() : polyWalls<1>(); break;
+    case 2: sphere ? sphereWalls<2>() : polyWalls<2>(); break;
+    default: sphere ? sphereWalls<3>() : polyWalls<3>(); break;
+  }
+}
+
+template <int kRecord>
 void Solver::sphereContacts() {
   const double dt = params_.dt_s;
   const ContactMaterial& m = params_.grain_grain;
@@ -57,17 +80,34 @@ void Solver::sphereContacts() {
     w_.force[a] -= f;
     w_.torque[b] += rb.cross(f);
     w_.torque[a] -= ra.cross(f);
+    if constexpr ((kRecord & kRecordEnergy) != 0) {
+      // Dashpot: the normal force less the spring (under the no-tension cut-off it cancels the spring).
+      const Vec3 fd = (fn - m.k_n * g.overlap) * g.n;
+      const Vec3 ft = f - fn * g.n;
+      e_fd_[b] += fd;  // no dashpot torque: the lever arms of a sphere contact are along n
+      e_fd_[a] -= fd;
+      e_ft_[b] += ft;
+      e_ft_[a] -= ft;
+      e_tt_[b] += rb.cross(ft);
+      e_tt_[a] -= ra.cross(ft);
+    }
+    if constexpr ((kRecord & kRecordContacts) != 0) capture_->push_back({a, b, g.point, -f, g.overlap});
     if (rolling) {
       const double r_eff = w_.radius[a] * w_.radius[b] / r_sum;
       const Vec3 mr = evalRolling(g.n, m.k_t, m.mu_roll, r_eff, fn, w_.omega[a] - w_.omega[b], dt, p.roll);
       w_.torque[a] += mr;
       w_.torque[b] -= mr;
+      if constexpr ((kRecord & kRecordEnergy) != 0) {
+        e_tr_[a] += mr;
+        e_tr_[b] -= mr;
+      }
     }
   }
   stats_.active_contacts = active;
   stats_.max_springs_per_pair = active > 0 ? 1 : 0;
 }
 
+template <int kRecord>
 void Solver::polyContacts() {
   const double dt = params_.dt_s;
   const ContactMaterial& m = params_.grain_grain;
@@ -124,6 +164,8 @@ void Solver::polyContacts() {
     const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
     const double g_n = gnFor(m, m_eff, springs);
     Vec3 fa_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), fb_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
+    [[maybe_unused]] Vec3 fd_b = Vec3::Zero(), td_a = Vec3::Zero(), td_b = Vec3::Zero();
+    [[maybe_unused]] Vec3 ft_b = Vec3::Zero(), tt_a = Vec3::Zero(), tt_b = Vec3::Zero();
     for (const Touch& t : touch_) {
       const double dist = std::sqrt(t.dist2);
       if (dist < 1e-9 * r_sum) {
@@ -148,17 +190,39 @@ void Solver::polyContacts() {
       tb_sum += rb.cross(f);
       fa_sum -= f;
       ta_sum -= ra.cross(f);
+      if constexpr ((kRecord & kRecordEnergy) != 0) {
+        const Vec3 fd = (fn - m.k_n * g.overlap) * g.n;  // dashpot: normal force less the spring
+        const Vec3 ft = f - fn * g.n;
+        fd_b += fd;
+        td_b += rb.cross(fd);
+        td_a -= ra.cross(fd);
+        ft_b += ft;
+        tt_b += rb.cross(ft);
+        tt_a -= ra.cross(ft);
+      }
+      if constexpr ((kRecord & kRecordContacts) != 0) capture_->push_back({a, b, g.point, -f, g.overlap});
     }
     w_.force[a] += fa_sum;
     w_.torque[a] += ta_sum;
     w_.force[b] += fb_sum;
     w_.torque[b] += tb_sum;
+    if constexpr ((kRecord & kRecordEnergy) != 0) {
+      e_fd_[a] -= fd_b;
+      e_fd_[b] += fd_b;
+      e_td_[a] += td_a;
+      e_td_[b] += td_b;
+      e_ft_[a] -= ft_b;
+      e_ft_[b] += ft_b;
+      e_tt_[a] += tt_a;
+      e_tt_[b] += tt_b;
+    }
   }
   stats_.active_contacts = active;
   stats_.max_springs_per_pair = max_springs;
   stats_.feature_evals += evals;
 }
 
+template <int kRecord>
 void Solver::sphereWalls() {
   const int n = w_.size();
   const double dt = params_.dt_s;
@@ -205,11 +269,25 @@ void Solver::sphereWalls() {
       const Vec3 f = evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, first, xis[i], fn);
       w_.force[i] -= f;
       w_.torque[i] -= ra.cross(f);
-      if (m.mu_roll > 0.0) w_.torque[i] += evalRolling(g.n, m.k_t, m.mu_roll, r, fn, w_.omega[i], dt, rolls[i]);
+      if constexpr ((kRecord & kRecordEnergy) != 0) {
+        const Vec3 fd = (fn - m.k_n * g.overlap) * g.n;
+        const Vec3 ft = f - fn * g.n;
+        e_fd_[i] -= fd;  // no dashpot torque: the lever arm is along n
+        e_ft_[i] -= ft;
+        e_tt_[i] -= ra.cross(ft);
+      }
+      if constexpr ((kRecord & kRecordContacts) != 0)
+        capture_->push_back({i, floor ? kContactFloor : kContactTube, g.point, -f, g.overlap});
+      if (m.mu_roll > 0.0) {
+        const Vec3 mr = evalRolling(g.n, m.k_t, m.mu_roll, r, fn, w_.omega[i], dt, rolls[i]);
+        w_.torque[i] += mr;
+        if constexpr ((kRecord & kRecordEnergy) != 0) e_tr_[i] += mr;
+      }
     }
   }
 }
 
+template <int kRecord>
 void Solver::polyWalls() {
   const int n = w_.size();
   const double dt = params_.dt_s;
@@ -268,16 +346,36 @@ void Solver::polyWalls() {
         touching[k] = 1;
         w_.force[i] -= f;
         w_.torque[i] -= ra.cross(f);
+        if constexpr ((kRecord & kRecordEnergy) != 0) {
+          const Vec3 fd = (fn - m.k_n * g.overlap) * g.n;
+          const Vec3 ft = f - fn * g.n;
+          e_fd_[i] -= fd;
+          e_td_[i] -= ra.cross(fd);
+          e_ft_[i] -= ft;
+          e_tt_[i] -= ra.cross(ft);
+        }
+        if constexpr ((kRecord & kRecordContacts) != 0)
+          capture_->push_back({i, floor ? kContactFloor : kContactTube, g.point, -f, g.overlap});
       }
     }
   }
 }
 
 double Solver::elasticEnergy() const {
-  double e = 0.0;
+  const std::array<double, 3> e = elasticParts();
+  return e[0] + e[1] + e[2];
+}
+
+std::array<double, 3> Solver::elasticParts() const {
+  std::array<double, 3> e{};  // normal, tangential, rolling
   const ContactMaterial& m = params_.grain_grain;
-  auto spring = [](const ContactMaterial& mat, double overlap, const Vec3& xi) {
-    return 0.5 * mat.k_n * overlap * overlap + 0.5 * mat.k_t * xi.squaredNorm();
+  auto spring = [&e](const ContactMaterial& mat, double overlap, const Vec3& xi) {
+    e[0] += 0.5 * mat.k_n * overlap * overlap;
+    e[1] += 0.5 * mat.k_t * xi.squaredNorm();
+  };
+  // The rolling history is kept while a sphere contact touches (reset when it separates).
+  auto rolling = [&e](const ContactMaterial& mat, double r_eff, const Vec3& theta) {
+    if (mat.mu_roll > 0.0) e[2] += 0.5 * mat.k_t * r_eff * r_eff * theta.squaredNorm();
   };
   const bool poly = w_.shape == GrainShape::kSpheroPolyhedron;
   const ShapeTable& s = w_.shapes;
@@ -286,7 +384,10 @@ double Solver::elasticEnergy() const {
     const double r_sum = w_.radius[p.a] + w_.radius[p.b];
     if (!poly) {
       const double dist = (w_.x[p.b] - w_.x[p.a]).norm();
-      if (dist < r_sum) e += spring(m, r_sum - dist, p.xi);
+      if (dist < r_sum) {
+        spring(m, r_sum - dist, p.xi);
+        rolling(m, w_.radius[p.a] * w_.radius[p.b] / r_sum, p.roll);
+      }
       continue;
     }
     for (int f = p.begin; f < p.end; ++f) {
@@ -295,7 +396,7 @@ double Solver::elasticEnergy() const {
       if (!featureClosestPoints(s, vw.data(), w_.normal_world.data(), feat_type_[f], fp.fa, fp.fb, r_sum, ca, cb))
         continue;
       const double dist = (cb - ca).norm();
-      if (dist < r_sum) e += spring(m, r_sum - dist, fp.xi);
+      if (dist < r_sum) spring(m, r_sum - dist, fp.xi);
     }
   }
   for (int pass = 0; pass < 2; ++pass) {
@@ -310,12 +411,15 @@ double Solver::elasticEnergy() const {
       const double r = w_.radius[i];
       if (!poly) {
         const double gap = gapOf(w_.x[i]);
-        if (gap < r) e += spring(mw, r - gap, xis[i]);
+        if (gap < r) {
+          spring(mw, r - gap, xis[i]);
+          rolling(mw, r, (floor ? floor_roll_ : tube_roll_)[i]);
+        }
         continue;
       }
       for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) {
         const double gap = gapOf(vw[k]);
-        if (gap < r) e += spring(mw, r - gap, xis[k]);
+        if (gap < r) spring(mw, r - gap, xis[k]);
       }
     }
   }

@@ -9,6 +9,7 @@
 #include "engine/shape/polyhedron_ops.h"
 #include "engine/shape/voronoi_column.h"
 #include "engine/world/world_builder.h"
+#include "run_recorder.h"
 
 namespace runout::engine {
 namespace {
@@ -129,11 +130,12 @@ ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress, doub
 
 ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgressFn& progress,
                    double progress_interval_s, const RecordDef& record) {
-  (void)record;  // recording is not implemented yet: the run records nothing
   using Clock = std::chrono::steady_clock;
   const auto wall0 = Clock::now();
   ColumnRun run;
   World& w = scene.world;
+  RunRecorder recorder(record, scene.params.dt_s);
+  if (recorder.wantsEnergy()) scene.params.track_energy = true;
   Solver solver(w, scene.params);
   run.dt_s = scene.params.dt_s;
   const double dt = scene.params.dt_s;
@@ -172,6 +174,8 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   }
   const double t_release = solver.time();
   run.released_potential_J = potentialEnergy(w);
+  const bool released = !solver.failure().failed && !cancelled;
+  if (released) recorder.atRelease(solver, w);
   const double threshold = def.stop_ke_fraction * run.released_potential_J;
   // The rule is armed after the free-fall time of the column top, so a column that barely moves at
   // first is not declared at rest before it had the chance to collapse.
@@ -185,6 +189,7 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
     if (!solver.step()) break;
     ++steps;
     t_rel = solver.time() - t_release;
+    recorder.afterStep(solver, w, t_rel);
     if (steps % check_every == 0) {
       const double ke = kineticEnergy(w).total();
       if (ke < threshold) {
@@ -219,6 +224,8 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   run.steps = steps;
   run.final_kinetic_J = kineticEnergy(w).total();
   run.stats = solver.stats();
+  if (released) recorder.atEnd(solver, w, t_rel, status != RunStatus::kFailed);
+  run.record = recorder.take();
   if (progress && status != RunStatus::kFailed) report(t_rel, 1.0, true);
   run.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   run.scene = std::move(scene);

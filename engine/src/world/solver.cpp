@@ -71,6 +71,9 @@ Solver::Solver(World& world, const SolverParams& params) : w_(world), params_(pa
     floor_touch_.assign(n, 0);
     tube_touch_.assign(n, 0);
   }
+  if (params_.track_energy) {
+    for (auto* a : {&e_fd_, &e_td_, &e_ft_, &e_tt_, &e_tr_}) a->assign(n, Vec3::Zero());
+  }
   updateWorldGeometry(w_);
   updateAngularVelocity(w_);
 }
@@ -112,6 +115,11 @@ void Solver::computeForces() {
       w_.force[i] = w_.mass[i] * params_.gravity;
       w_.torque[i].setZero();
     }
+    if (params_.track_energy) {
+      for (auto* a : {&e_fd_, &e_td_, &e_ft_, &e_tt_, &e_tr_})
+        for (Vec3& x : *a) x.setZero();
+    }
+    if (capture_) capture_->clear();
   }
   {
     StageTimer t(stats_.stage_s[SolverStats::kBroad]);
@@ -119,13 +127,66 @@ void Solver::computeForces() {
   }
   {
     StageTimer t(stats_.stage_s[SolverStats::kContacts]);
-    if (w_.shape == GrainShape::kSphere) sphereContacts(); else polyContacts();
+    grainContacts();
   }
   {
     StageTimer t(stats_.stage_s[SolverStats::kWalls]);
-    if (w_.shape == GrainShape::kSphere) sphereWalls(); else polyWalls();
+    wallContacts();
   }
+  capture_ = nullptr;
   primed_ = true;
+}
+
+void Solver::primeForces() {
+  if (!primed_ && !failure_.failed) computeForces();
+}
+
+std::array<double, 3> Solver::dissipativePower() const {
+  std::array<double, 3> p{};
+  if (e_fd_.empty()) return p;  // not tracking
+  for (int i = 0; i < w_.size(); ++i) {
+    const Vec3& v = w_.v[i];
+    const Vec3& om = w_.omega[i];
+    p[0] += e_fd_[i].dot(v) + e_td_[i].dot(om);
+    p[1] += e_ft_[i].dot(v) + e_tt_[i].dot(om);
+    p[2] += e_tr_[i].dot(om);
+  }
+  return p;
+}
+
+void Solver::startEnergyAccount() {
+  RUNOUT_ASSERT(params_.track_energy);
+  primeForces();
+  power_first_ = dissipativePower();
+  power_last_ = power_first_;
+  work_ = {};
+  const std::array<double, 3> el = elasticParts();
+  elastic_t0_ = el[1];
+  elastic_r0_ = el[2];
+  account_ = true;
+}
+
+EnergyBudget Solver::energyBudget() const {
+  RUNOUT_ASSERT(params_.track_energy && account_);
+  EnergyBudget b;
+  const KineticEnergy ke = kineticEnergy(w_);
+  b.ke_trans = ke.translational;
+  b.ke_rot = ke.rotational;
+  for (int i = 0; i < w_.size(); ++i) b.potential -= w_.mass[i] * params_.gravity.dot(w_.x[i]);
+  const std::array<double, 3> el = elasticParts();
+  b.elastic_normal = el[0];
+  b.elastic_tangential = el[1];
+  b.elastic_rolling = el[2];
+  // The work of a force evaluated at step k over the two half kicks it enters is dt F_k . v_k to
+  // O(dt^3) (v_k, the full-step velocity, is the mean of the two half-step velocities), so the sum
+  // over steps is the trapezoidal rule on the power; the end terms make it exactly that.
+  const double h = 0.5 * params_.dt_s;
+  std::array<double, 3> work{};
+  for (int c = 0; c < 3; ++c) work[c] = work_[c] + h * (power_first_[c] - power_last_[c]);
+  b.dissipated_damping = -work[0];
+  b.dissipated_friction = -work[1] - (b.elastic_tangential - elastic_t0_);
+  b.dissipated_rolling = -work[2] - (b.elastic_rolling - elastic_r0_);
+  return b;
 }
 
 bool Solver::step() {
@@ -139,6 +200,10 @@ bool Solver::step() {
   {
     StageTimer t(stats_.stage_s[SolverStats::kIntegrate]);
     integrateSecondHalf();
+    if (account_) {
+      power_last_ = dissipativePower();
+      for (int c = 0; c < 3; ++c) work_[c] += params_.dt_s * power_last_[c];
+    }
   }
   time_ += params_.dt_s;
   ++stats_.steps;

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "engine/contact/contact_law.h"
+#include "engine/scene/record.h"
 #include "engine/world/world.h"
 
 namespace runout::engine {
@@ -30,6 +31,30 @@ struct SolverParams {
   double max_overlap_rel = 0.4;
   /// A grain whose centre falls below -this [m] has tunnelled through the floor: the run stops.
   double floor_escape_m = 0.01;
+  /// Account the work of the dashpots, of Coulomb sliding and (spheres) of the rolling springs, for
+  /// Solver::energyBudget. Off by default: the contact loops are compiled without the bookkeeping,
+  /// so a run that does not ask pays nothing.
+  bool track_energy = false;
+};
+
+/// The energy budget [J]: the current state (kinetic, potential, elastic) and the work dissipated since
+/// Solver::startEnergyAccount. With velocity Verlet, total() stays at its starting value to O(dt^2)
+/// (docs/engine.md, section 11).
+struct EnergyBudget {
+  double ke_trans = 0.0;            ///< sum 1/2 m v^2
+  double ke_rot = 0.0;              ///< sum 1/2 omega . L
+  double potential = 0.0;           ///< -sum m g . x (m g z for gravity along -z)
+  double elastic_normal = 0.0;      ///< sum k_n delta^2 / 2 over touching contacts
+  double elastic_tangential = 0.0;  ///< sum k_t |xi|^2 / 2
+  double elastic_rolling = 0.0;     ///< spheres: sum k_r |theta|^2 / 2
+  double dissipated_damping = 0.0;  ///< work against the normal dashpots (no tangential dashpot: g_t = 0)
+  double dissipated_friction = 0.0; ///< Coulomb sliding: tangential work minus the change in k_t |xi|^2 / 2
+  double dissipated_rolling = 0.0;  ///< spheres: rolling work minus the change in k_r |theta|^2 / 2
+  double kinetic() const { return ke_trans + ke_rot; }
+  double elastic() const { return elastic_normal + elastic_tangential + elastic_rolling; }
+  double dissipated() const { return dissipated_damping + dissipated_friction + dissipated_rolling; }
+  /// Conserved to O(dt^2): kinetic + potential + elastic + dissipated.
+  double total() const { return kinetic() + potential + elastic() + dissipated(); }
 };
 
 /// Why a run could not continue.
@@ -74,8 +99,25 @@ class Solver {
 
   /// Elastic energy stored in the contact springs of the current configuration: sum of k_n delta^2 / 2
   /// over touching feature pairs (and wall contacts) plus k_t |xi|^2 / 2 of their tangential springs
-  /// [J]. Diagnostics and tests; walks all lists, not for the hot path.
+  /// and (spheres) k_r |theta|^2 / 2 of their rolling springs [J]. Diagnostics and tests; walks all
+  /// lists, not for the hot path.
   double elasticEnergy() const;
+
+  /// Evaluate the forces of the current configuration if they are stale (the next step() would do it
+  /// first). A pending contact capture is filled here. Changes nothing that step() would not.
+  void primeForces();
+
+  /// Start the dissipation account (needs SolverParams::track_energy): primes the forces, zeroes the
+  /// accumulated work and takes the tangential and rolling spring energy stored now as the reference.
+  void startEnergyAccount();
+
+  /// The budget now (needs track_energy and startEnergyAccount). Walks all lists, like elasticEnergy.
+  EnergyBudget energyBudget() const;
+
+  /// Record every touching contact of the next force evaluation (primeForces, or the end-of-step one
+  /// of the next step()) into `out`, cleared first; then the request lapses. The force on grain i is
+  /// the one the step applied (its dashpot uses that step's half-step velocity).
+  void requestContactCapture(std::vector<ContactRecord>* out) { capture_ = out; }
 
   /// Force list rebuild on the next step (after the world was edited by hand).
   void invalidateLists() { need_rebuild_ = true; }
@@ -99,10 +141,20 @@ class Solver {
 
   void rebuildLists();
   bool needsRebuild();
-  void sphereContacts();
-  void polyContacts();
-  void sphereWalls();
-  void polyWalls();
+  /// kRecord bits: energy bookkeeping, contact capture. Compiled per combination so the plain step
+  /// carries none of it.
+  enum : int { kRecordEnergy = 1, kRecordContacts = 2 };
+  void grainContacts();
+  void wallContacts();
+  template <int kRecord> void sphereContacts();
+  template <int kRecord> void polyContacts();
+  template <int kRecord> void sphereWalls();
+  template <int kRecord> void polyWalls();
+  /// Power of the dissipative contact forces at the current (full-step) velocities [W]: damping,
+  /// tangential, rolling.
+  std::array<double, 3> dissipativePower() const;
+  /// Elastic energy split into normal, tangential, rolling [J].
+  std::array<double, 3> elasticParts() const;
   void integrateFirstHalf();
   void integrateSecondHalf();
   bool checks();
@@ -150,6 +202,17 @@ class Solver {
   std::vector<char> keep_a_, keep_b_;              ///< rebuild scratch: surviving vertices
   std::vector<int> edges_a_, edges_b_;             ///< rebuild scratch: surviving edges
   std::vector<double> face_c_;                     ///< rebuild scratch: (nface) plane offsets n.x [m]
+  // Energy account (track_energy only; empty otherwise). Per grain, the dissipative contact forces and
+  // torques of the last force evaluation, so their work can be taken with the full-step velocities.
+  std::vector<Vec3> e_fd_, e_td_;  ///< (ngrain) dashpot force, torque [N], [N m]
+  std::vector<Vec3> e_ft_, e_tt_;  ///< (ngrain) tangential (friction spring) force, torque
+  std::vector<Vec3> e_tr_;         ///< (ngrain) rolling torque (spheres) [N m]
+  std::array<double, 3> work_{};        ///< dt sum of the powers since the account started [J]
+  std::array<double, 3> power_first_{}; ///< powers when the account started [W]
+  std::array<double, 3> power_last_{};  ///< powers at the last step [W]
+  double elastic_t0_ = 0.0, elastic_r0_ = 0.0;  ///< tangential, rolling energy at the start [J]
+  bool account_ = false;
+  std::vector<ContactRecord>* capture_ = nullptr;  ///< pending contact capture
 };
 
 }  // namespace runout::engine
