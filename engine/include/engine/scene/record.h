@@ -13,15 +13,20 @@
 
 namespace runout::engine {
 
-/// What to record during a run. Times are simulated seconds after release (t = 0 at release).
+/// What to record during a run. Times are simulated seconds after release (t = 0 at release). Each
+/// record is taken at the first step at or after its time (t = 0: the released state); a record whose
+/// time the run does not reach (it came to rest, hit t_max, was cancelled or failed first) is absent,
+/// never empty. Recording does not change the trajectory (bitwise).
 struct RecordDef {
   /// Time series (energy budget, front radius) every this many seconds; <= 0: no time series. Energy
-  /// dissipation is accumulated by the solver only when the series is on.
+  /// dissipation is accumulated by the solver only when the series is on (SolverParams::track_energy).
+  /// Samples at t = 0, at the first step at or after each k * interval, and at the end of the run
+  /// (unless it failed).
   double series_interval_s = 0.0;
   /// Grain snapshots (positions, orientations, velocities, angular velocities) at these times; a time
   /// beyond the end of the run is skipped.
   std::vector<double> snapshot_times_s;
-  /// Also a snapshot of the final state.
+  /// Also a snapshot of the final state: the last of RunRecord::snapshots (not taken when the run failed).
   bool final_snapshot = false;
   /// Contact snapshot (pairs, points, forces) at this time; < 0: none.
   double contact_snapshot_s = -1.0;
@@ -31,18 +36,19 @@ struct RecordDef {
 
 /// One sample of the time series. Energies in J; the budget closes when
 /// ke_trans + ke_rot + potential + elastic + dissipated_damping + dissipated_friction + dissipated_rolling
-/// stays equal to its value at release (floor and tube work nothing: they do not move).
+/// stays equal to its value at release (floor and tube work nothing: they do not move). With velocity
+/// Verlet it does so to O(dt^2): docs/engine.md, "Recording and the energy budget".
 struct SeriesSample {
   double t_s = 0.0;                  ///< time after release [s]
   double ke_trans_J = 0.0;           ///< sum 1/2 m v^2
   double ke_rot_J = 0.0;             ///< sum 1/2 omega . L
   double potential_J = 0.0;          ///< sum m g z (z from the floor)
-  double elastic_J = 0.0;            ///< energy stored in the normal and tangential springs
-  double dissipated_damping_J = 0.0; ///< work done against the normal and tangential dashpots since release
+  double elastic_J = 0.0;            ///< energy stored in the normal and tangential springs (and, spheres, the rolling springs)
+  double dissipated_damping_J = 0.0; ///< work done against the normal and tangential dashpots since release (the law has no tangential dashpot: g_t = 0)
   double dissipated_friction_J = 0.0;///< work lost to Coulomb sliding since release
   double dissipated_rolling_J = 0.0; ///< spheres: work lost to rolling/twisting plastic slip since release
   double front_radius_m = 0.0;       ///< largest horizontal distance of a grain centre from the axis [m]
-  std::int64_t active_contacts = 0;  ///< touching feature (or sphere) contacts
+  std::int64_t active_contacts = 0;  ///< touching grain-grain feature (or sphere) contacts; wall contacts not counted
 };
 
 /// The state of every grain at one time.
@@ -58,13 +64,13 @@ struct GrainSnapshot {
 inline constexpr int kContactFloor = -1;
 inline constexpr int kContactTube = -2;
 
-/// One touching contact: for polyhedra one feature-pair spring (a grain pair may have several), for
-/// spheres one contact.
+/// One touching contact: for polyhedra one feature-pair spring (a grain pair may have several) or one
+/// core vertex on a wall, for spheres one contact. Grain pairs come with i < j.
 struct ContactRecord {
   int i = 0;        ///< first grain
   int j = 0;        ///< second grain, or kContactFloor / kContactTube
   Vec3 point;       ///< contact point (middle of the two closest points) [m]
-  Vec3 force;       ///< total force on grain i from j (normal + tangential) [N]
+  Vec3 force;       ///< total force on grain i from j (normal + tangential), as applied in that step [N]
   double overlap_m = 0.0;  ///< normal overlap [m]
 };
 

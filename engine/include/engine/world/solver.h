@@ -39,7 +39,7 @@ struct SolverParams {
 
 /// The energy budget [J]: the current state (kinetic, potential, elastic) and the work dissipated since
 /// Solver::startEnergyAccount. With velocity Verlet, total() stays at its starting value to O(dt^2)
-/// (docs/engine.md, section 11).
+/// (docs/engine.md, section 13).
 struct EnergyBudget {
   double ke_trans = 0.0;            ///< sum 1/2 m v^2
   double ke_rot = 0.0;              ///< sum 1/2 omega . L
