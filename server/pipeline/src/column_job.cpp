@@ -8,7 +8,10 @@
 #include <fstream>
 #include <sstream>
 
+#include "server/pipeline/results_file.h"
 #include "shared/analysis/runout.h"
+#include "shared/h5io/results.h"
+#include "shared/h5io/xdmf.h"
 
 namespace runout::pipeline {
 
@@ -43,18 +46,83 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   return d;
 }
 
+engine::RecordDef toRecordDef(const proto::ColumnConfig& c) {
+  engine::RecordDef r;
+  r.series_interval_s = c.series_interval_s;
+  r.snapshot_times_s = c.snapshot_times_s;
+  r.final_snapshot = c.final_snapshot;
+  r.contact_snapshot_s = c.contact_snapshot_s;
+  r.correlation_time_s = c.correlation_t_s;
+  return r;
+}
+
+namespace {
+
+/// A JSON number, or null where the value is not finite (JSON has no NaN).
+nlohmann::json num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+nlohmann::json numbers(const std::vector<double>& v) {
+  nlohmann::json a = nlohmann::json::array();
+  for (double x : v) a.push_back(num(x));
+  return a;
+}
+
+nlohmann::json diagnostics(const JobAnalysis& a) {
+  using nlohmann::json;
+  json d = json::object();
+  if (a.energy) {
+    const analysis::EnergyBudget& e = *a.energy;
+    d["energy"] = {{"released_J", num(e.released_J)},
+                   {"dissipated_J", num(e.dissipated_J)},
+                   {"closure_rel", num(e.closure_rel)},
+                   {"damping_fraction", num(e.damping_fraction)},
+                   {"friction_fraction", num(e.friction_fraction)},
+                   {"rolling_fraction", num(e.rolling_fraction)}};
+  }
+  if (a.correlation) {
+    const CorrelationResult& c = *a.correlation;
+    d["correlation"] = {{"t_s", num(c.t_s)},         {"xi_m", num(c.fit.xi)},
+                        {"A", num(c.fit.A)},         {"H_t_m", num(c.H_t_m)},
+                        {"xi_over_H_t", num(c.xi_over_H_t())}, {"ok", c.fit.ok}};
+  }
+  if (a.force_network) {
+    const ForceNetworkResult& f = *a.force_network;
+    d["force_network"] = {{"t_s", num(f.t_s)},
+                          {"mean_force_N", num(f.network.mean_force_N)},
+                          {"n_links", f.network.n_links},
+                          {"n_strong", f.network.n_strong},
+                          {"h_s_m", num(f.network.h_s_m)},
+                          {"strong_top_m", num(f.network.strong_top_m)},
+                          {"H_t_m", num(f.H_t_m)},
+                          {"h_s_over_H_t", num(f.h_s_over_H_t())},
+                          {"ok", f.network.ok}};
+  }
+  return d;
+}
+
+/// The files runColumnJob writes into the job folder, in the order it writes them (summary.json last).
+std::vector<std::string> jobFiles(const proto::ColumnConfig& c) {
+  std::vector<std::string> files = {"config.json", "grains.csv"};
+  if (c.results_h5) {
+    files.push_back("results.h5");
+    files.push_back("results.xdmf");
+  }
+  files.push_back("summary.json");
+  return files;
+}
+
+}  // namespace
+
 nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& run) {
+  return summarize(c, run, analyzeRun(c, run));
+}
+
+nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& run, const JobAnalysis& a) {
   using nlohmann::json;
   const engine::World& w = run.scene.world;
-  std::vector<double> radial(w.size());
-  double h_inf = 0.0;
-  for (int i = 0; i < w.size(); ++i) {
-    radial[i] = std::hypot(w.x[i].x(), w.x[i].y());
-    h_inf = std::max(h_inf, w.x[i].z() + w.bound_radius[i]);
-  }
-  analysis::RunoutSettings rs;
-  rs.bin_width_m = c.d_m;
-  const analysis::RunoutHistogram hist = analysis::runoutHistogram(radial, rs);
+  const analysis::RunoutSettings& rs = a.runout_settings;
+  const analysis::RunoutHistogram& hist = a.runout;
+  const double h_inf = a.H_inf_m;
   const double alpha = c.H_i_m / c.R_i_m;
   json s;
   s["version"] = RUNOUT_VERSION;
@@ -68,8 +136,8 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["H_i_m"] = c.H_i_m;
   s["R_i_over_d"] = c.R_i_m / c.d_m;
   s["alpha"] = alpha;
-  s["alpha_eff"] = analysis::effectiveAspectRatio(alpha, c.mu_w, c.mu_p, 2.0);
-  s["alpha_eff_beta"] = 2.0;
+  s["alpha_eff"] = analysis::effectiveAspectRatio(alpha, c.mu_w, c.mu_p, c.alpha_eff_beta);
+  s["alpha_eff_beta"] = c.alpha_eff_beta;
   s["mu_p"] = c.mu_p;
   s["mu_w"] = c.mu_w;
   s["restitution"] = c.restitution;
@@ -104,6 +172,10 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["timing"] = {{"wall_s", run.wall_s}, {"particle_steps_per_s", pss}, {"stage_s", stages}};
   s["wall_s"] = run.wall_s;
   s["particle_steps_per_s"] = pss;
+  s["diagnostics"] = diagnostics(a);
+  s["runout_histogram"] = {{"r_m", numbers(hist.r_m)}, {"P_dm", numbers(hist.p_dm)}};
+  s["profile"] = {{"r_m", numbers(a.profile.r_m)}, {"h_m", numbers(a.profile.h_m)}};
+  s["files"] = jobFiles(c);
   return s;
 }
 
@@ -127,8 +199,10 @@ Result<nlohmann::json> runColumnJob(const proto::ColumnConfig& config, const std
   std::error_code ec;
   fs::create_directories(out_dir, ec);
   if (ec) return Error{ErrorCode::kIo, "cannot create " + out_dir + ": " + ec.message(), ""};
-  const engine::ColumnRun run = engine::runColumn(toColumnDef(config), progress, progress_interval_s);
-  nlohmann::json summary = summarize(config, run);
+  const engine::ColumnRun run =
+      engine::runColumn(toColumnDef(config), progress, progress_interval_s, toRecordDef(config));
+  const JobAnalysis analysis = analyzeRun(config, run);
+  nlohmann::json summary = summarize(config, run, analysis);
   auto r = writeFileAtomic((fs::path(out_dir) / "config.json").string(), proto::encodeColumnConfig(config));
   if (!r) return r.error();
   std::ostringstream csv;
@@ -143,6 +217,13 @@ Result<nlohmann::json> runColumnJob(const proto::ColumnConfig& config, const std
   }
   r = writeFileAtomic((fs::path(out_dir) / "grains.csv").string(), csv.str());
   if (!r) return r.error();
+  if (config.results_h5) {
+    const h5io::ResultsFile results = toResultsFile(config, run, analysis, summary.dump());
+    r = h5io::writeResults((fs::path(out_dir) / "results.h5").string(), results);
+    if (!r) return r.error();
+    r = h5io::writeXdmf((fs::path(out_dir) / "results.xdmf").string(), results, "results.h5");
+    if (!r) return r.error();
+  }
   r = writeFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
   if (!r) return r.error();
   return summary;

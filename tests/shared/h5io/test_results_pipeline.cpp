@@ -1,0 +1,142 @@
+// The results file as the pipeline writes it: runs two tiny columns (spheres and Voronoi grains, a few
+// dozen grains, 0.04 s) through runColumnJob into $RUNOUT_RESULTS_DIR/<model>/ (kept for the Python checks
+// check_results.py and check_xdmf.py, which ctest runs after this), then reads results.h5 back and checks
+// it against summary.json and the request.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "proto/column_config.h"
+#include "server/pipeline/column_job.h"
+#include "shared/h5io/results.h"
+
+namespace runout {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string outputRoot() {
+  const char* env = std::getenv("RUNOUT_RESULTS_DIR");
+  return env && *env ? env : (fs::temp_directory_path() / "runout_results_pipeline").string();
+}
+
+/// A config that asks for every record: snapshots at 0 and 0.02 s plus the final state, the contact
+/// snapshot (Voronoi cells touch at release; the sphere lattice does not until it collapses, so 0.01 s),
+/// the correlation at 0.02 s.
+proto::ColumnConfig tinyColumn(const std::string& model) {
+  const std::string contact_t = model == "sphere" ? "0.01" : "0";
+  const std::string text = R"({"grain_model": ")" + model + R"(", "d_m": 0.002, "R_i_over_d": 2, "alpha": 1.5,
+    "t_max_s": 0.04, "series_interval_s": 0.005, "snapshot_times_s": [0, 0.02], "final_snapshot": true,
+    "contact_snapshot_s": )" + contact_t + R"(, "correlation_t_s": 0.02, "runout_bin_rel": 0.5,
+    "runout_threshold": 0.1, "alpha_eff_beta": 1.5, "seed": 3})";
+  Result<proto::ColumnConfig> c = proto::decodeColumnConfig(text);
+  EXPECT_TRUE(c.ok()) << (c.ok() ? "" : c.error().describe());
+  return c.ok() ? *c : proto::ColumnConfig{};
+}
+
+void runAndCheck(const std::string& model) {
+  const proto::ColumnConfig config = tinyColumn(model);
+  const std::string dir = (fs::path(outputRoot()) / model).string();
+  fs::remove_all(dir);
+  Result<nlohmann::json> summary = pipeline::runColumnJob(config, dir);
+  ASSERT_TRUE(summary.ok()) << summary.error().describe();
+  const nlohmann::json& s = *summary;
+  ASSERT_EQ(s["status"], "time_limit") << s["message"];
+
+  // Files, and no temporary left behind.
+  for (const char* f : {"config.json", "grains.csv", "results.h5", "results.xdmf", "summary.json"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(dir) / f)) << f;
+  }
+  for (const auto& e : fs::directory_iterator(dir)) {
+    EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
+  }
+  EXPECT_EQ(s["files"], nlohmann::json({"config.json", "grains.csv", "results.h5", "results.xdmf", "summary.json"}));
+
+  // summary.json: the new keys beside the old ones.
+  for (const char* k : {"runout", "alpha_eff", "R_i_over_d", "mu_p", "mu_w", "alpha", "R_inf_m", "H_inf_m"}) {
+    EXPECT_TRUE(s.contains(k)) << k;
+  }
+  EXPECT_EQ(s["alpha_eff_beta"], 1.5);
+  EXPECT_DOUBLE_EQ(s["alpha_eff"].get<double>(), 1.5 / std::sqrt(0.4 + 1.5 * 0.4));
+  EXPECT_DOUBLE_EQ(s["runout_rule"]["bin_width_m"].get<double>(), 0.001);
+  EXPECT_DOUBLE_EQ(s["runout_rule"]["threshold"].get<double>(), 0.1);
+  ASSERT_TRUE(s["diagnostics"].is_object());
+  const nlohmann::json& d = s["diagnostics"];
+  ASSERT_TRUE(d.contains("energy")) << d.dump();
+  ASSERT_TRUE(d.contains("correlation")) << d.dump();
+  ASSERT_TRUE(d.contains("force_network")) << d.dump();
+  for (const char* k : {"released_J", "dissipated_J", "closure_rel", "damping_fraction", "friction_fraction",
+                        "rolling_fraction"}) {
+    EXPECT_TRUE(d["energy"][k].is_number()) << k;
+  }
+  EXPECT_GT(d["energy"]["released_J"].get<double>(), 0.0);
+  for (const char* k : {"t_s", "xi_m", "A", "H_t_m", "xi_over_H_t", "ok"}) EXPECT_TRUE(d["correlation"].contains(k)) << k;
+  EXPECT_NEAR(d["correlation"]["t_s"].get<double>(), 0.02, 1e-4);
+  for (const char* k : {"t_s", "mean_force_N", "n_links", "n_strong", "h_s_m", "strong_top_m", "H_t_m", "h_s_over_H_t"}) {
+    EXPECT_TRUE(d["force_network"].contains(k)) << k;
+  }
+  EXPECT_GT(d["force_network"]["n_links"].get<int>(), 0);
+  EXPECT_GT(d["force_network"]["mean_force_N"].get<double>(), 0.0);
+  ASSERT_EQ(s["runout_histogram"]["r_m"].size(), s["runout_histogram"]["P_dm"].size());
+  ASSERT_EQ(s["profile"]["r_m"].size(), s["profile"]["h_m"].size());
+  EXPECT_GT(s["runout_histogram"]["r_m"].size(), 0u);
+
+  // results.h5 read back agrees with the summary and the request.
+  Result<h5io::ResultsFile> rf = h5io::readResults((fs::path(dir) / "results.h5").string());
+  ASSERT_TRUE(rf.ok()) << rf.error().describe();
+  const h5io::ResultsFile& r = *rf;
+  const std::size_t n = s["n_grains"].get<std::size_t>();
+  EXPECT_GT(n, 5u);
+  EXPECT_EQ(r.grains.size(), n);
+  EXPECT_EQ(r.grains.shape, model == "sphere" ? h5io::GrainShape::kSphere : h5io::GrainShape::kSpheroPolyhedron);
+  EXPECT_EQ(r.provenance.config_json, proto::encodeColumnConfig(config));
+  EXPECT_EQ(r.provenance.seed, 3u);
+  EXPECT_EQ(r.provenance.run_status, "time_limit");
+  EXPECT_EQ(nlohmann::json::parse(r.provenance.summary_json)["runout"], s["runout"]);
+  ASSERT_EQ(r.snapshots.size(), 3u);  // 0, 0.02 and the final state
+  EXPECT_NEAR(r.snapshots[0].t_s, 0.0, 1e-4);
+  EXPECT_NEAR(r.snapshots[1].t_s, 0.02, 1e-4);
+  EXPECT_NEAR(r.snapshots[2].t_s, s["end_time_s"].get<double>(), 1e-9);
+  ASSERT_TRUE(r.series.has_value());
+  EXPECT_GE(r.series->size(), 8u);  // every 5 ms over 40 ms
+  ASSERT_TRUE(r.series->budget.has_value());
+  EXPECT_EQ(r.series->budget->released_J, d["energy"]["released_J"].get<double>());
+  ASSERT_TRUE(r.runout && r.profile && r.contacts && r.correlation && r.force_network);
+  EXPECT_EQ(r.runout->R_inf_m, s["R_inf_m"].get<double>());
+  EXPECT_EQ(r.runout->bin_width_m, 0.001);
+  EXPECT_EQ(r.runout->n_total, static_cast<std::int64_t>(n));
+  EXPECT_GT(r.contacts->i.size(), 0u);
+  EXPECT_EQ(r.force_network->n_links, d["force_network"]["n_links"].get<std::int64_t>());
+  EXPECT_EQ(r.correlation->xi_m, d["correlation"]["xi_m"].is_null() ? r.correlation->xi_m
+                                                                      : d["correlation"]["xi_m"].get<double>());
+}
+
+TEST(ResultsPipeline, SphereColumn) { runAndCheck("sphere"); }
+TEST(ResultsPipeline, VoronoiColumn) { runAndCheck("voronoi"); }
+
+TEST(ResultsPipeline, ResultsH5FalseWritesNoHdf5) {
+  proto::ColumnConfig config = tinyColumn("sphere");
+  config.results_h5 = false;
+  config.t_max_s = 0.005;
+  config.snapshot_times_s = {};
+  config.contact_snapshot_s = -1;
+  config.correlation_t_s = -1;
+  const std::string dir = (fs::path(outputRoot()) / "no_h5").string();
+  fs::remove_all(dir);
+  Result<nlohmann::json> summary = pipeline::runColumnJob(config, dir);
+  ASSERT_TRUE(summary.ok()) << summary.error().describe();
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "results.h5"));
+  EXPECT_FALSE(fs::exists(fs::path(dir) / "results.xdmf"));
+  EXPECT_EQ((*summary)["files"], nlohmann::json({"config.json", "grains.csv", "summary.json"}));
+  EXPECT_FALSE((*summary)["diagnostics"].contains("correlation"));
+  EXPECT_FALSE((*summary)["diagnostics"].contains("force_network"));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace runout
