@@ -31,7 +31,8 @@ std::vector<double> grainTops(const engine::World& w) {
 /// max z + bound radius over grains, from centres recorded at some time.
 double columnHeight(const std::vector<engine::Vec3>& x, const std::vector<double>& bound_radius) {
   double h = 0.0;
-  for (std::size_t k = 0; k < x.size() && k < bound_radius.size(); ++k) h = std::max(h, x[k].z() + bound_radius[k]);
+  for (std::size_t k = 0; k < x.size() && k < bound_radius.size(); ++k)
+    h = std::max(h, x[k].z() + bound_radius[k]);
   return h;
 }
 
@@ -43,8 +44,8 @@ std::vector<PairForce> mergePairForces(const std::vector<engine::ContactRecord>&
     if (c.j < 0) continue;  // floor or tube
     if (c.i == c.j) continue;
     const bool swap = c.j < c.i;
-    auto [it, inserted] = sum.try_emplace(swap ? std::make_pair(c.j, c.i) : std::make_pair(c.i, c.j),
-                                          engine::Vec3::Zero());
+    auto [it, inserted] =
+        sum.try_emplace(swap ? std::make_pair(c.j, c.i) : std::make_pair(c.i, c.j), engine::Vec3::Zero());
     it->second += swap ? engine::Vec3(-c.force) : c.force;
   }
   std::vector<PairForce> out;

@@ -90,8 +90,8 @@ std::string hostName() {
   return buf.data();
 }
 
-h5io::ResultsFile toResultsFile(const proto::ColumnConfig& c, const engine::ColumnRun& run, const JobAnalysis& a,
-                                const std::string& summary_json) {
+h5io::ResultsFile toResultsFile(const proto::ColumnConfig& c, const engine::ColumnRun& run,
+                                const JobAnalysis& a, const std::string& summary_json) {
   h5io::ResultsFile r;
   h5io::Provenance& p = r.provenance;
   p.config_json = proto::encodeColumnConfig(c);

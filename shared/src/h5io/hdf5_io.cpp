@@ -71,7 +71,8 @@ void writeDataset(Sink& sink, hid_t parent, const std::string& name, const std::
   for (hsize_t d : dims) total *= d;
   if (total != data.size()) {
     return sink.failPlain("dataset " + name + ": " + std::to_string(data.size()) + " values for " +
-                          std::to_string(total) + " elements", ErrorCode::kInternal);
+                              std::to_string(total) + " elements",
+                          ErrorCode::kInternal);
   }
   Hid space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr), H5Sclose);
   if (!space.valid()) return sink.fail("create the dataspace of " + name);
@@ -82,14 +83,16 @@ void writeDataset(Sink& sink, hid_t parent, const std::string& name, const std::
     hsize_t row_bytes = sizeof(T);
     for (std::size_t k = 1; k < dims.size(); ++k) row_bytes *= dims[k];
     chunk[0] = std::clamp<hsize_t>(kChunkBytes / std::max<hsize_t>(row_bytes, 1), 1, dims[0]);
-    if (!sink.check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()), "chunk " + name) ||
+    if (!sink.check(H5Pset_chunk(dcpl.get(), static_cast<int>(chunk.size()), chunk.data()),
+                    "chunk " + name) ||
         !sink.check(H5Pset_shuffle(dcpl.get()), "shuffle filter of " + name) ||
         !sink.check(H5Pset_deflate(dcpl.get(), kDeflateLevel), "deflate filter of " + name)) {
       return;
     }
   }
-  Hid d(H5Dcreate2(parent, name.c_str(), H5Type<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
-        H5Dclose);
+  Hid d(
+      H5Dcreate2(parent, name.c_str(), H5Type<T>::file(), space.get(), H5P_DEFAULT, dcpl.get(), H5P_DEFAULT),
+      H5Dclose);
   if (!d.valid()) return sink.fail("create dataset " + name);
   if (total > 0) {
     if (!sink.check(H5Dwrite(d.get(), H5Type<T>::mem(), H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()),
@@ -211,7 +214,8 @@ std::vector<T> readDataset(Sink& sink, hid_t parent, const std::string& name, co
   Hid type(H5Dget_type(d.get()), H5Tclose);
   if (!type.valid()) return sink.fail("type of dataset " + path), std::vector<T>();
   if (H5Tget_class(type.get()) != H5Type<T>::kClass) {
-    sink.failPlain(path + (H5Type<T>::kClass == H5T_FLOAT ? " is not a float dataset" : " is not an integer dataset"));
+    sink.failPlain(
+        path + (H5Type<T>::kClass == H5T_FLOAT ? " is not a float dataset" : " is not an integer dataset"));
     return {};
   }
   Hid space(H5Dget_space(d.get()), H5Sclose);
@@ -222,7 +226,8 @@ std::vector<T> readDataset(Sink& sink, hid_t parent, const std::string& name, co
     return {};
   }
   hsize_t dims[2] = {0, 0};
-  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0) return sink.fail("dims of " + path), std::vector<T>();
+  if (H5Sget_simple_extent_dims(space.get(), dims, nullptr) < 0)
+    return sink.fail("dims of " + path), std::vector<T>();
   if (rank == 2 && dims[1] != cols) {
     sink.failPlain(path + " has " + std::to_string(dims[1]) + " columns, expected " + std::to_string(cols));
     return {};

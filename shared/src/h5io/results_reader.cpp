@@ -71,7 +71,8 @@ void readSnapshots(Sink& s, hid_t root, long long n, GrainShape shape, std::vect
   const std::vector<double> t = readDataset<double>(s, grp.get(), "t", "/snapshots/t", 1, 0, -1);
   if (!s.ok()) return;
   if (count < 0 || t.size() != static_cast<std::size_t>(count)) {
-    return s.failPlain("/snapshots/t has " + std::to_string(t.size()) + " entries for count " + std::to_string(count));
+    return s.failPlain("/snapshots/t has " + std::to_string(t.size()) + " entries for count " +
+                       std::to_string(count));
   }
   for (std::int64_t k = 0; k < count && s.ok(); ++k) {
     const std::string name = snapshotName(static_cast<std::size_t>(k));
@@ -85,7 +86,8 @@ void readSnapshots(Sink& s, hid_t root, long long n, GrainShape shape, std::vect
     snap.v_m_s = readDataset<double>(s, g.get(), "v", path + "/v", 2, 3, n);
     snap.omega_1_s = readDataset<double>(s, g.get(), "omega", path + "/omega", 2, 3, n);
     if (shape == GrainShape::kSpheroPolyhedron) {
-      snap.surface_points_m = readDataset<double>(s, g.get(), "surface_points", path + "/surface_points", 2, 3, -1);
+      snap.surface_points_m =
+          readDataset<double>(s, g.get(), "surface_points", path + "/surface_points", 2, 3, -1);
     }
     out.push_back(std::move(snap));
   }
@@ -102,12 +104,15 @@ void readSeries(Sink& s, hid_t root, Series& ser) {
   ser.ke_rot_J = readDataset<double>(s, h, "ke_rot", "/series/ke_rot", 1, 0, T);
   ser.potential_J = readDataset<double>(s, h, "potential", "/series/potential", 1, 0, T);
   ser.elastic_J = readDataset<double>(s, h, "elastic", "/series/elastic", 1, 0, T);
-  ser.dissipated_damping_J = readDataset<double>(s, h, "dissipated_damping", "/series/dissipated_damping", 1, 0, T);
+  ser.dissipated_damping_J =
+      readDataset<double>(s, h, "dissipated_damping", "/series/dissipated_damping", 1, 0, T);
   ser.dissipated_friction_J =
       readDataset<double>(s, h, "dissipated_friction", "/series/dissipated_friction", 1, 0, T);
-  ser.dissipated_rolling_J = readDataset<double>(s, h, "dissipated_rolling", "/series/dissipated_rolling", 1, 0, T);
+  ser.dissipated_rolling_J =
+      readDataset<double>(s, h, "dissipated_rolling", "/series/dissipated_rolling", 1, 0, T);
   ser.front_radius_m = readDataset<double>(s, h, "front_radius", "/series/front_radius", 1, 0, T);
-  ser.active_contacts = readDataset<std::int64_t>(s, h, "active_contacts", "/series/active_contacts", 1, 0, T);
+  ser.active_contacts =
+      readDataset<std::int64_t>(s, h, "active_contacts", "/series/active_contacts", 1, 0, T);
   if (readAttr<std::uint8_t>(s, h, "has_budget", "/series") != 0) {
     Series::Budget b;
     b.initial_J = readAttr<double>(s, h, "initial_J", "/series");
@@ -194,10 +199,12 @@ void readForceNetwork(Sink& s, hid_t root, ForceNetwork& f) {
   f.message = readAttrString(s, h, "message", p);
   hsize_t l = 0, m = 0;
   f.layer_z_m = readDataset<double>(s, h, "layer_z", p + "/layer_z", 1, 0, -1, &l);
-  f.layer_spanned = readDataset<std::uint8_t>(s, h, "layer_spanned", p + "/layer_spanned", 1, 0, static_cast<long long>(l));
+  f.layer_spanned =
+      readDataset<std::uint8_t>(s, h, "layer_spanned", p + "/layer_spanned", 1, 0, static_cast<long long>(l));
   f.link_i = readDataset<std::int64_t>(s, h, "link_i", p + "/link_i", 1, 0, -1, &m);
   f.link_j = readDataset<std::int64_t>(s, h, "link_j", p + "/link_j", 1, 0, static_cast<long long>(m));
-  f.link_force_N = readDataset<double>(s, h, "link_force", p + "/link_force", 1, 0, static_cast<long long>(m));
+  f.link_force_N =
+      readDataset<double>(s, h, "link_force", p + "/link_force", 1, 0, static_cast<long long>(m));
 }
 
 }  // namespace
@@ -215,9 +222,10 @@ Result<ResultsFile> readResults(const std::string& path, const ReadOptions& opti
   r.schema_version = readAttrString(s, root, "schema_version", "/");
   if (!s.ok()) return s.error();
   if (r.schema_version != kSchemaVersion) {  // one major version so far: its id must match exactly
-    return Error{ErrorCode::kInvalidArgument,
-                 path + ": schema_version \"" + r.schema_version + "\"; this reader reads \"" + kSchemaVersion + "\"",
-                 ""};
+    return Error{
+        ErrorCode::kInvalidArgument,
+        path + ": schema_version \"" + r.schema_version + "\"; this reader reads \"" + kSchemaVersion + "\"",
+        ""};
   }
   readProvenance(s, root, r);
   std::int64_t n = 0;
@@ -227,7 +235,8 @@ Result<ResultsFile> readResults(const std::string& path, const ReadOptions& opti
   if (s.ok() && detail::hasChild(root, "series")) readSeries(s, root, r.series.emplace());
   if (s.ok() && detail::hasChild(root, "runout")) readRunout(s, root, r.runout.emplace());
   if (s.ok() && detail::hasChild(root, "profile")) readProfile(s, root, r.profile.emplace());
-  if (s.ok() && options.contacts && detail::hasChild(root, "contacts")) readContacts(s, root, r.contacts.emplace());
+  if (s.ok() && options.contacts && detail::hasChild(root, "contacts"))
+    readContacts(s, root, r.contacts.emplace());
   if (s.ok() && detail::hasChild(root, "correlation")) readCorrelation(s, root, r.correlation.emplace());
   if (s.ok() && detail::hasChild(root, "force_network")) readForceNetwork(s, root, r.force_network.emplace());
   if (!s.ok()) {

@@ -34,8 +34,8 @@ Error badLength(const std::string& field, std::size_t got, std::size_t want) {
                field + " has " + std::to_string(got) + " values, expected " + std::to_string(want), ""};
 }
 
-#define RUNOUT_H5_CHECK_LEN(field, want)                                          \
-  do {                                                                            \
+#define RUNOUT_H5_CHECK_LEN(field, want)                                            \
+  do {                                                                              \
     if ((field).size() != (want)) return badLength(#field, (field).size(), (want)); \
   } while (false)
 
@@ -87,13 +87,14 @@ void writeGrains(Sink& s, hid_t root, const GrainTable& g, const SurfaceTopology
   writeDataset(s, h, "vertex_offset", g.vertex_offset, Dims{n + 1}, false, "1");
   writeDataset(s, h, "vertices", g.vertices_m, Dims{nv, 3}, true, "m");
   writeDataset(s, h, "face_offset", g.face_offset, Dims{n + 1}, false, "1");
-  writeDataset(s, h, "face_vertex_offset", g.face_vertex_offset, Dims{rows(g.face_vertex_offset.size())}, true,
-               "1");
+  writeDataset(s, h, "face_vertex_offset", g.face_vertex_offset, Dims{rows(g.face_vertex_offset.size())},
+               true, "1");
   writeDataset(s, h, "face_vertices", g.face_vertices, Dims{rows(g.face_vertices.size())}, true, "1");
   writeDataset(s, h, "surface_points_body", surf.points_body_m, Dims{nv, 3}, true, "m");
   writeDataset(s, h, "surface_point_grain", surf.point_grain, Dims{nv}, true, "1");
   writeDataset(s, h, "surface_triangles", surf.triangles, Dims{rows(surf.triangleCount()), 3}, true, "1");
-  writeDataset(s, h, "surface_triangle_grain", surf.triangle_grain, Dims{rows(surf.triangleCount())}, true, "1");
+  writeDataset(s, h, "surface_triangle_grain", surf.triangle_grain, Dims{rows(surf.triangleCount())}, true,
+               "1");
   s.check(grp.close(), "close group /grains");
 }
 
@@ -258,11 +259,13 @@ Result<bool> validateResults(const ResultsFile& r) {
   RUNOUT_H5_CHECK_LEN(g.inertia_kg_m2, 3 * n);
   for (std::size_t k = 0; k < n; ++k) {
     if (g.id[k] != static_cast<std::int64_t>(k)) {
-      return Error{ErrorCode::kInvalidArgument, "grains.id[" + std::to_string(k) + "] is not " + std::to_string(k), ""};
+      return Error{ErrorCode::kInvalidArgument,
+                   "grains.id[" + std::to_string(k) + "] is not " + std::to_string(k), ""};
     }
   }
   if (g.shape == GrainShape::kSpheroPolyhedron) {
-    if (g.vertices_m.size() % 3 != 0) return badLength("grains.vertices_m", g.vertices_m.size(), g.vertices_m.size() / 3 * 3);
+    if (g.vertices_m.size() % 3 != 0)
+      return badLength("grains.vertices_m", g.vertices_m.size(), g.vertices_m.size() / 3 * 3);
     RUNOUT_H5_CHECK_LEN(g.vertex_offset, n + 1);
     RUNOUT_H5_CHECK_LEN(g.face_offset, n + 1);
     const std::size_t nv = g.vertices_m.size() / 3;
@@ -274,7 +277,8 @@ Result<bool> validateResults(const ResultsFile& r) {
     for (std::size_t k = 0; k < n; ++k) {
       for (std::int64_t f = g.face_offset[k]; f < g.face_offset[k + 1]; ++f) {
         if (g.face_vertex_offset[f + 1] - g.face_vertex_offset[f] < 3) {
-          return Error{ErrorCode::kInvalidArgument, "grains: face " + std::to_string(f) + " has fewer than 3 vertices", ""};
+          return Error{ErrorCode::kInvalidArgument,
+                       "grains: face " + std::to_string(f) + " has fewer than 3 vertices", ""};
         }
         for (std::int64_t e = g.face_vertex_offset[f]; e < g.face_vertex_offset[f + 1]; ++e) {
           if (g.face_vertices[e] < g.vertex_offset[k] || g.face_vertices[e] >= g.vertex_offset[k + 1]) {

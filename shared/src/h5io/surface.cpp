@@ -60,7 +60,8 @@ SurfaceTopology surfaceTopology(const GrainTable& g) {
   std::vector<std::array<V3, 3>> ntn(nv, std::array<V3, 3>{});  // sum n n^T per vertex
   t.point_grain.resize(nv, -1);
   for (std::size_t k = 0; k < g.size(); ++k) {
-    for (std::int64_t v = g.vertex_offset[k]; v < g.vertex_offset[k + 1]; ++v) t.point_grain[v] = static_cast<std::int64_t>(k);
+    for (std::int64_t v = g.vertex_offset[k]; v < g.vertex_offset[k + 1]; ++v)
+      t.point_grain[v] = static_cast<std::int64_t>(k);
     for (std::int64_t f = g.face_offset[k]; f < g.face_offset[k + 1]; ++f) {
       const V3 n = ringNormal(g, f);
       const std::int64_t b = g.face_vertex_offset[f], e = g.face_vertex_offset[f + 1];
@@ -72,7 +73,8 @@ SurfaceTopology surfaceTopology(const GrainTable& g) {
         }
       }
       for (std::int64_t r = b + 1; r + 1 < e; ++r) {  // fan from the ring's first vertex
-        t.triangles.insert(t.triangles.end(), {g.face_vertices[b], g.face_vertices[r], g.face_vertices[r + 1]});
+        t.triangles.insert(t.triangles.end(),
+                           {g.face_vertices[b], g.face_vertices[r], g.face_vertices[r + 1]});
         t.triangle_grain.push_back(static_cast<std::int64_t>(k));
       }
     }
@@ -86,8 +88,9 @@ SurfaceTopology surfaceTopology(const GrainTable& g) {
       V3 w{0, 0, 0};
       if (!solve3(ntn[v], rhs, w) || norm(w) > 4.0 * rs) {
         const double len = norm(normal_sum[v]);
-        w = len > 0.0 ? V3{rs * normal_sum[v][0] / len, rs * normal_sum[v][1] / len, rs * normal_sum[v][2] / len}
-                      : V3{0, 0, 0};
+        w = len > 0.0
+                ? V3{rs * normal_sum[v][0] / len, rs * normal_sum[v][1] / len, rs * normal_sum[v][2] / len}
+                : V3{0, 0, 0};
       }
       const V3 p = vertex(g, v);
       for (int a = 0; a < 3; ++a) t.points_body_m[3 * v + a] = p[a] + w[a];

@@ -27,7 +27,8 @@ std::string item(const std::string& dims, const char* number_type, int precision
          std::to_string(precision) + "\" Format=\"HDF\">" + h5 + ":" + dataset + "</DataItem>";
 }
 
-std::string attribute(const std::string& name, const char* type, const char* center, const std::string& data) {
+std::string attribute(const std::string& name, const char* type, const char* center,
+                      const std::string& data) {
   return "<Attribute Name=\"" + name + "\" AttributeType=\"" + type + "\" Center=\"" + center + "\">" + data +
          "</Attribute>";
 }
@@ -36,11 +37,16 @@ std::string attribute(const std::string& name, const char* type, const char* cen
 std::string escape(const std::string& s) {
   std::string out;
   for (char c : s) {
-    if (c == '&') out += "&amp;";
-    else if (c == '<') out += "&lt;";
-    else if (c == '>') out += "&gt;";
-    else if (c == '"') out += "&quot;";
-    else out += c;
+    if (c == '&')
+      out += "&amp;";
+    else if (c == '<')
+      out += "&lt;";
+    else if (c == '>')
+      out += "&gt;";
+    else if (c == '"')
+      out += "&quot;";
+    else
+      out += c;
   }
   return out;
 }
@@ -63,7 +69,8 @@ std::string xdmfText(const ResultsFile& r, const std::string& h5_name) {
     const std::string g = "/snapshots/" + name;
     x << "   <Grid Name=\"grains_" << name << "\" GridType=\"Uniform\">\n"
       << "    <Time Value=\"" << number(r.snapshots[k].t_s) << "\"/>\n"
-      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\"/>\n"
+      << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+      << "\" NodesPerElement=\"1\"/>\n"
       << "    <Geometry GeometryType=\"XYZ\">" << item(n + " 3", "Float", 8, h5, g + "/x") << "</Geometry>\n"
       << "    " << attribute("id", "Scalar", "Node", item(n, "Int", 8, h5, "/grains/id")) << "\n"
       << "    "
@@ -72,8 +79,8 @@ std::string xdmfText(const ResultsFile& r, const std::string& h5_name) {
       << "\n"
       << "    " << attribute("mass", "Scalar", "Node", item(n, "Float", 8, h5, "/grains/mass")) << "\n"
       << "    " << attribute("velocity", "Vector", "Node", item(n + " 3", "Float", 8, h5, g + "/v")) << "\n"
-      << "    " << attribute("angular_velocity", "Vector", "Node", item(n + " 3", "Float", 8, h5, g + "/omega"))
-      << "\n"
+      << "    "
+      << attribute("angular_velocity", "Vector", "Node", item(n + " 3", "Float", 8, h5, g + "/omega")) << "\n"
       << "   </Grid>\n";
   }
   x << "  </Grid>\n";
@@ -92,9 +99,11 @@ std::string xdmfText(const ResultsFile& r, const std::string& h5_name) {
         << "    <Geometry GeometryType=\"XYZ\">" << item(np + " 3", "Float", 8, h5, g + "/surface_points")
         << "</Geometry>\n"
         << "    "
-        << attribute("grain_id", "Scalar", "Cell", item(nt, "Int", 8, h5, "/grains/surface_triangle_grain")) << "\n"
+        << attribute("grain_id", "Scalar", "Cell", item(nt, "Int", 8, h5, "/grains/surface_triangle_grain"))
+        << "\n"
         << "    "
-        << attribute("point_grain_id", "Scalar", "Node", item(np, "Int", 8, h5, "/grains/surface_point_grain"))
+        << attribute("point_grain_id", "Scalar", "Node",
+                     item(np, "Int", 8, h5, "/grains/surface_point_grain"))
         << "\n"
         << "   </Grid>\n";
     }

@@ -3,6 +3,7 @@
 // errors (bad input, missing file, another schema version, a dataset of the wrong shape).
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -10,7 +11,6 @@
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <unistd.h>
 
 #include "shared/h5io/results.h"
 #include "shared/h5io/surface.h"
@@ -25,9 +25,8 @@ namespace fs = std::filesystem;
 class TempDir {
  public:
   TempDir() {
-    path_ = fs::temp_directory_path() /
-            ("runout_h5io_" + std::to_string(::getpid()) + "_" +
-             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path_ = fs::temp_directory_path() / ("runout_h5io_" + std::to_string(::getpid()) + "_" +
+                                         ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::remove_all(path_);
     fs::create_directories(path_);
   }
@@ -318,7 +317,8 @@ TEST(H5ioRoundTrip, PolyhedraEveryDatasetAndAttribute) {
   // The surface points read back are the world-frame mesh of each snapshot.
   const SurfaceTopology topo = surfaceTopology(r.grains);
   ASSERT_EQ(back->snapshots.size(), 2u);
-  for (std::size_t k = 0; k < 2; ++k) EXPECT_EQ(back->snapshots[k].surface_points_m, surfacePoints(topo, r.snapshots[k]));
+  for (std::size_t k = 0; k < 2; ++k)
+    EXPECT_EQ(back->snapshots[k].surface_points_m, surfacePoints(topo, r.snapshots[k]));
 }
 
 TEST(H5ioRoundTrip, SpheresWithoutOptionalParts) {
@@ -407,7 +407,8 @@ TEST(H5ioXdmf, IndexesEverySnapshotInBothGrids) {
   const ResultsFile r = fullFile(twoCubes());
   const std::string x = xdmfText(r, "results.h5");
   // Two temporal collections (grains, surfaces), one grid each per snapshot, at the snapshot times.
-  EXPECT_NE(x.find("<Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">"), std::string::npos);
+  EXPECT_NE(x.find("<Grid Name=\"grains\" GridType=\"Collection\" CollectionType=\"Temporal\">"),
+            std::string::npos);
   EXPECT_NE(x.find("<Grid Name=\"surfaces\" GridType=\"Collection\" CollectionType=\"Temporal\">"),
             std::string::npos);
   EXPECT_NE(x.find("<Time Value=\"0.10000000000000001\"/>"), std::string::npos);

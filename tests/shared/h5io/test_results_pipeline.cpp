@@ -32,7 +32,8 @@ proto::ColumnConfig tinyColumn(const std::string& model) {
   const std::string contact_t = model == "sphere" ? "0.01" : "0";
   const std::string text = R"({"grain_model": ")" + model + R"(", "d_m": 0.002, "R_i_over_d": 2, "alpha": 1.5,
     "t_max_s": 0.04, "series_interval_s": 0.005, "snapshot_times_s": [0, 0.02], "final_snapshot": true,
-    "contact_snapshot_s": )" + contact_t + R"(, "correlation_t_s": 0.02, "runout_bin_rel": 0.5,
+    "contact_snapshot_s": )" +
+                           contact_t + R"(, "correlation_t_s": 0.02, "runout_bin_rel": 0.5,
     "runout_threshold": 0.1, "alpha_eff_beta": 1.5, "seed": 3})";
   Result<proto::ColumnConfig> c = proto::decodeColumnConfig(text);
   EXPECT_TRUE(c.ok()) << (c.ok() ? "" : c.error().describe());
@@ -55,7 +56,8 @@ void runAndCheck(const std::string& model) {
   for (const auto& e : fs::directory_iterator(dir)) {
     EXPECT_EQ(e.path().filename().string().find(".tmp."), std::string::npos) << e.path();
   }
-  EXPECT_EQ(s["files"], nlohmann::json({"config.json", "grains.csv", "results.h5", "results.xdmf", "summary.json"}));
+  EXPECT_EQ(s["files"],
+            nlohmann::json({"config.json", "grains.csv", "results.h5", "results.xdmf", "summary.json"}));
 
   // summary.json: the new keys beside the old ones.
   for (const char* k : {"runout", "alpha_eff", "R_i_over_d", "mu_p", "mu_w", "alpha", "R_inf_m", "H_inf_m"}) {
@@ -75,9 +77,11 @@ void runAndCheck(const std::string& model) {
     EXPECT_TRUE(d["energy"][k].is_number()) << k;
   }
   EXPECT_GT(d["energy"]["released_J"].get<double>(), 0.0);
-  for (const char* k : {"t_s", "xi_m", "A", "H_t_m", "xi_over_H_t", "ok"}) EXPECT_TRUE(d["correlation"].contains(k)) << k;
+  for (const char* k : {"t_s", "xi_m", "A", "H_t_m", "xi_over_H_t", "ok"})
+    EXPECT_TRUE(d["correlation"].contains(k)) << k;
   EXPECT_NEAR(d["correlation"]["t_s"].get<double>(), 0.02, 1e-4);
-  for (const char* k : {"t_s", "mean_force_N", "n_links", "n_strong", "h_s_m", "strong_top_m", "H_t_m", "h_s_over_H_t"}) {
+  for (const char* k :
+       {"t_s", "mean_force_N", "n_links", "n_strong", "h_s_m", "strong_top_m", "H_t_m", "h_s_over_H_t"}) {
     EXPECT_TRUE(d["force_network"].contains(k)) << k;
   }
   EXPECT_GT(d["force_network"]["n_links"].get<int>(), 0);
@@ -93,7 +97,8 @@ void runAndCheck(const std::string& model) {
   const std::size_t n = s["n_grains"].get<std::size_t>();
   EXPECT_GT(n, 5u);
   EXPECT_EQ(r.grains.size(), n);
-  EXPECT_EQ(r.grains.shape, model == "sphere" ? h5io::GrainShape::kSphere : h5io::GrainShape::kSpheroPolyhedron);
+  EXPECT_EQ(r.grains.shape,
+            model == "sphere" ? h5io::GrainShape::kSphere : h5io::GrainShape::kSpheroPolyhedron);
   EXPECT_EQ(r.provenance.config_json, proto::encodeColumnConfig(config));
   EXPECT_EQ(r.provenance.seed, 3u);
   EXPECT_EQ(r.provenance.run_status, "time_limit");
@@ -113,7 +118,7 @@ void runAndCheck(const std::string& model) {
   EXPECT_GT(r.contacts->i.size(), 0u);
   EXPECT_EQ(r.force_network->n_links, d["force_network"]["n_links"].get<std::int64_t>());
   EXPECT_EQ(r.correlation->xi_m, d["correlation"]["xi_m"].is_null() ? r.correlation->xi_m
-                                                                      : d["correlation"]["xi_m"].get<double>());
+                                                                    : d["correlation"]["xi_m"].get<double>());
 }
 
 TEST(ResultsPipeline, SphereColumn) { runAndCheck("sphere"); }

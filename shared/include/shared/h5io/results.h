@@ -23,17 +23,17 @@ inline constexpr const char* kSchemaVersion = "runout.results/1";
 
 /// Root attributes: the canonical config and where the file came from.
 struct Provenance {
-  std::string config_json;          ///< canonical column config (docs/config.md, "Canonical form")
-  std::string summary_json;         ///< summary.json of the run, as written beside the file
-  std::string runout_version;       ///< version of the code that wrote the file
-  std::string engine_version;       ///< version of the engine that ran (same build today)
-  std::uint64_t seed = 0;           ///< the config's RNG seed
-  std::string host;                 ///< host name of the machine that ran the job
-  std::string created_at;           ///< when the file was written, ISO 8601 UTC ("2026-12-13T18:40:10Z")
-  std::string run_status;           ///< "at_rest" | "time_limit" | "cancelled" | "failed"
-  double dt_s = 0.0;                ///< solver time step [s]
-  double end_time_s = 0.0;          ///< simulated time after release when the run ended [s]
-  double wall_s = 0.0;              ///< wall time of the run [s]
+  std::string config_json;     ///< canonical column config (docs/config.md, "Canonical form")
+  std::string summary_json;    ///< summary.json of the run, as written beside the file
+  std::string runout_version;  ///< version of the code that wrote the file
+  std::string engine_version;  ///< version of the engine that ran (same build today)
+  std::uint64_t seed = 0;      ///< the config's RNG seed
+  std::string host;            ///< host name of the machine that ran the job
+  std::string created_at;      ///< when the file was written, ISO 8601 UTC ("2026-12-13T18:40:10Z")
+  std::string run_status;      ///< "at_rest" | "time_limit" | "cancelled" | "failed"
+  double dt_s = 0.0;           ///< solver time step [s]
+  double end_time_s = 0.0;     ///< simulated time after release when the run ended [s]
+  double wall_s = 0.0;         ///< wall time of the run [s]
 };
 
 /// Grain shape family, the attribute /grains@shape.
@@ -46,12 +46,12 @@ enum class GrainShape {
 /// (principal axes, centre of mass at the origin). N grains, V vertices, F faces.
 struct GrainTable {
   GrainShape shape = GrainShape::kSphere;
-  std::vector<std::int64_t> id;         ///< (N) grain id (its index in every per-grain array)
-  std::vector<double> mass_kg;          ///< (N) [kg]
-  std::vector<double> volume_m3;        ///< (N) [m^3]
-  std::vector<double> bound_radius_m;   ///< (N) radius of a ball about the centre holding the grain [m]
-  std::vector<double> radius_m;         ///< (N) spheres: radius; polyhedra: sphero-radius r_s [m]
-  std::vector<double> inertia_kg_m2;    ///< (N x 3) principal moments of inertia, body frame [kg m^2]
+  std::vector<std::int64_t> id;        ///< (N) grain id (its index in every per-grain array)
+  std::vector<double> mass_kg;         ///< (N) [kg]
+  std::vector<double> volume_m3;       ///< (N) [m^3]
+  std::vector<double> bound_radius_m;  ///< (N) radius of a ball about the centre holding the grain [m]
+  std::vector<double> radius_m;        ///< (N) spheres: radius; polyhedra: sphero-radius r_s [m]
+  std::vector<double> inertia_kg_m2;   ///< (N x 3) principal moments of inertia, body frame [kg m^2]
   // Sphero-polyhedra only (empty for spheres):
   std::vector<std::int64_t> vertex_offset;       ///< (N+1) grain k's vertices are [vertex_offset[k], [k+1])
   std::vector<double> vertices_m;                ///< (V x 3) core vertices, body frame [m]
@@ -65,11 +65,11 @@ struct GrainTable {
 
 /// /snapshots/NNNN: the state of every grain at one time.
 struct Snapshot {
-  double t_s = 0.0;                ///< time after release [s]
-  std::vector<double> x_m;         ///< (N x 3) centre of mass [m]
-  std::vector<double> q;           ///< (N x 4) orientation body -> world, unit quaternion (w, x, y, z)
-  std::vector<double> v_m_s;       ///< (N x 3) velocity [m/s]
-  std::vector<double> omega_1_s;   ///< (N x 3) angular velocity, world frame [1/s]
+  double t_s = 0.0;               ///< time after release [s]
+  std::vector<double> x_m;        ///< (N x 3) centre of mass [m]
+  std::vector<double> q;          ///< (N x 4) orientation body -> world, unit quaternion (w, x, y, z)
+  std::vector<double> v_m_s;      ///< (N x 3) velocity [m/s]
+  std::vector<double> omega_1_s;  ///< (N x 3) angular velocity, world frame [1/s]
   /// (V x 3) world-frame vertices of the visual surface (sphero-polyhedra; see surface.h). Filled by the
   /// reader; the writer computes it from the grain table and ignores this field.
   std::vector<double> surface_points_m;
@@ -85,15 +85,15 @@ struct Series {
   std::vector<double> dissipated_damping_J;   ///< (T) work against the dashpots since release [J]
   std::vector<double> dissipated_friction_J;  ///< (T) work lost to Coulomb sliding since release [J]
   std::vector<double> dissipated_rolling_J;   ///< (T) work lost to rolling resistance since release [J]
-  std::vector<double> front_radius_m;         ///< (T) largest horizontal distance of a centre from the axis [m]
+  std::vector<double> front_radius_m;  ///< (T) largest horizontal distance of a centre from the axis [m]
   std::vector<std::int64_t> active_contacts;  ///< (T) touching contacts
   /// Energy budget over the series (attributes of /series; absent when it was not computed).
   struct Budget {
-    double initial_J = 0.0;        ///< mechanical energy at the first sample [J]
-    double released_J = 0.0;       ///< potential energy at the first sample minus at the last [J]
-    double max_residual_J = 0.0;   ///< max |budget residual| over the series [J]
-    double dissipated_J = 0.0;     ///< damping + friction + rolling dissipated over the series [J]
-    double closure_rel = 0.0;      ///< max_residual_J / dissipated_J [-] (0 when nothing was dissipated)
+    double initial_J = 0.0;       ///< mechanical energy at the first sample [J]
+    double released_J = 0.0;      ///< potential energy at the first sample minus at the last [J]
+    double max_residual_J = 0.0;  ///< max |budget residual| over the series [J]
+    double dissipated_J = 0.0;    ///< damping + friction + rolling dissipated over the series [J]
+    double closure_rel = 0.0;     ///< max_residual_J / dissipated_J [-] (0 when nothing was dissipated)
     double damping_fraction = 0.0, friction_fraction = 0.0, rolling_fraction = 0.0;  ///< of dissipated
   };
   std::optional<Budget> budget;
@@ -123,12 +123,12 @@ struct DepositProfile {
 
 /// /contacts: every touching contact at one time. M contacts.
 struct ContactSnapshot {
-  double t_s = 0.0;                 ///< time after release [s]
-  std::vector<std::int64_t> i;      ///< (M) first grain
-  std::vector<std::int64_t> j;      ///< (M) second grain; -1 = floor, -2 = tube
-  std::vector<double> point_m;      ///< (M x 3) contact point [m]
-  std::vector<double> force_N;      ///< (M x 3) force on grain i from j [N]
-  std::vector<double> overlap_m;    ///< (M) normal overlap [m]
+  double t_s = 0.0;               ///< time after release [s]
+  std::vector<std::int64_t> i;    ///< (M) first grain
+  std::vector<std::int64_t> j;    ///< (M) second grain; -1 = floor, -2 = tube
+  std::vector<double> point_m;    ///< (M x 3) contact point [m]
+  std::vector<double> force_N;    ///< (M x 3) force on grain i from j [N]
+  std::vector<double> overlap_m;  ///< (M) normal overlap [m]
 };
 
 /// /correlation: the vertical displacement correlation G(z) and its fit A exp(-z / xi). K bins.
@@ -148,21 +148,21 @@ struct Correlation {
 
 /// /force_network: the strong force network of the contact snapshot (links above the mean force).
 struct ForceNetwork {
-  double t_s = 0.0;                      ///< time of the contact snapshot [s]
-  double mean_force_N = 0.0;             ///< mean grain-pair force [N]
-  std::int64_t n_links = 0;              ///< grain pairs in contact (force > 0)
-  std::int64_t n_walls = 0;              ///< grain-wall contacts seen (not part of the network)
-  std::int64_t n_strong = 0;             ///< pairs above the mean force
-  double h_s_m = 0.0;                    ///< height of the region the strong network spans [m]
-  double strong_top_m = 0.0;             ///< highest point of a strong link [m]
-  double H_t_m = 0.0;                    ///< column height at t_s [m]
-  bool ok = false;                       ///< the analysis could run (enough links)
-  std::string message;                   ///< why not, when !ok
-  std::vector<double> layer_z_m;         ///< (L) bottom of each horizontal layer tested [m]
+  double t_s = 0.0;                         ///< time of the contact snapshot [s]
+  double mean_force_N = 0.0;                ///< mean grain-pair force [N]
+  std::int64_t n_links = 0;                 ///< grain pairs in contact (force > 0)
+  std::int64_t n_walls = 0;                 ///< grain-wall contacts seen (not part of the network)
+  std::int64_t n_strong = 0;                ///< pairs above the mean force
+  double h_s_m = 0.0;                       ///< height of the region the strong network spans [m]
+  double strong_top_m = 0.0;                ///< highest point of a strong link [m]
+  double H_t_m = 0.0;                       ///< column height at t_s [m]
+  bool ok = false;                          ///< the analysis could run (enough links)
+  std::string message;                      ///< why not, when !ok
+  std::vector<double> layer_z_m;            ///< (L) bottom of each horizontal layer tested [m]
   std::vector<std::uint8_t> layer_spanned;  ///< (L) 1 where the strong network spans the layer
-  std::vector<std::int64_t> link_i;      ///< (P) first grain of each grain pair
-  std::vector<std::int64_t> link_j;      ///< (P) second grain
-  std::vector<double> link_force_N;      ///< (P) magnitude of the summed pair force [N]
+  std::vector<std::int64_t> link_i;         ///< (P) first grain of each grain pair
+  std::vector<std::int64_t> link_j;         ///< (P) second grain
+  std::vector<double> link_force_N;         ///< (P) magnitude of the summed pair force [N]
 };
 
 /// One results file in memory.
@@ -170,7 +170,7 @@ struct ResultsFile {
   std::string schema_version = kSchemaVersion;  ///< as read; the writer always writes kSchemaVersion
   Provenance provenance;
   GrainTable grains;
-  std::vector<Snapshot> snapshots;              ///< in time order
+  std::vector<Snapshot> snapshots;  ///< in time order
   std::optional<Series> series;
   std::optional<RunoutHistogram> runout;
   std::optional<DepositProfile> profile;

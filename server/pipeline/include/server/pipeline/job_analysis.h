@@ -28,15 +28,15 @@ struct CorrelationResult {
 
 /// One grain pair of the contact snapshot with its springs merged (vector sum of the force on i from j).
 struct PairForce {
-  int i = 0;           ///< smaller grain index
-  int j = 0;           ///< larger grain index
-  double f_N = 0.0;    ///< |sum of the pair's contact forces| [N]
+  int i = 0;         ///< smaller grain index
+  int j = 0;         ///< larger grain index
+  double f_N = 0.0;  ///< |sum of the pair's contact forces| [N]
 };
 
 /// Strong force network of the contact snapshot.
 struct ForceNetworkResult {
-  double t_s = 0.0;    ///< time of the contact snapshot after release [s]
-  double H_t_m = 0.0;  ///< column height at t_s [m]
+  double t_s = 0.0;              ///< time of the contact snapshot after release [s]
+  double H_t_m = 0.0;            ///< column height at t_s [m]
   std::vector<PairForce> pairs;  ///< grain-grain pairs, sorted by (i, j)
   analysis::StrongNetwork network;
   double h_s_over_H_t() const { return H_t_m > 0.0 ? network.h_s_m / H_t_m : 0.0; }
@@ -44,13 +44,13 @@ struct ForceNetworkResult {
 
 /// Everything computed for one job.
 struct JobAnalysis {
-  analysis::RunoutSettings runout_settings;  ///< dr = runout_bin_rel d, the configured threshold
-  analysis::RunoutHistogram runout;          ///< final state
-  analysis::DepositProfile profile;          ///< final state, same bin width
-  double H_inf_m = 0.0;                      ///< final height: max z + bound radius [m]
-  std::optional<analysis::EnergyBudget> energy;         ///< when the series has >= 2 samples
-  std::optional<CorrelationResult> correlation;         ///< when correlation_t_s was recorded
-  std::optional<ForceNetworkResult> force_network;      ///< when a contact snapshot was recorded
+  analysis::RunoutSettings runout_settings;         ///< dr = runout_bin_rel d, the configured threshold
+  analysis::RunoutHistogram runout;                 ///< final state
+  analysis::DepositProfile profile;                 ///< final state, same bin width
+  double H_inf_m = 0.0;                             ///< final height: max z + bound radius [m]
+  std::optional<analysis::EnergyBudget> energy;     ///< when the series has >= 2 samples
+  std::optional<CorrelationResult> correlation;     ///< when correlation_t_s was recorded
+  std::optional<ForceNetworkResult> force_network;  ///< when a contact snapshot was recorded
 };
 
 /// Analyse a finished run (a failed or cancelled one too: its last state).
