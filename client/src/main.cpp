@@ -4,6 +4,7 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "client/analyze.h"
 #include "client/args.h"
 #include "client/commands.h"
 #include "client/exit_codes.h"
@@ -110,6 +111,34 @@ int main(int argc, char** argv) {
 
   CLI::App* ping = common(app.add_subcommand("ping", "check that the server answers"), "no output");
 
+  // analyze and plot read the same runs and take the same analysis settings.
+  rc::AnalyzeArgs analyze_a;
+  auto analysisOptions = [&](CLI::App* sub) {
+    sub->add_option("ids", analyze_a.ids, "sweep id (s-...) or job ids on the server");
+    sub->add_option("--from", analyze_a.from_dirs,
+                    "local run folder with summary.json, or a folder of them (repeatable)");
+    sub->add_option("--alpha-c-inf", analyze_a.settings.alpha_c_inf,
+                    "alpha_c_inf of the scaling collapse and the xi law (default: the size law's, else 0.2)");
+    sub->add_option("--beta", analyze_a.settings.beta, "alpha_eff = alpha (mu_w + beta mu_p)^(-1/2)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.0, 10.0));
+    sub->add_option("--boot", analyze_a.settings.n_boot, "bootstrap resamples")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 100000));
+    sub->add_option("--seed", analyze_a.settings.seed, "bootstrap seed")->capture_default_str();
+    sub->add_flag("--include-unfinished", analyze_a.settings.include_unfinished,
+                  "also fit runs that reached t_max before coming to rest");
+    return sub;
+  };
+  CLI::App* analyze = common(analysisOptions(app.add_subcommand(
+                                 "analyze", "transition points, size laws, scaling collapse of finished runs")),
+                             "no output");
+  CLI::App* plot = common(analysisOptions(app.add_subcommand("plot", "draw the paper's figures with gnuplot")),
+                          "print image paths only");
+  plot->add_option("-o,--out", analyze_a.out_dir, "folder for the figures, their data and scripts")->required();
+  plot->add_option("--format", analyze_a.format, "svg or png")->capture_default_str()->check(CLI::IsMember({"svg", "png"}));
+  plot->add_flag("--per-run", analyze_a.per_run, "per-run figures (P_dm) for every run, not only when <= 8");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -130,6 +159,8 @@ int main(int argc, char** argv) {
   if (result->parsed()) return rc::cmdResult(o, job_id);
   if (fetch->parsed()) return rc::cmdFetch(o, fetch_a);
   if (ping->parsed()) return rc::cmdPing(o);
+  if (analyze->parsed()) return rc::cmdAnalyze(o, analyze_a);
+  if (plot->parsed()) return rc::cmdPlot(o, analyze_a);
   if (server->parsed()) {
     return rc::cmdServer(o, server_a);
   }

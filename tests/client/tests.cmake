@@ -8,6 +8,7 @@ set_tests_properties(cli_run PROPERTIES TIMEOUT 600 LABELS "client;e2e")
 # Unit tests: argument helpers and printing (pure), and the transport and watch loop against an in-process
 # fake server (a ROUTER on tcp://127.0.0.1:*, the bound port read back).
 add_executable(test_client
+  ${CMAKE_CURRENT_LIST_DIR}/test_analyze.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_args.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_printing.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_transport.cpp
@@ -25,3 +26,7 @@ if(TARGET runoutd)
                    ${CMAKE_SOURCE_DIR})
   set_tests_properties(cli_service PROPERTIES TIMEOUT 300 LABELS "client;e2e")  # about 5 s
 endif()
+
+# analyze and plot on planted local summaries (gnuplot draws the figures): a few seconds.
+add_test(NAME cli_analyze COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/analyze_test.sh $<TARGET_FILE:runout>)
+set_tests_properties(cli_analyze PROPERTIES TIMEOUT 120 LABELS "client;e2e")

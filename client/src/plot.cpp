@@ -1,0 +1,342 @@
+// `runout plot`: the paper's figures from finished runs, drawn by gnuplot (Debian gnuplot-nox). For each
+// figure the data (NAME.dat) and the script (NAME.gp) stay beside the image, so a figure can be restyled
+// and redrawn with `gnuplot NAME.gp` without running anything again.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <sstream>
+
+#include "client/analyze.h"
+#include "client/commands.h"
+#include "client/printing.h"
+
+namespace runout::client {
+
+std::optional<Failure> gatherRuns(const GlobalOptions& o, const AnalyzeArgs& args, std::vector<RunPoint>& runs,
+                                  std::vector<std::string>& skipped);
+
+namespace {
+
+namespace fs = std::filesystem;
+
+Error ioError(std::string message) {
+  Error e;
+  e.code = ErrorCode::kIo;
+  e.message = std::move(message);
+  return e;
+}
+
+/// A file name from a run id ("j-00000012", or a folder path).
+std::string safeName(const std::string& id) {
+  std::string s = fs::path(id).filename().string();
+  if (s.empty()) s = id;
+  for (char& c : s) {
+    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '-' && c != '_' && c != '.') c = '_';
+  }
+  return s;
+}
+
+std::string num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+/// One figure: its data blocks (gnuplot "index" blocks separated by two blank lines) and its script.
+class Figure {
+ public:
+  Figure(std::string name, std::string format) : name_(std::move(name)), format_(std::move(format)) {}
+  /// Starts a new data block titled `title` (a comment line).
+  std::ostringstream& block(const std::string& title) {
+    if (blocks_ > 0) data_ << "\n\n";
+    data_ << "# " << title << "\n";
+    ++blocks_;
+    return data_;
+  }
+  int blocks() const { return blocks_; }
+  std::string dataFile() const { return name_ + ".dat"; }
+  std::string image() const { return name_ + "." + format_; }
+
+  /// Writes NAME.dat and NAME.gp (with `body`: everything after the terminal and output lines).
+  std::optional<Error> write(const fs::path& dir, const std::string& body) const {
+    std::ofstream d(dir / dataFile());
+    d << data_.str();
+    std::ofstream g(dir / (name_ + ".gp"));
+    g << "# " << image() << ", written by runout plot. Redraw: gnuplot " << name_ << ".gp\n";
+    if (format_ == "png") {
+      g << "set terminal pngcairo size 900,650 enhanced font 'Sans,11'\n";
+    } else {
+      g << "set terminal svg size 900,650 enhanced font 'Sans,12' background rgb 'white'\n";
+    }
+    g << "set encoding utf8\nset output '" << image() << "'\n" << "set key left top\nset grid\n" << body;
+    if (!d || !g) return ioError("cannot write " + (dir / name_).string() + ".dat/.gp");
+    return std::nullopt;
+  }
+
+ private:
+  std::string name_;
+  std::string format_;
+  std::ostringstream data_;
+  int blocks_ = 0;
+};
+
+/// Runs gnuplot on NAME.gp inside dir; false when gnuplot is missing or fails.
+bool runGnuplot(const fs::path& dir, const std::string& script, std::string& message) {
+  const pid_t pid = fork();
+  if (pid < 0) {
+    message = "fork failed";
+    return false;
+  }
+  if (pid == 0) {
+    if (chdir(dir.c_str()) != 0) _exit(126);
+    execlp("gnuplot", "gnuplot", script.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
+  message = WIFEXITED(status) && WEXITSTATUS(status) == 127 ? "gnuplot not found (Debian: gnuplot-nox)"
+                                                             : "gnuplot failed on " + script;
+  return false;
+}
+
+std::string sizeLabel(double L) { return "R_i/d = " + num(L); }
+
+}  // namespace
+
+int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
+  if (args.format != "svg" && args.format != "png") {
+    Error e;
+    e.code = ErrorCode::kInvalidArgument;
+    e.message = "--format must be svg or png, not " + args.format;
+    e.path = "/format";
+    return report(o, localFailure(ExitCode::kUsage, "usage", e));
+  }
+  std::vector<RunPoint> runs;
+  std::vector<std::string> skipped;
+  if (auto f = gatherRuns(o, args, runs, skipped)) return report(o, *f);
+  const AnalysisReport rep = analyzeRuns(std::move(runs), args.settings);
+  const fs::path dir(args.out_dir);
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return report(o, localFailure(ExitCode::kIo, "io", ioError("cannot create " + dir.string())));
+
+  std::vector<Figure> figs;  // written, to draw
+  auto add = [&](Figure&& fig, const std::string& body) -> std::optional<Error> {
+    if (auto e = fig.write(dir, body)) return e;
+    figs.push_back(std::move(fig));
+    return std::nullopt;
+  };
+
+  // Figure 2b/2c: R against alpha_eff per size, log-log, with each size's break-point fit.
+  {
+    Figure fig("runout_vs_alpha_eff", args.format);
+    std::ostringstream plot;
+    int k = 0;
+    for (const SizeResult& s : rep.sizes) {
+      auto& b = fig.block(sizeLabel(s.R_i_over_d) + ": alpha_eff R alpha mu_p");
+      for (int i : s.runs) {
+        const RunPoint& p = rep.runs[i];
+        b << num(p.alpha_eff) << " " << num(p.runout) << " " << num(p.alpha) << " " << num(p.mu_p) << "\n";
+      }
+      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << fig.blocks() - 1
+           << " using 1:2 with points pt " << (5 + 2 * (k % 4)) << " lc " << (k + 1) << " title '"
+           << sizeLabel(s.R_i_over_d) << "'";
+      if (s.fit.ok) {
+        auto& f = fig.block(sizeLabel(s.R_i_over_d) + " break-point fit: alpha_eff R");
+        double lo = 1e300, hi = 0;
+        for (int i : s.runs) {
+          lo = std::min(lo, rep.runs[i].alpha_eff);
+          hi = std::max(hi, rep.runs[i].alpha_eff);
+        }
+        auto model = [&](double a) {
+          const double sl = a <= s.fit.alpha_c ? s.fit.slope_below : s.fit.slope_above;
+          return s.fit.R_c * std::pow(a / s.fit.alpha_c, sl);
+        };
+        f << num(lo) << " " << num(model(lo)) << "\n"
+          << num(s.fit.alpha_c) << " " << num(s.fit.R_c) << "\n"
+          << num(hi) << " " << num(model(hi)) << "\n";
+        plot << ", '" << fig.dataFile() << "' index " << fig.blocks() - 1 << " using 1:2 with lines lc " << (k + 1)
+             << " title sprintf('fit: α_c = %.2f, R_c = %.2f', " << s.fit.alpha_c << ", " << s.fit.R_c
+             << ")";
+      }
+      ++k;
+    }
+    if (k > 0) {
+      const std::string body =
+          "set logscale xy\nset xlabel 'α_{eff} = α (μ_w + 2 μ_p)^{-1/2}'\n"
+          "set ylabel 'R = (R_∞ - R_i) / R_i'\nset title 'Run-out against effective aspect ratio'\n" +
+          plot.str() + "\n";
+      if (auto e = add(std::move(fig), body)) return report(o, localFailure(ExitCode::kIo, "io", *e));
+    }
+  }
+
+  // R against alpha per size and friction.
+  {
+    Figure fig("runout_vs_alpha", args.format);
+    std::map<std::pair<double, double>, std::vector<const RunPoint*>> groups;
+    for (const SizeResult& s : rep.sizes) {
+      for (int i : s.runs) groups[{s.R_i_over_d, rep.runs[i].mu_p}].push_back(&rep.runs[i]);
+    }
+    std::ostringstream plot;
+    int k = 0;
+    for (const auto& [key, pts] : groups) {
+      auto& b = fig.block(sizeLabel(key.first) + ", mu_p = " + num(key.second) + ": alpha R");
+      for (const RunPoint* p : pts) b << num(p->alpha) << " " << num(p->runout) << "\n";
+      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << k
+           << " using 1:2 with linespoints pt " << (5 + 2 * (k % 4)) << " title '" << sizeLabel(key.first)
+           << ", μ_p = " << num(key.second) << "'";
+      ++k;
+    }
+    if (k > 0) {
+      const std::string body =
+          "set logscale xy\nset xlabel 'α = H_i / R_i'\nset ylabel 'R'\n"
+          "set title 'Run-out against aspect ratio'\n" +
+          plot.str() + "\n";
+      if (auto e = add(std::move(fig), body)) return report(o, localFailure(ExitCode::kIo, "io", *e));
+    }
+  }
+
+  // Figures 2d/2e: alpha_c and R_c against R_i/d, with our size law (if fitted) and the paper's.
+  for (int which = 0; which < 2; ++which) {
+    const bool alpha = which == 0;
+    Figure fig(alpha ? "alpha_c_vs_size" : "R_c_vs_size", args.format);
+    auto& b = fig.block(alpha ? "R_i/d alpha_c alpha_c_std" : "R_i/d R_c R_c_std");
+    int n = 0;
+    for (const SizeResult& s : rep.sizes) {
+      if (!s.fit.ok) continue;
+      b << num(s.R_i_over_d) << " " << num(alpha ? s.fit.alpha_c : s.fit.R_c) << " "
+        << num(alpha ? s.boot.alpha_c_std : s.boot.R_c_std) << "\n";
+      ++n;
+    }
+    if (n == 0) continue;
+    const char* sym = alpha ? "α_c" : "R_c";
+    std::ostringstream body;
+    body << "set logscale x\nset xrange [1.5:40]\nset xlabel 'R_i / d'\nset ylabel '" << sym << "'\n"
+         << "set title 'Transition point against column size'\n"
+         << "plot '" << fig.dataFile() << "' index 0 using 1:2:3 with yerrorbars pt 7 title 'this sweep (+- bootstrap)'"
+         << (alpha ? ", 0.2 + 16 * x**(-0.75)" : ", 0.732 + 5.4 * x**(-0.3)") << " dt 2 title 'paper: "
+         << (alpha ? "0.2 + 16 (R_i/d)^{-0.75}" : "0.732 + 5.4 (R_i/d)^{-0.3}") << "'";
+    const analysis::PowerLawOffsetFit& law = alpha ? rep.alpha_c_law : rep.R_c_law;
+    if (law.ok) {
+      body << ", " << law.c_inf << " + " << law.a << " * x**(" << law.b << ") title 'fit: " << num(law.c_inf)
+           << " + " << num(law.a) << " (R_i/d)^{" << num(law.b) << "}'";
+    }
+    body << "\n";
+    if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+  }
+
+  // Figure 2f: the finite-size scaling collapse.
+  if (rep.collapse.ok) {
+    Figure fig("scaling_collapse", args.format);
+    std::ostringstream plot;
+    int k = 0;
+    for (const SizeResult& s : rep.sizes) {
+      std::vector<double> L, a, R, X, Y;
+      for (int i : s.runs) {
+        L.push_back(rep.runs[i].R_i_over_d);
+        a.push_back(rep.runs[i].alpha_eff);
+        R.push_back(rep.runs[i].runout);
+      }
+      analysis::collapseCoordinates(L, a, R, rep.alpha_c_inf, rep.collapse.nu, rep.collapse.beta1, &X, &Y);
+      auto& b = fig.block(sizeLabel(s.R_i_over_d) + ": X Y");
+      for (std::size_t i = 0; i < X.size(); ++i) b << num(X[i]) << " " << num(Y[i]) << "\n";
+      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << k << " using 1:2 with points pt "
+           << (5 + 2 * (k % 4)) << " title '" << sizeLabel(s.R_i_over_d) << "'";
+      ++k;
+    }
+    std::ostringstream body;
+    body << "set logscale xy\nset xlabel '(α_{eff} - " << num(rep.alpha_c_inf)
+         << ") (R_i/d)^{1/ν}'\nset ylabel 'R (R_i/d)^{β_1/ν}'\n"
+         << "set title sprintf('Finite-size scaling: ν = %.2f, β_1 = %.2f', " << rep.collapse.nu
+         << ", " << rep.collapse.beta1 << ")\n"
+         << plot.str() << "\n";
+    if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+  }
+
+  // Paper figure 3e: xi / H_t against alpha_eff - alpha_c_inf.
+  if (rep.xi_points > 0) {
+    Figure fig("xi_over_H_t", args.format);
+    auto& b = fig.block("alpha_eff-alpha_c_inf xi/H_t R_i/d");
+    for (const SizeResult& s : rep.sizes) {
+      for (int i : s.runs) {
+        const RunPoint& p = rep.runs[i];
+        if (p.xi_over_H_t && p.alpha_eff > rep.alpha_c_inf) {
+          b << num(p.alpha_eff - rep.alpha_c_inf) << " " << num(*p.xi_over_H_t) << " " << num(p.R_i_over_d) << "\n";
+        }
+      }
+    }
+    std::ostringstream body;
+    body << "set logscale xy\nset xlabel 'α_{eff} - α_{c∞}'\n"
+         << "set ylabel 'ξ / H_t'\nset title 'Displacement correlation length'\n"
+         << "plot '" << fig.dataFile() << "' index 0 using 1:2 with points pt 7 title 'runs'";
+    if (rep.xi_law.ok) {
+      body << ", " << rep.xi_law.A << " * x**(" << rep.xi_law.p << ") title sprintf('fit: ζ = %.2f', "
+           << -rep.xi_law.p << ")";
+    }
+    body << "\n";
+    if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+  }
+
+  // Per run (paper figure 1c): P_dm(r) with R_inf, when the summary carries the histogram; for a few runs
+  // only, unless asked.
+  const bool per_run = args.per_run || rep.runs.size() <= 8;
+  for (const RunPoint& p : rep.runs) {
+    if (!per_run) break;
+    const auto& s = p.summary;
+    if (!s.contains("runout_histogram") || !s["runout_histogram"].is_object()) continue;
+    const auto& h = s["runout_histogram"];
+    if (!h.contains("r_m") || !h.contains("P_dm") || !h["r_m"].is_array() || !h["P_dm"].is_array()) continue;
+    Figure fig("pdm_" + safeName(p.id), args.format);
+    auto& b = fig.block("r_m P_dm");
+    const std::size_t n = std::min(h["r_m"].size(), h["P_dm"].size());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (h["r_m"][i].is_number() && h["P_dm"][i].is_number()) {
+        b << num(h["r_m"][i].get<double>() * 1e3) << " " << num(h["P_dm"][i].get<double>()) << "\n";
+      }
+    }
+    const double r_inf_mm = s.value("R_inf_m", 0.0) * 1e3;
+    std::ostringstream body;
+    body << "set xlabel 'r [mm]'\nset ylabel 'P_{dm}(r) [1/m]'\nset title 'Run-out histogram, " << safeName(p.id)
+         << ": R = " << num(p.runout) << "'\nset arrow from " << r_inf_mm << ", graph 0 to " << r_inf_mm
+         << ", graph 1 nohead dt 2 lc rgb 'red'\n"
+         << "plot '" << fig.dataFile() << "' index 0 using 1:2 with histeps lw 2 title 'P_{dm}', NaN dt 2 lc rgb "
+            "'red' title sprintf('R_∞ = %.1f mm', "
+         << r_inf_mm << ")\n";
+    if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+  }
+
+  // Draw.
+  int drawn = 0;
+  std::string message;
+  for (const Figure& fig : figs) {
+    const std::string script = fig.image().substr(0, fig.image().rfind('.')) + ".gp";
+    if (!runGnuplot(dir, script, message)) break;
+    ++drawn;
+    if (o.json) {
+      printJsonLine({{"ok", true}, {"figure", fig.image()}, {"path", (dir / fig.image()).string()}});
+    } else {
+      std::cout << (dir / fig.image()).string() << "\n";
+    }
+  }
+  if (drawn < static_cast<int>(figs.size())) {
+    return report(o, localFailure(ExitCode::kIo, "io",
+                                  ioError(message + "; data and scripts are in " + dir.string())));
+  }
+  if (figs.empty()) {
+    Error e;
+    e.code = ErrorCode::kNotFound;
+    e.message = "nothing to plot: no run entered a fit";
+    return report(o, localFailure(ExitCode::kNotFound, "not_found", e));
+  }
+  return toInt(ExitCode::kOk);
+}
+
+}  // namespace runout::client
