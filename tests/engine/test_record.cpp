@@ -53,7 +53,8 @@ int addRestingCube(World& w, double x = 0.0) {
   Vec3 inertia;
   boxMass(Vec3::Constant(half), r_s, kRho, m, inertia, vol);
   const double z = half + r_s - m * kGravity / (4.0 * kKn);
-  return addPolyGrain(w, boxCore(Vec3::Constant(half)), r_s, m, inertia, Vec3(x, 0, z), Quat::Identity(), vol);
+  return addPolyGrain(w, boxCore(Vec3::Constant(half)), r_s, m, inertia, Vec3(x, 0, z), Quat::Identity(),
+                      vol);
 }
 
 void printBudget(const char* what, const EnergyBudget& b) {
@@ -191,7 +192,8 @@ TEST(EnergyAccount, ElasticFrictionlessConservesEnergy) {
       for (int j = 0; j < 3; ++j)
         for (int i = 0; i < 3; ++i) {
           const Vec3 x(i * s + 0.05 * kD * u(), j * s + 0.05 * kD * u(), 0.9 * kD + k * s);
-          const int g = shape == GrainShape::kSphere ? addSphereGrain(w, 0.5 * kD, kRho, x) : addRestingCube(w, 0.0);
+          const int g =
+              shape == GrainShape::kSphere ? addSphereGrain(w, 0.5 * kD, kRho, x) : addRestingCube(w, 0.0);
           w.x[g] = x;
           if (shape == GrainShape::kSpheroPolyhedron)
             w.q[g] = Quat(Eigen::AngleAxisd(3.0 * u(), Vec3(u(), u(), u()).normalized()));
@@ -215,9 +217,10 @@ TEST(EnergyAccount, ElasticFrictionlessConservesEnergy) {
         ASSERT_EQ(b.dissipated_rolling, 0.0);
       }
     }
-    std::printf("[measured] elastic frictionless %s: max |E - E0| = %.3e KE0 (E0 %.3e J, KE0 %.3e J), max "
-                "elastic %.3e KE0\n",
-                shape == GrainShape::kSphere ? "spheres" : "cubes", max_dev / ke0, e0, ke0, max_el / ke0);
+    std::printf(
+        "[measured] elastic frictionless %s: max |E - E0| = %.3e KE0 (E0 %.3e J, KE0 %.3e J), max "
+        "elastic %.3e KE0\n",
+        shape == GrainShape::kSphere ? "spheres" : "cubes", max_dev / ke0, e0, ke0, max_el / ke0);
     EXPECT_GT(max_el, 1e-3 * ke0);  // they did collide
     EXPECT_LT(max_dev, 2e-3 * ke0);
   }
@@ -312,8 +315,10 @@ void checkColumnRecord(GrainShape model, const char* what) {
   EXPECT_GT(s1.front_radius_m, s0.front_radius_m);
 
   // Series: t = 0, every interval, and the end.
-  const std::size_t on_grid = static_cast<std::size_t>(std::floor(run.end_time_s / rec.series_interval_s + 1e-9)) + 1;
-  EXPECT_TRUE(r.series.size() == on_grid || r.series.size() == on_grid + 1) << r.series.size() << " " << on_grid;
+  const std::size_t on_grid =
+      static_cast<std::size_t>(std::floor(run.end_time_s / rec.series_interval_s + 1e-9)) + 1;
+  EXPECT_TRUE(r.series.size() == on_grid || r.series.size() == on_grid + 1)
+      << r.series.size() << " " << on_grid;
   EXPECT_EQ(s0.t_s, 0.0);
   EXPECT_DOUBLE_EQ(s1.t_s, run.end_time_s);
   for (std::size_t k = 1; k + 1 < r.series.size(); ++k) {
@@ -409,9 +414,10 @@ void expectWeightCarried(ColumnScene scene, double t_contacts, const char* what)
   }
   for (int i = 0; i < w.size(); ++i) {
     const double mg = w.mass[i] * kGravity;
-    std::printf("[measured] %s at t = %.3e s, grain %d: %zu contacts, sum of forces (%.3e, %.3e, %.9e) N, m g = "
-                "%.9e N\n",
-                what, cs.t_s, i, cs.contacts.size(), sum[i].x(), sum[i].y(), sum[i].z(), mg);
+    std::printf(
+        "[measured] %s at t = %.3e s, grain %d: %zu contacts, sum of forces (%.3e, %.3e, %.9e) N, m g = "
+        "%.9e N\n",
+        what, cs.t_s, i, cs.contacts.size(), sum[i].x(), sum[i].y(), sum[i].z(), mg);
     EXPECT_NEAR(sum[i].z(), mg, 1e-6 * mg) << what << " grain " << i;
     EXPECT_NEAR(sum[i].x(), 0.0, 1e-9 * mg);
     EXPECT_NEAR(sum[i].y(), 0.0, 1e-9 * mg);
@@ -436,8 +442,8 @@ TEST(RunRecord, ContactForcesOfStackedSpheresCarryTheirWeight) {
   addSphereGrain(w, r, kRho, Vec3::Zero());
   addSphereGrain(w, r, kRho, Vec3::Zero());
   const double mg = w.mass[0] * kGravity;
-  w.x[0] = Vec3(0, 0, r - 2.0 * mg / kKn);              // carries both
-  w.x[1] = w.x[0] + Vec3(0, 0, 2.0 * r - mg / kKn);     // carries itself
+  w.x[0] = Vec3(0, 0, r - 2.0 * mg / kKn);           // carries both
+  w.x[1] = w.x[0] + Vec3(0, 0, 2.0 * r - mg / kKn);  // carries itself
   scene.params = params(w.mass[0], material(0.1, 0.4, 0.1));
   scene.params.track_energy = false;
   expectWeightCarried(scene, 0.01, "two stacked spheres");

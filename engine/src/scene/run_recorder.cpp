@@ -87,7 +87,8 @@ void RunRecorder::handle(Solver& solver, const World& w, double t_rel) {
   if (next_series_ <= t_rel + eps_) {
     sample(solver, w, t_rel);
     // The next grid point after t_rel (several intervals may pass within one step).
-    while (next_series_ <= t_rel + eps_) next_series_ = static_cast<double>(++series_k_) * def_.series_interval_s;
+    while (next_series_ <= t_rel + eps_)
+      next_series_ = static_cast<double>(++series_k_) * def_.series_interval_s;
   }
   bool snap = false;
   while (next_snap_ < snap_times_.size() && snap_times_[next_snap_] <= t_rel + eps_) {
@@ -100,7 +101,8 @@ void RunRecorder::handle(Solver& solver, const World& w, double t_rel) {
     correlation_pending_ = false;
   }
   // Arm the capture when the next step ends at or after the requested time.
-  if (contacts_pending_ && !capture_armed_ && t_rel + dt_ + eps_ >= def_.contact_snapshot_s) armCapture(solver);
+  if (contacts_pending_ && !capture_armed_ && t_rel + dt_ + eps_ >= def_.contact_snapshot_s)
+    armCapture(solver);
   updateNextEvent();
 }
 
@@ -112,7 +114,8 @@ void RunRecorder::atEnd(Solver& solver, const World& w, double t_rel, bool ok) {
     contacts_pending_ = false;
   }
   if (!ok) return;
-  if (wantsEnergy() && (record_.series.empty() || record_.series.back().t_s < t_rel)) sample(solver, w, t_rel);
+  if (wantsEnergy() && (record_.series.empty() || record_.series.back().t_s < t_rel))
+    sample(solver, w, t_rel);
   if (def_.final_snapshot) record_.snapshots.push_back(grainSnapshot(w, t_rel));
 }
 

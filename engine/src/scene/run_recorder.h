@@ -46,12 +46,12 @@ class RunRecorder {
   RunRecord record_;
   std::vector<double> snap_times_;  ///< sorted
   std::size_t next_snap_ = 0;
-  long long series_k_ = 0;          ///< samples taken on the grid k * interval
+  long long series_k_ = 0;  ///< samples taken on the grid k * interval
   double next_series_ = kNever;
-  bool contacts_pending_ = false;   ///< contact snapshot requested and not yet taken
-  bool capture_armed_ = false;      ///< the next force evaluation fills record_.contacts
+  bool contacts_pending_ = false;  ///< contact snapshot requested and not yet taken
+  bool capture_armed_ = false;     ///< the next force evaluation fills record_.contacts
   bool correlation_pending_ = false;
-  double next_event_ = kNever;      ///< earliest time anything is due after a step
+  double next_event_ = kNever;  ///< earliest time anything is due after a step
 };
 
 }  // namespace runout::engine

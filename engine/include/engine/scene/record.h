@@ -43,12 +43,15 @@ struct SeriesSample {
   double ke_trans_J = 0.0;           ///< sum 1/2 m v^2
   double ke_rot_J = 0.0;             ///< sum 1/2 omega . L
   double potential_J = 0.0;          ///< sum m g z (z from the floor)
-  double elastic_J = 0.0;            ///< energy stored in the normal and tangential springs (and, spheres, the rolling springs)
-  double dissipated_damping_J = 0.0; ///< work done against the normal and tangential dashpots since release (the law has no tangential dashpot: g_t = 0)
+  /// energy stored in the normal and tangential springs (and, spheres, the rolling springs)
+  double elastic_J = 0.0;
+  /// work done against the normal and tangential dashpots since release (the law has no tangential
+  /// dashpot, g_t = 0: in practice the normal dashpots)
+  double dissipated_damping_J = 0.0;
   double dissipated_friction_J = 0.0;///< work lost to Coulomb sliding since release
   double dissipated_rolling_J = 0.0; ///< spheres: work lost to rolling/twisting plastic slip since release
   double front_radius_m = 0.0;       ///< largest horizontal distance of a grain centre from the axis [m]
-  std::int64_t active_contacts = 0;  ///< touching grain-grain feature (or sphere) contacts; wall contacts not counted
+  std::int64_t active_contacts = 0;  ///< touching grain-grain feature (or sphere) contacts, walls not counted
 };
 
 /// The state of every grain at one time.
