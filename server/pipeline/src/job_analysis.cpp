@@ -58,18 +58,24 @@ JobAnalysis analyzeRun(const proto::ColumnConfig& c, const engine::ColumnRun& ru
   JobAnalysis a;
   const engine::World& w = run.scene.world;
   const int n = w.size();
-  std::vector<double> x(n), y(n), z(n), radial(n);
+  // Final-state observables over the grains with a finite position: a failed run can stop on a NaN, and
+  // one non-finite grain must not take the histogram of the others with it (n_total says how many count).
+  const std::vector<double> all_tops = grainTops(w);
+  std::vector<double> x, y, z, radial, tops;
   for (int k = 0; k < n; ++k) {
-    x[k] = w.x[k].x();
-    y[k] = w.x[k].y();
-    z[k] = w.x[k].z();
-    radial[k] = std::hypot(x[k], y[k]);
-    a.H_inf_m = std::max(a.H_inf_m, z[k] + w.bound_radius[k]);
+    const engine::Vec3& p = w.x[k];
+    if (!p.allFinite()) continue;
+    x.push_back(p.x());
+    y.push_back(p.y());
+    z.push_back(p.z());
+    radial.push_back(std::hypot(p.x(), p.y()));
+    tops.push_back(std::isfinite(all_tops[k]) ? all_tops[k] : w.bound_radius[k]);
+    a.H_inf_m = std::max(a.H_inf_m, p.z() + w.bound_radius[k]);
   }
   a.runout_settings.bin_width_m = c.runout_bin_rel * c.d_m;
   a.runout_settings.threshold = c.runout_threshold;
   a.runout = analysis::runoutHistogram(radial, a.runout_settings);
-  a.profile = analysis::depositProfile(x, y, z, grainTops(w), a.runout_settings.bin_width_m);
+  a.profile = analysis::depositProfile(x, y, z, tops, a.runout_settings.bin_width_m);
 
   const engine::RunRecord& rec = run.record;
   if (rec.series.size() >= 2) {

@@ -121,6 +121,89 @@ void runAndCheck(const std::string& model) {
                                                                     : d["correlation"]["xi_m"].get<double>());
 }
 
+TEST(JobAnalysis, PairForcesMergeSpringsOfOnePairAndDropWalls) {
+  using engine::ContactRecord;
+  using engine::Vec3;
+  const std::vector<ContactRecord> contacts = {
+      {0, 1, Vec3::Zero(), Vec3(1.0, 0.0, 0.0), 1e-6},  // two springs of pair (0, 1)
+      {0, 1, Vec3::Zero(), Vec3(0.0, 2.0, 0.0), 1e-6},
+      {3, 2, Vec3::Zero(), Vec3(0.0, 0.0, -4.0), 1e-6},  // given as (3, 2): the force on 2 is +4 z
+      {2, 3, Vec3::Zero(), Vec3(0.0, 0.0, 1.0), 1e-6},
+      {1, engine::kContactFloor, Vec3::Zero(), Vec3(0.0, 0.0, 9.0), 1e-6},
+      {2, engine::kContactTube, Vec3::Zero(), Vec3(9.0, 0.0, 0.0), 1e-6},
+  };
+  const std::vector<pipeline::PairForce> pairs = pipeline::mergePairForces(contacts);
+  ASSERT_EQ(pairs.size(), 2u);
+  EXPECT_EQ(pairs[0].i, 0);
+  EXPECT_EQ(pairs[0].j, 1);
+  EXPECT_DOUBLE_EQ(pairs[0].f_N, std::sqrt(5.0));  // vector sum, not the sum of magnitudes
+  EXPECT_EQ(pairs[1].i, 2);
+  EXPECT_EQ(pairs[1].j, 3);
+  EXPECT_DOUBLE_EQ(pairs[1].f_N, 5.0);
+}
+
+/// Four spheres of radius 1 mm set by hand: the analysis of their "final state" and records.
+TEST(JobAnalysis, HandMadeRunGivesTheDocumentedObservables) {
+  proto::ColumnConfig c = tinyColumn("sphere");
+  engine::ColumnRun run;
+  run.dt_s = 2e-6;
+  engine::World& w = run.scene.world;
+  w.shape = engine::GrainShape::kSphere;
+  const double r = 0.001;
+  const std::vector<engine::Vec3> x = {{0.0005, 0, r}, {0, 0.0015, r}, {0.0035, 0, r}, {0.0005, 0, 3 * r}};
+  for (const engine::Vec3& p : x) {
+    w.mass.push_back(1e-5);
+    w.radius.push_back(r);
+    w.bound_radius.push_back(r);
+    w.x.push_back(p);
+    w.q.push_back(engine::Quat::Identity());
+  }
+  engine::GrainSnapshot s;
+  s.t_s = 0.02;
+  s.x = x;
+  s.v = {{0, 0, -1.0}, {0, 0, -1.0}, {0, 0, -1.0}, {0, 0, -2.0}};
+  run.record.correlation = s;
+  engine::ContactSnapshot cs;
+  cs.t_s = 0.01;
+  cs.x = x;
+  cs.contacts = {{0, 3, engine::Vec3::Zero(), engine::Vec3(0, 0, -0.2), 1e-7},
+                 {0, engine::kContactFloor, engine::Vec3::Zero(), engine::Vec3(0, 0, 0.3), 1e-7}};
+  run.record.contacts = cs;
+
+  const pipeline::JobAnalysis a = pipeline::analyzeRun(c, run);
+  // Run-out: dr = runout_bin_rel d = 1 mm; centres at r = 0.5, 1.5, 3.5 mm (grain 3 above grain 0).
+  EXPECT_EQ(a.runout_settings.bin_width_m, 0.001);
+  EXPECT_EQ(a.runout_settings.threshold, 0.1);
+  ASSERT_EQ(a.runout.count.size(), 4u);
+  EXPECT_EQ(a.runout.count, (std::vector<int>{2, 1, 0, 1}));
+  // P_dm = N / (r N_total) = 1000, 167, 0, 71 per m: the threshold 0.1 * 1000 cuts off the last bin.
+  EXPECT_DOUBLE_EQ(a.runout.R_inf_m, 0.0015);
+  // Profile: top of the highest grain per bin (centre + radius).
+  ASSERT_EQ(a.profile.h_m.size(), 4u);
+  EXPECT_DOUBLE_EQ(a.profile.h_m[0], 4 * r);
+  EXPECT_DOUBLE_EQ(a.profile.h_m[1], 2 * r);
+  EXPECT_DOUBLE_EQ(a.profile.h_m[2], 0.0);
+  EXPECT_DOUBLE_EQ(a.H_inf_m, 4 * r);
+  EXPECT_FALSE(a.energy.has_value());  // no series
+  // Correlation: dz = v_z dt with the solver dt; H_t = max z + bound radius.
+  ASSERT_TRUE(a.correlation.has_value());
+  EXPECT_EQ(a.correlation->t_s, 0.02);
+  EXPECT_EQ(a.correlation->dt_s, 2e-6);
+  EXPECT_DOUBLE_EQ(a.correlation->H_t_m, 4 * r);
+  EXPECT_DOUBLE_EQ(a.correlation->g.mean_abs_dz_m, (1 + 1 + 1 + 2) / 4.0 * 2e-6);
+  EXPECT_EQ(a.correlation->g.z_m.size(), 2u);  // K = ceil(H_t / d) = 2
+  // Only pair (0, 3) is vertically aligned (horizontal distance 0 <= d/2), at |z_ij| = 2 mm = 1 d.
+  EXPECT_EQ(a.correlation->g.pairs[0], 1);
+  // Force network: one grain pair, the floor contact counted as a wall only.
+  ASSERT_TRUE(a.force_network.has_value());
+  EXPECT_EQ(a.force_network->t_s, 0.01);
+  ASSERT_EQ(a.force_network->pairs.size(), 1u);
+  EXPECT_DOUBLE_EQ(a.force_network->pairs[0].f_N, 0.2);
+  EXPECT_EQ(a.force_network->network.n_links, 1);
+  EXPECT_EQ(a.force_network->network.n_walls, 1);
+  EXPECT_DOUBLE_EQ(a.force_network->network.mean_force_N, 0.2);
+}
+
 TEST(ResultsPipeline, SphereColumn) { runAndCheck("sphere"); }
 TEST(ResultsPipeline, VoronoiColumn) { runAndCheck("voronoi"); }
 
