@@ -15,7 +15,7 @@ add_library(runout_client STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/watch.cpp
 )
 target_include_directories(runout_client PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)
-target_link_libraries(runout_client PUBLIC runout_proto runout_pipeline runout_analysis cppzmq)
+target_link_libraries(runout_client PUBLIC runout_proto runout_pipeline runout_analysis runout_h5io cppzmq)
 add_executable(runout ${CMAKE_CURRENT_LIST_DIR}/src/main.cpp)
 target_link_libraries(runout PRIVATE runout_client CLI11::CLI11)
 # GCC 12 at -O3 reports a false -Wrestrict inside std::string's operator+ ("literal" + string; GCC bug

@@ -101,6 +101,10 @@ std::optional<Failure> readLocal(const std::string& dir, double beta, std::vecto
       skipped.push_back(id + ": " + p.error().message);
       continue;
     }
+    if (fs::is_regular_file(file.parent_path() / "results.h5", ec)) {
+      p->results_path = (file.parent_path() / "results.h5").string();
+      p->has_results = true;
+    }
     out.push_back(std::move(*p));
   }
   return std::nullopt;
@@ -124,6 +128,8 @@ std::optional<Failure> readJob(Connection& c, const std::string& job_id, double 
     skipped.push_back(job_id + ": " + p.error().message);
     return std::nullopt;
   }
+  p->on_server = true;
+  for (const auto& f : reply.files) p->has_results = p->has_results || f.name == "results.h5";
   out.push_back(std::move(*p));
   return std::nullopt;
 }

@@ -23,6 +23,9 @@ Error ioError(std::string message) {
   return e;
 }
 
+
+}  // namespace
+
 /// Fetches one file into dir/name; the byte count in `bytes`.
 std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const FetchArgs& args, const std::string& name,
                                  std::uint64_t& bytes) {
@@ -75,7 +78,6 @@ std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const Fe
   return std::nullopt;
 }
 
-}  // namespace
 
 int cmdFetch(const GlobalOptions& o, const FetchArgs& args) {
   std::error_code ec;

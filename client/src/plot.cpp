@@ -1,6 +1,7 @@
 // `runout plot`: the paper's figures from finished runs, drawn by gnuplot (Debian gnuplot-nox). For each
 // figure the data (NAME.dat) and the script (NAME.gp) stay beside the image, so a figure can be restyled
 // and redrawn with `gnuplot NAME.gp` without running anything again.
+#include <fcntl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -16,6 +17,7 @@
 #include "client/analyze.h"
 #include "client/commands.h"
 #include "client/printing.h"
+#include "shared/h5io/results.h"
 
 namespace runout::client {
 
@@ -96,6 +98,9 @@ bool runGnuplot(const fs::path& dir, const std::string& script, std::string& mes
   }
   if (pid == 0) {
     if (chdir(dir.c_str()) != 0) _exit(126);
+    // gnuplot's warnings (a one-point range, ...) go to DIR/gnuplot.log, not over the command's output.
+    const int log = open("gnuplot.log", O_WRONLY | O_CREAT | O_APPEND, 0644);
+    if (log >= 0) dup2(log, STDERR_FILENO);
     execlp("gnuplot", "gnuplot", script.c_str(), static_cast<char*>(nullptr));
     _exit(127);
   }
@@ -103,8 +108,15 @@ bool runGnuplot(const fs::path& dir, const std::string& script, std::string& mes
   waitpid(pid, &status, 0);
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
   message = WIFEXITED(status) && WEXITSTATUS(status) == 127 ? "gnuplot not found (Debian: gnuplot-nox)"
-                                                             : "gnuplot failed on " + script;
+                                                             : "gnuplot failed on " + script + " (see gnuplot.log)";
   return false;
+}
+
+/// Three significant digits, for titles.
+std::string sig(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
 }
 
 std::string sizeLabel(double L) { return "R_i/d = " + num(L); }
@@ -305,12 +317,81 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     const double r_inf_mm = s.value("R_inf_m", 0.0) * 1e3;
     std::ostringstream body;
     body << "set xlabel 'r [mm]'\nset ylabel 'P_{dm}(r) [1/m]'\nset title 'Run-out histogram, " << safeName(p.id)
-         << ": R = " << num(p.runout) << "'\nset arrow from " << r_inf_mm << ", graph 0 to " << r_inf_mm
+         << ": R = " << sig(p.runout) << "'\nset arrow from " << r_inf_mm << ", graph 0 to " << r_inf_mm
          << ", graph 1 nohead dt 2 lc rgb 'red'\n"
          << "plot '" << fig.dataFile() << "' index 0 using 1:2 with histeps lw 2 title 'P_{dm}', NaN dt 2 lc rgb "
             "'red' title sprintf('R_∞ = %.1f mm', "
          << r_inf_mm << ")\n";
     if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+  }
+
+  // Per run, from results.h5 (fetched from the server into DIR/data/JOB/ when needed): the energy budget
+  // against time and G(z) with its exponential fit.
+  std::optional<Connection> connection;
+  for (const RunPoint& p : rep.runs) {
+    if (!per_run || !p.has_results) continue;
+    std::string path = p.results_path;
+    if (path.empty() && p.on_server) {
+      if (!connection) connection.emplace(o);
+      FetchArgs fa;
+      fa.job_id = p.id;
+      fa.out_dir = (dir / "data" / safeName(p.id)).string();
+      fs::create_directories(fa.out_dir, ec);
+      std::uint64_t bytes = 0;
+      if (auto f = fetchFile(*connection, o, fa, "results.h5", bytes)) return report(o, *f);
+      path = (fs::path(fa.out_dir) / "results.h5").string();
+    }
+    h5io::ReadOptions ro;
+    ro.grains = ro.snapshots = ro.contacts = false;
+    Result<h5io::ResultsFile> file = h5io::readResults(path, ro);
+    if (!file) {
+      std::cerr << "runout plot: " << path << ": " << file.error().message << " (per-run figures skipped)\n";
+      continue;
+    }
+    if (file->series && file->series->size() >= 2) {
+      const h5io::Series& t = *file->series;
+      Figure fig("energy_" + safeName(p.id), args.format);
+      auto& b = fig.block("t_s released_potential ke_trans ke_rot elastic damping friction rolling residual [J]");
+      const double pe0 = t.potential_J[0];
+      const double e0 = t.ke_trans_J[0] + t.ke_rot_J[0] + t.potential_J[0] + t.elastic_J[0] +
+                        t.dissipated_damping_J[0] + t.dissipated_friction_J[0] + t.dissipated_rolling_J[0];
+      for (std::size_t k = 0; k < t.size(); ++k) {
+        const double total = t.ke_trans_J[k] + t.ke_rot_J[k] + t.potential_J[k] + t.elastic_J[k] +
+                             t.dissipated_damping_J[k] + t.dissipated_friction_J[k] + t.dissipated_rolling_J[k];
+        b << num(t.t_s[k]) << " " << num(pe0 - t.potential_J[k]) << " " << num(t.ke_trans_J[k]) << " "
+          << num(t.ke_rot_J[k]) << " " << num(t.elastic_J[k]) << " " << num(t.dissipated_damping_J[k]) << " "
+          << num(t.dissipated_friction_J[k]) << " " << num(t.dissipated_rolling_J[k]) << " " << num(total - e0)
+          << "\n";
+      }
+      std::ostringstream body;
+      body << "set xlabel 't after release [s]'\nset ylabel 'energy [mJ]'\n"
+           << "set title 'Energy budget, " << safeName(p.id);
+      if (t.budget) body << ": closes to " << sig(100 * t.budget->closure_rel) << " % of the dissipated energy";
+      body << "'\nset key left center\n"
+           << "titles = 'released\\_potential kinetic\\_translational kinetic\\_rotational elastic "
+              "dissipated\\_damping dissipated\\_friction dissipated\\_rolling budget\\_residual'\n"
+           << "plot for [c=2:9] '" << fig.dataFile()
+           << "' index 0 using 1:(column(c)*1e3) with lines lw 2 title word(titles, c - 1)\n";
+      if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+    }
+    if (file->correlation && !file->correlation->z_m.empty()) {
+      const h5io::Correlation& c = *file->correlation;
+      Figure fig("correlation_" + safeName(p.id), args.format);
+      auto& b = fig.block("z_m G pairs");
+      for (std::size_t k = 0; k < c.z_m.size(); ++k) {
+        if (c.pairs[k] > 0) b << num(c.z_m[k] * 1e3) << " " << num(c.g[k]) << " " << c.pairs[k] << "\n";
+      }
+      std::ostringstream body;
+      body << "set xlabel 'z [mm]'\nset ylabel 'G(z)'\nset xrange [0:*]\nset title 'Displacement correlation at t = " << sig(c.t_s)
+           << " s, " << safeName(p.id) << "'\nplot '" << fig.dataFile()
+           << "' index 0 using 1:2 with points pt 7 title 'G(z)'";
+      if (c.fit_ok) {
+        body << ", " << c.A << " * exp(-x / " << c.xi_m * 1e3 << ") lw 2 title sprintf('A exp(-z/ξ), ξ = %.2f mm, "
+             << "ξ/H_t = %.3f', " << c.xi_m * 1e3 << ", " << c.xi_over_H_t << ")";
+      }
+      body << "\n";
+      if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
+    }
   }
 
   // Draw.

@@ -56,6 +56,19 @@ grep -q "$TMP/fig/runout_vs_alpha_eff.svg" "$TMP/p.txt" || fail "plot does not p
 ! ls "$TMP/fig2"/pdm_*.svg > /dev/null 2>&1 || fail "per-run figures for 60 runs without --per-run"
 $PY -c "import json,sys; [json.loads(l) for l in open(sys.argv[1])]" "$TMP/p2.txt" || fail "plot --json lines"
 
+# A real run (106 spheres, ~2 s) with the correlation asked for: its results.h5 gives the per-run energy
+# budget and G(z) figures.
+cat > "$TMP/s.json" <<'JSON'
+{"schema": "runout.column/1", "grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 3, "alpha": 2, "seed": 1,
+ "correlation_t_s": 0.05}
+JSON
+"$RUNOUT" run "$TMP/s.json" -o "$TMP/real/s1" -q > /dev/null || fail "run of the sphere column"
+"$RUNOUT" plot --from "$TMP/real" -o "$TMP/fig3" > /dev/null || fail "plot of a real run"
+for f in energy_s1 correlation_s1 pdm_s1 xi_over_H_t; do
+  [[ -s $TMP/fig3/$f.svg ]] || fail "plot of a real run did not draw $f.svg"
+done
+grep -q "closes to" "$TMP/fig3/energy_s1.gp" || fail "energy figure without the budget closure in its title"
+
 # Usage errors: exit 2 with a message.
 set +e
 "$RUNOUT" analyze > /dev/null 2> "$TMP/e1"; [[ $? == 2 ]] || fail "analyze without input: exit not 2"

@@ -35,6 +35,9 @@ struct RunPoint {
   std::optional<double> h_s_over_H_t;    ///< from diagnostics.force_network
   std::optional<double> energy_closure;  ///< diagnostics.energy.closure_rel
   nlohmann::json summary;      ///< the whole summary, for per-job plots
+  std::string results_path;    ///< local results.h5 of the run ("" if none, or not fetched yet)
+  bool on_server = false;      ///< read from runoutd (results.h5 is fetched for per-run plots)
+  bool has_results = false;    ///< the run has a results.h5 (local file, or in the server's file list)
 };
 
 /// Reads a run point from a summary.json object. beta: the alpha_eff weight of mu_p (PHYSICS.md 5).

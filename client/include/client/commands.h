@@ -74,6 +74,11 @@ struct RunArgs {
   std::string out_dir = "runout-out";
 };
 
+/// Fetches one file of job args.job_id into args.out_dir/name (through a ".name.part" file renamed at the
+/// end); the byte count in `bytes`.
+std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& options, const FetchArgs& args,
+                                 const std::string& name, std::uint64_t& bytes);
+
 int cmdSubmit(const GlobalOptions& options, const SubmitArgs& args);
 int cmdSweep(const GlobalOptions& options, const SweepArgs& args);
 int cmdStatus(const GlobalOptions& options, const std::string& job_id);
