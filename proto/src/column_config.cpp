@@ -586,6 +586,16 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     }
     config.H_i_m = h;
   }
+  // A column lower than one grain holds no complete layer: spheres get no lattice site at all, Voronoi
+  // cells are slivers of the prism. Refused (the extremes matrix, tests/extremes).
+  if (config.H_i_m < config.d_m * (1.0 - kDerivedSlack)) {
+    const double alpha_min = config.d_m / config.R_i_m;
+    return height->first ? outOfRange("H_i_m", "H_i_m = " + formatNumber(config.H_i_m) + " m is lower than one grain",
+                                      "[d_m, 1000] m = [" + formatNumber(config.d_m) + ", 1000] m")
+                         : outOfRange("alpha", "alpha * R_i_m = " + formatNumber(config.H_i_m) +
+                                                   " m is lower than one grain (d_m = " + formatNumber(config.d_m) + " m)",
+                                      "[d_m / R_i_m, 100] = [" + formatNumber(alpha_min) + ", 100]");
+  }
 
   // Grain-count estimate from the column volume: a Voronoi lattice has one cell per d^3, of which
   // kept_fraction survive; spheres fill about 0.6 of the volume, each pi d^3 / 6.

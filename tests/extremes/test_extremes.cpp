@@ -1,0 +1,198 @@
+// The extremes matrix (issue "Speed against accuracy", "Stability at the extremes"): every case either runs
+// to a physically sane end or is refused up front with an error naming the field. A sane end:
+//   - no NaN or infinity in any position or velocity;
+//   - no grain centre below the floor (nothing tunnelled through it);
+//   - the grains and their mass unchanged from the build (mass = density x volume for every grain);
+//   - the energy never grows without a source: the budget total (kinetic + potential + elastic +
+//     dissipated) stays within 1 % of the released energy of its start, and every dissipation counter
+//     only grows;
+//   - at rest: final kinetic energy below the stop rule's fraction of the released potential energy;
+//     a time limit is a sane end only where nothing can stop the grains (no friction, or e = 1).
+// Numerical failure is a sane end only where the case says it may happen (a time step or stiffness past
+// the stable limit): then the run must say failed, with a message naming the likely cause, never success.
+//
+// CI runs the small matrix below (about two minutes). RUNOUT_EXTREMES_FULL=1 runs the full one
+// (bench/extremes.sh): R_i/d 2..30, alpha 0.2..20, mu 0..1.2, e 0.01..1, spheres and Voronoi grains.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <string>
+#include <vector>
+
+#include "engine/scene/column.h"
+#include "proto/column_config.h"
+#include "server/pipeline/column_job.h"
+
+namespace runout {
+namespace {
+
+struct Case {
+  std::string name;
+  std::string json;             ///< the config (schema and d_m added)
+  std::string refused_path;     ///< non-empty: decode must fail at this JSON path
+  bool may_time_out = false;    ///< nothing can stop these grains (frictionless or elastic)
+  std::string may_fail_with;    ///< non-empty: a failure is acceptable if its message contains this
+  /// Allowed growth of the budget total, as a fraction of the larger of the released energy and 0.1 % of
+  /// the potential energy at release. 1 % everywhere except where a known defect is pinned (below).
+  double energy_tol = 0.01;
+};
+
+std::string config(const std::string& fields) {
+  return R"({"schema": "runout.column/1", "d_m": 0.002, )" + fields + "}";
+}
+
+void PrintTo(const Case& c, std::ostream* os) { *os << c.name; }
+
+void checkSaneEnd(const Case& c) {
+  Result<proto::ColumnConfig> cfg = proto::decodeColumnConfig(config(c.json));
+  if (!c.refused_path.empty()) {
+    ASSERT_FALSE(cfg.ok()) << c.name << ": expected a refusal at " << c.refused_path;
+    EXPECT_EQ(cfg.error().path, c.refused_path) << cfg.error().message;
+    EXPECT_FALSE(cfg.error().message.empty());
+    return;
+  }
+  ASSERT_TRUE(cfg.ok()) << c.name << ": " << cfg.error().path << ": " << cfg.error().message;
+  engine::ColumnDef def = pipeline::toColumnDef(*cfg);
+  engine::RecordDef rec;
+  rec.series_interval_s = 0.002;
+  const engine::ColumnRun run = engine::runColumn(def, {}, 1.0, rec);
+  const engine::World& w = run.scene.world;
+  ASSERT_GT(w.size(), 0) << c.name;
+  if (run.status == engine::RunStatus::kFailed) {
+    ASSERT_FALSE(c.may_fail_with.empty()) << c.name << " failed: " << run.message;
+    EXPECT_NE(run.message.find(c.may_fail_with), std::string::npos) << c.name << ": " << run.message;
+    return;
+  }
+  if (run.status == engine::RunStatus::kTimeLimit) {
+    EXPECT_TRUE(c.may_time_out) << c.name << " did not come to rest by t_max: " << run.message;
+  } else {
+    EXPECT_EQ(run.status, engine::RunStatus::kAtRest) << c.name;
+    EXPECT_LE(run.final_kinetic_J, def.stop_ke_fraction * run.released_potential_J * (1 + 1e-9)) << c.name;
+  }
+  for (int i = 0; i < w.size(); ++i) {
+    ASSERT_TRUE(w.x[i].allFinite() && w.v[i].allFinite()) << c.name << ": grain " << i;
+    EXPECT_GT(w.x[i].z(), 0.0) << c.name << ": grain " << i << " below the floor";
+    EXPECT_NEAR(w.mass[i], def.density_kg_m3 * w.volume[i], 1e-9 * w.mass[i]) << c.name;
+  }
+  EXPECT_EQ(w.size(), run.scene.info.n_grains) << c.name;
+  const auto& s = run.record.series;
+  ASSERT_GE(s.size(), 2u) << c.name;
+  auto total = [](const engine::SeriesSample& e) {
+    return e.ke_trans_J + e.ke_rot_J + e.potential_J + e.elastic_J + e.dissipated_damping_J +
+           e.dissipated_friction_J + e.dissipated_rolling_J;
+  };
+  const double e0 = total(s.front());
+  const double scale = std::max(s.front().potential_J - s.back().potential_J, s.front().ke_trans_J) +
+                       1e-3 * std::abs(s.front().potential_J);
+  for (std::size_t k = 1; k < s.size(); ++k) {
+    EXPECT_LE(total(s[k]) - e0, c.energy_tol * scale) << c.name << ": energy grew at t = " << s[k].t_s;
+    // The counters are integrated with full-step velocities (trapezoidal rule, docs/engine.md 13): a
+    // sample may fall back by rounding of that order, never by more.
+    EXPECT_GE(s[k].dissipated_damping_J, s[k - 1].dissipated_damping_J - 1e-3 * scale) << c.name;
+    EXPECT_GE(s[k].dissipated_friction_J, s[k - 1].dissipated_friction_J - 1e-3 * scale) << c.name;
+  }
+}
+
+Case refused(std::string name, std::string json, std::string path) {
+  Case c;
+  c.name = std::move(name);
+  c.json = std::move(json);
+  c.refused_path = std::move(path);
+  return c;
+}
+
+Case runs(std::string name, std::string json, bool may_time_out = false, std::string may_fail_with = "") {
+  Case c;
+  c.name = std::move(name);
+  c.json = std::move(json);
+  c.may_time_out = may_time_out;
+  c.may_fail_with = std::move(may_fail_with);
+  return c;
+}
+
+std::vector<Case> smallMatrix() {
+  const std::string sph = R"("grain_model": "sphere", )";
+  const std::string vor = R"("grain_model": "voronoi", )";
+  return {
+      // Refused up front, with the field named.
+      refused("size_below_one_grain", sph + R"("R_i_over_d": 0.5, "alpha": 2)", "/R_i_over_d"),
+      refused("column_lower_than_a_grain", vor + R"("R_i_over_d": 2, "alpha": 0.2)", "/alpha"),
+      refused("alpha_above_100", sph + R"("R_i_over_d": 2, "alpha": 150)", "/alpha"),
+      refused("negative_friction", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_p": -0.1)", "/mu_p"),
+      refused("friction_above_2", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_w": 2.5)", "/mu_w"),
+      refused("restitution_zero", sph + R"("R_i_over_d": 2, "alpha": 2, "restitution": 0)", "/restitution"),
+      refused("restitution_above_one", sph + R"("R_i_over_d": 2, "alpha": 2, "restitution": 1.2)", "/restitution"),
+      refused("time_step_past_the_limit", sph + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.5)", "/dt_safety"),
+      refused("zero_stiffness", sph + R"("R_i_over_d": 2, "alpha": 2, "k_n_N_m": 0)", "/k_n_N_m"),
+      refused("too_many_grains", vor + R"("R_i_over_d": 200, "alpha": 50)", "/max_grains"),
+      // Run to a sane end.
+      runs("tall_thin_spheres", sph + R"("R_i_over_d": 2, "alpha": 20)"),
+      runs("flat_wide_spheres", sph + R"("R_i_over_d": 12, "alpha": 0.25)"),
+      runs("frictionless_spheres", sph + R"("R_i_over_d": 3, "alpha": 2, "mu_p": 0, "mu_w": 0, "mu_roll": 0, "t_max_s": 0.3)",
+           true),
+      runs("elastic_spheres", sph + R"("R_i_over_d": 3, "alpha": 2, "restitution": 1, "t_max_s": 0.2)", true),
+      runs("fully_damped_high_friction_spheres",
+           sph + R"("R_i_over_d": 3, "alpha": 2, "restitution": 0.01, "mu_p": 1.2, "mu_w": 1.2)"),
+      runs("soft_spheres_caught", sph + R"("R_i_over_d": 3, "alpha": 4, "k_n_N_m": 0.5)", false, "overlap"),
+      runs("voronoi_slivers_fully_jittered", vor + R"("R_i_over_d": 2, "alpha": 2, "regularity": 0)"),
+      // A cubic lattice (q = 1): every neighbour pair starts face to face with parallel edges, the case
+      // that breaks sphero-polyhedra. The stack barely moves (released energy ~ 4e-6 J) and the budget
+      // total gains 3.1e-7 J in the first 20 ms, 8 % of the released energy, 1 % of the potential
+      // energy: the feature-pair forces are not derived from one potential, and when springs of
+      // coincident faces switch on and off together they do net work (docs/engine.md 12). Pinned at 10 %.
+      [&] {
+        Case c = runs("voronoi_aligned_faces_cubic_lattice",
+                      vor + R"("R_i_over_d": 2, "alpha": 2, "regularity": 1, "kept_fraction": 0.9)");
+        c.energy_tol = 0.10;
+        return c;
+      }(),
+      runs("voronoi_high_friction_fully_damped",
+           vor + R"("R_i_over_d": 2, "alpha": 1.5, "restitution": 0.01, "mu_p": 1.2, "mu_w": 1.2)"),
+      runs("voronoi_at_the_time_step_limit", vor + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.3)", false, "overlap"),
+  };
+}
+
+/// The full matrix: sizes x aspect ratios x frictions x restitutions for spheres, a thinner one for Voronoi.
+std::vector<Case> fullMatrix() {
+  std::vector<Case> cases = smallMatrix();
+  auto num = [](double v) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%g", v);
+    return std::string(b);
+  };
+  for (const char* model : {"sphere", "voronoi"}) {
+    const bool sphere = std::string(model) == "sphere";
+    for (double L : sphere ? std::vector<double>{2, 5, 10, 30} : std::vector<double>{2, 5, 10}) {
+      for (double alpha : {0.2, 1.0, 5.0, 20.0}) {
+        if (alpha * L < 1.0) continue;  // lower than one grain: refused (small matrix)
+        if (!sphere && alpha * L > 50) continue;
+        for (double mu : {0.0, 0.4, 1.2}) {
+          for (double e : {0.01, 0.1, 1.0}) {
+            const bool endless = mu == 0.0 || e == 1.0;
+            Case c;
+            c.name = std::string(model) + "_L" + num(L) + "_a" + num(alpha) + "_mu" + num(mu) + "_e" + num(e);
+            c.json = "\"grain_model\": \"" + std::string(model) + "\", \"R_i_over_d\": " + num(L) +
+                     ", \"alpha\": " + num(alpha) + ", \"mu_p\": " + num(mu) + ", \"mu_w\": " + num(mu) +
+                     ", \"restitution\": " + num(e) + (endless ? ", \"t_max_s\": 0.3" : "") +
+                     (mu == 0.0 ? ", \"mu_roll\": 0" : "");
+            c.may_time_out = endless;
+            cases.push_back(c);
+          }
+        }
+      }
+    }
+  }
+  return cases;
+}
+
+class Extremes : public ::testing::TestWithParam<Case> {};
+
+TEST_P(Extremes, SaneEndOrRefused) { checkSaneEnd(GetParam()); }
+
+INSTANTIATE_TEST_SUITE_P(Matrix, Extremes,
+                         ::testing::ValuesIn(std::getenv("RUNOUT_EXTREMES_FULL") ? fullMatrix() : smallMatrix()),
+                         [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace runout
