@@ -101,7 +101,8 @@ ResultsFile fullFile(GrainTable grains) {
   ResultsFile r;
   Provenance& p = r.provenance;
   p.config_json = R"({"schema":"runout.column/1","seed":7})";
-  p.summary_json = R"({"status":"at_rest","runout":1.5})";
+  // Larger than the 64 KiB an HDF5 object header can hold: variable-length strings live in the heap.
+  p.summary_json = R"({"status":"at_rest","runout":1.5,"pad":")" + std::string(100000, 'x') + "\"}";
   p.runout_version = "0.1.0";
   p.engine_version = "0.1.0";
   p.seed = 18446744073709551615ULL;
