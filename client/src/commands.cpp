@@ -58,10 +58,18 @@ Result<std::string> readInput(const std::string& path) {
   return ss.str();
 }
 
-std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out) {
+std::string withPreset(const std::string& json_text, const std::string& preset) {
+  if (preset.empty()) return json_text;
+  nlohmann::json doc = nlohmann::json::parse(json_text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object()) return json_text;
+  doc["preset"] = preset;
+  return doc.dump();
+}
+
+std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out, const std::string& preset) {
   Result<std::string> text = readInput(path);
   if (!text) return localFailure(ExitCode::kUsage, "usage", text.error());
-  Result<proto::ColumnConfig> cfg = proto::decodeColumnConfig(*text);
+  Result<proto::ColumnConfig> cfg = proto::decodeColumnConfig(withPreset(*text, preset));
   if (!cfg) {
     Error e = cfg.error();
     e.message = path + ": " + e.message;
@@ -83,7 +91,7 @@ int cmdSubmit(const GlobalOptions& o, const SubmitArgs& args) {
   // Every config is checked before any is sent: a bad one in a list submits nothing.
   std::vector<proto::ColumnConfig> configs(args.configs.size());
   for (std::size_t i = 0; i < args.configs.size(); ++i) {
-    if (auto f = loadConfig(args.configs[i], configs[i])) return report(o, *f);
+    if (auto f = loadConfig(args.configs[i], configs[i], args.preset)) return report(o, *f);
   }
   Connection c(o);
   for (std::size_t i = 0; i < configs.size(); ++i) {
@@ -115,6 +123,7 @@ int cmdSubmit(const GlobalOptions& o, const SubmitArgs& args) {
 int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
   nlohmann::json base;
   if (auto f = loadJson(args.base, base)) return report(o, *f);
+  if (base.is_object() && !args.preset.empty()) base["preset"] = args.preset;
   if (!base.is_object()) {
     return report(o, localFailure(ExitCode::kInvalidConfig, "wrong_type",
                                   makeError(ErrorCode::kWrongType, args.base + ": expected a JSON object", "/base")));

@@ -46,10 +46,15 @@ int main(int argc, char** argv) {
                          "no progress output");
   run->add_option("config", run_a.config, "column config (JSON; see docs/config.md)")->required();
   run->add_option("-o,--out", run_a.out_dir, "output folder")->capture_default_str();
+  const auto presets = CLI::IsMember({"draft", "standard", "reference"});
+  run->add_option("--preset", run_a.preset, "fidelity preset (docs/speed-accuracy.md); the config's fields still win")
+      ->check(presets);
 
   rc::SubmitArgs submit_a;
   CLI::App* submit = common(app.add_subcommand("submit", "submit column configs as jobs"), "print job ids only");
   submit->add_option("config", submit_a.configs, "column config files ('-': stdin)")->required();
+  submit->add_option("--preset", submit_a.preset, "fidelity preset for every config (docs/speed-accuracy.md)")
+      ->check(presets);
   submit->add_option("--idempotency-key", submit_a.idempotency_key,
                      "key that makes a retried submit return the first job (default: generated)");
 
@@ -60,6 +65,7 @@ int main(int argc, char** argv) {
   sweep->add_option("--grid", sweep_a.grid_file, "JSON file {key: [values], ...}");
   sweep->add_option("--axis", sweep_a.axes, "NAME=v1,v2,... (repeatable)");
   sweep->add_option("--idempotency-key", sweep_a.idempotency_key, "as for submit");
+  sweep->add_option("--preset", sweep_a.preset, "fidelity preset of the base config")->check(presets);
 
   std::string job_id;
   CLI::App* status = common(app.add_subcommand("status", "show one job"), "print the state only");

@@ -31,7 +31,7 @@ int cmdRun(const GlobalOptions& options, const RunArgs& args) {
   }
   std::stringstream ss;
   ss << f.rdbuf();
-  auto cfg = runout::proto::decodeColumnConfig(ss.str());
+  auto cfg = runout::proto::decodeColumnConfig(withPreset(ss.str(), args.preset));
   if (!cfg) {
     if (json) {
       std::cout << nlohmann::json{{"ok", false},

@@ -102,10 +102,34 @@ constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);              // runout
 constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);     // runout_threshold
 constexpr Interval kBetaRange = closedInterval(0.0, 10.0);             // alpha_eff_beta
 
+// The preset's values of the speed knobs (docs/config.md, "Presets"; measured in docs/speed-accuracy.md).
+void applyPreset(ColumnConfig& c) {
+  switch (c.preset) {
+    case Preset::kDraft:
+      c.dt_safety = 0.1;
+      c.stop_ke_fraction = 1e-4;
+      c.stop_hold_s = 0.02;
+      c.series_interval_s = 0.01;
+      break;
+    case Preset::kStandard:
+      c.dt_safety = 0.05;
+      c.stop_ke_fraction = 1e-5;
+      c.stop_hold_s = 0.05;
+      c.series_interval_s = 0.005;
+      break;
+    case Preset::kReference:
+      c.dt_safety = 0.025;
+      c.stop_ke_fraction = 1e-6;
+      c.stop_hold_s = 0.1;
+      c.series_interval_s = 0.005;
+      break;
+  }
+}
+
 // Every key the schema knows, for unknown-key detection and suggestions.
 const std::vector<std::string_view>& knownKeys() {
   static const std::vector<std::string_view> keys = [] {
-    std::vector<std::string_view> k = {"schema", "grain_model", "R_i_m", "R_i_over_d", "H_i_m", "alpha"};
+    std::vector<std::string_view> k = {"schema", "grain_model", "preset", "R_i_m", "R_i_over_d", "H_i_m", "alpha"};
     for (const RealField& f : kRealFields) k.push_back(f.key);
     k.push_back("seed");
     k.push_back("max_grains");
@@ -482,6 +506,23 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                      "\"" + model + "\" is out of range; allowed \"voronoi\" | \"sphere\"");
   }
 
+  // The preset first: it sets the defaults that the fields below may override.
+  if (const Json* v = member(doc, "preset")) {
+    if (!v->is_string()) return wrongType("preset", "a string", *v);
+    const std::string name = v->get<std::string>();
+    if (name == "draft") {
+      config.preset = Preset::kDraft;
+    } else if (name == "standard") {
+      config.preset = Preset::kStandard;
+    } else if (name == "reference") {
+      config.preset = Preset::kReference;
+    } else {
+      return makeError(ErrorCode::kOutOfRange, "/preset",
+                       "\"" + name + "\" is out of range; allowed \"draft\" | \"standard\" | \"reference\"");
+    }
+    applyPreset(config);
+  }
+
   for (const RealField& f : kRealFields) {
     const Json* v = member(doc, f.key);
     if (!v) continue;
@@ -625,10 +666,23 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
   return config;
 }
 
+const char* presetName(Preset preset) {
+  switch (preset) {
+    case Preset::kDraft:
+      return "draft";
+    case Preset::kStandard:
+      return "standard";
+    case Preset::kReference:
+      return "reference";
+  }
+  return "standard";
+}
+
 std::string encodeColumnConfig(const ColumnConfig& config) {
   Json j = Json::object();  // std::map underneath: keys come out sorted
   j["schema"] = kSchemaId;
   j["grain_model"] = config.grain_model == GrainModel::kVoronoi ? "voronoi" : "sphere";
+  j["preset"] = presetName(config.preset);
   j["R_i_m"] = config.R_i_m;
   j["H_i_m"] = config.H_i_m;
   for (const RealField& f : kRealFields) j[std::string(f.key)] = config.*f.member;

@@ -224,6 +224,26 @@ then
   fail "determinism: summary.json differs (beyond timing) between two runs of one config"
 fi
 
+# --preset: the preset's knobs land in the canonical config unless the file gives them.
+checks=$((checks + 1))
+printf '%s\n' '{"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 2.5, "alpha": 1, "t_max_s": 0.02, "stop_hold_s": 0.03}' \
+  >"${work}/preset.json"
+if ! "${runout}" run "${work}/preset.json" --preset draft -o "${work}/out-preset" -q >/dev/null 2>&1; then
+  fail "--preset draft: the run failed"
+elif ! "${py}" - "${work}/out-preset/config.json" <<'EOF'
+import json, sys
+c = json.load(open(sys.argv[1]))
+assert c["preset"] == "draft" and c["dt_safety"] == 0.1 and c["stop_ke_fraction"] == 1e-4, c
+assert c["stop_hold_s"] == 0.03, "an explicit field must override the preset"
+EOF
+then
+  fail "--preset draft: config.json lacks the preset's values"
+fi
+checks=$((checks + 1))
+rc=0
+"${runout}" run "${work}/preset.json" --preset fastest -o "${work}/out-preset2" -q >/dev/null 2>&1 || rc=$?
+[[ "${rc}" == 2 ]] || fail "--preset fastest: exit ${rc}, expected 2"
+
 if ((failures)); then
   echo "cli_test: ${failures} failure(s) in ${checks} checks" >&2
   exit 1

@@ -2,6 +2,7 @@
 add_executable(test_proto
   ${CMAKE_CURRENT_LIST_DIR}/test_column_config.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_messages.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_presets.cpp
 )
 target_link_libraries(test_proto PRIVATE runout_proto GTest::gtest_main)
 # The example configs in examples/ are decoded by the tests.

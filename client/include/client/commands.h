@@ -18,6 +18,7 @@ namespace runout::client {
 /// `submit CONFIG... [--idempotency-key K]`.
 struct SubmitArgs {
   std::vector<std::string> configs;  ///< column config files; "-" reads stdin
+  std::string preset;                ///< --preset: overrides each config's preset
   std::string idempotency_key;       ///< "" -> generated; with several configs, K-1, K-2, ... are used
 };
 
@@ -26,6 +27,7 @@ struct SweepArgs {
   std::string base;               ///< base config file, possibly incomplete
   std::string grid_file;          ///< JSON object {key: [values]}
   std::vector<std::string> axes;  ///< NAME=v1,v2,... (added to the grid file's axes)
+  std::string preset;             ///< --preset: set in the base config
   std::string idempotency_key;
 };
 
@@ -71,6 +73,7 @@ struct ServerArgs {
 /// `run CONFIG -o DIR`: one column locally (no server).
 struct RunArgs {
   std::string config;
+  std::string preset;  ///< --preset: overrides the config's preset
   std::string out_dir = "runout-out";
 };
 
@@ -100,7 +103,13 @@ Result<std::string> readInput(const std::string& path);
 
 /// Reads and validates a column config with decodeColumnConfig: an invalid one is exit 5, its message
 /// prefixed with the file name and its path the config's ("/mu_p"); an unreadable file is exit 2.
-std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out);
+/// A non-empty `preset` ("draft", "standard", "reference") is set as the config's "preset" before it is
+/// decoded (`--preset`): it replaces the file's preset; fields the file gives explicitly still win.
+std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out, const std::string& preset = "");
+
+/// The config text with "preset" set (a JSON object's key); the text unchanged when preset is empty or
+/// the text is not a JSON object (the decoder reports that).
+std::string withPreset(const std::string& json_text, const std::string& preset);
 
 /// Sends one request and waits for its reply: an ok reply in `out`, otherwise the failure (unreachable,
 /// or the server's error).

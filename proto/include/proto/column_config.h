@@ -16,10 +16,23 @@ enum class GrainModel {
   kSphere,   ///< spheres
 };
 
+/// Fidelity presets (docs/speed-accuracy.md measures them). A preset sets the defaults of the speed knobs
+/// (dt_safety, skin_rel, stop_ke_fraction, stop_hold_s, series_interval_s); a field given explicitly
+/// overrides its preset value. JSON: "draft" | "standard" | "reference".
+enum class Preset {
+  kDraft,      ///< "draft": dt_safety 0.1, stop at KE < 1e-4 PE held 0.02 s, series every 10 ms
+  kStandard,   ///< "standard" (default): dt_safety 0.05, KE < 1e-5 PE held 0.05 s, series every 5 ms
+  kReference,  ///< "reference": dt_safety 0.025, KE < 1e-6 PE held 0.1 s, series every 5 ms
+};
+
+/// "draft" | "standard" | "reference".
+const char* presetName(Preset preset);
+
 /// One column collapse, as the user asked for it. Field names match the JSON keys (see
 /// docs/config.md); every field has a default except the ones marked required.
 struct ColumnConfig {
   GrainModel grain_model = GrainModel::kVoronoi;  ///< "voronoi" | "sphere" (required)
+  Preset preset = Preset::kStandard;              ///< the speed knobs' defaults (see Preset)
   /// grain size: Voronoi lattice spacing / sphere diameter [m], (1e-6, 1] (required)
   double d_m = 0.002;
   /// column radius [m], (0, 100], and R_i / d in [1, 1000]; JSON gives R_i_m or R_i_over_d = R_i / d
