@@ -1,0 +1,291 @@
+#!/usr/bin/env python3
+"""The measured speed/accuracy trade of runout's fidelity knobs (issue "Speed against accuracy").
+
+Runs an ensemble of the same columns (sizes x aspect ratios x seeds) at every preset and at single-knob
+variations of the `standard` preset, through `runout run` (the pipeline runoutd's workers use), and writes
+  OUT/runs.csv                 one row per run
+  OUT/table.md                 the table (also embedded in the generated doc)
+  OUT/speed_accuracy.svg       speed-up against run-out difference, per variant (gnuplot)
+  DOC (docs/speed-accuracy.md) the generated page, when --doc is given
+
+Differences are paired by seed: a seed fixes the initial packing, so variant and reference start from the
+same grains and the difference is the knob's, not the packing's. Each quantity Q (run-out R, H_inf, halt
+time, xi) is reported as the mean and the standard deviation over seeds (and columns) of
+(Q_variant - Q_reference) / Q_reference, beside the seed noise: the standard deviation over seeds of
+Q_reference itself, relative to its mean, averaged over the columns. A difference smaller than the seed
+noise is not distinguishable from changing the packing.
+
+Usage: bench/speed_accuracy.py --runout build/release/client/runout [--sizes 2.5,5,10] [--alphas 1,4,10]
+       [--seeds 5] [--model voronoi] [--jobs 2] [--variants presets|all] [--out out/speed-accuracy]
+       [--doc docs/speed-accuracy.md]
+"""
+import argparse
+import concurrent.futures as cf
+import csv
+import json
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+
+# Single-knob variations of `standard` (the preset's other values unchanged). Each says what it buys.
+KNOBS = [
+    ("dt_safety=0.1", {"dt_safety": 0.1}, "time step x2"),
+    ("dt_safety=0.025", {"dt_safety": 0.025}, "time step / 2"),
+    ("k_n/4", {"k_n_N_m": 1000.0}, "softer contacts (k_n 4000 -> 1000 N/m): dt x2"),
+    ("skin_rel=0.02", {"skin_rel": 0.02}, "thinner Verlet skin"),
+    ("skin_rel=0.2", {"skin_rel": 0.2}, "thicker Verlet skin"),
+    ("stop_ke=1e-4", {"stop_ke_fraction": 1e-4, "stop_hold_s": 0.02}, "earlier stop"),
+    ("no_results_h5", {"results_h5": False, "series_interval_s": 0}, "no results file / series"),
+    ("sphere", {"grain_model": "sphere"}, "spheres instead of polyhedra"),
+]
+PRESETS = ["reference", "standard", "draft"]
+QUANTITIES = [("runout", "R"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
+
+
+def run_one(runout, cfg, out_dir):
+    os.makedirs(out_dir, exist_ok=True)
+    path = os.path.join(out_dir, "config.in.json")
+    with open(path, "w") as f:
+        json.dump(cfg, f)
+    t0 = time.monotonic()
+    p = subprocess.run([runout, "run", path, "-o", out_dir, "--json", "-q"], capture_output=True, text=True)
+    wall = time.monotonic() - t0
+    s = {}
+    try:
+        with open(os.path.join(out_dir, "summary.json")) as f:
+            s = json.load(f)
+    except (OSError, ValueError):
+        pass
+    corr = s.get("diagnostics", {}).get("correlation", {})
+    return {
+        "exit": p.returncode,
+        "status": s.get("status", "no summary"),
+        "message": s.get("message", p.stderr.strip()[-200:]),
+        "n_grains": s.get("n_grains", 0),
+        "steps": s.get("steps", 0),
+        "wall_s": s.get("wall_s", wall),
+        "particle_steps_per_s": s.get("particle_steps_per_s", 0.0),
+        "runout": s.get("runout", float("nan")),
+        "H_inf_m": s.get("H_inf_m", float("nan")),
+        "halt_time_s": s.get("halt_time_s", float("nan")),
+        "xi_m": corr.get("xi_m", float("nan")) if corr.get("ok", False) else float("nan"),
+    }
+
+
+def rel(a, b):
+    if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
+        return float("nan")
+    return (a - b) / b
+
+
+def mean_std(xs):
+    xs = [x for x in xs if math.isfinite(x)]
+    if not xs:
+        return float("nan"), float("nan"), 0
+    return statistics.fmean(xs), (statistics.stdev(xs) if len(xs) > 1 else 0.0), len(xs)
+
+
+def pct(m, s):
+    if not math.isfinite(m):
+        return "-"
+    return f"{100 * m:+.1f} +- {100 * s:.1f} %"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runout", required=True)
+    ap.add_argument("--sizes", default="2.5,5,10")
+    ap.add_argument("--alphas", default="1,4,10")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--model", default="voronoi")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--variants", default="all",
+                    help="presets | all | a comma list of variant names (presets and knobs, e.g. "
+                         "reference,standard,draft,k_n/4)")
+    ap.add_argument("--out", default="out/speed-accuracy")
+    ap.add_argument("--doc", default="")
+    ap.add_argument("--t-max", type=float, default=5.0)
+    a = ap.parse_args()
+    sizes = [float(x) for x in a.sizes.split(",")]
+    alphas = [float(x) for x in a.alphas.split(",")]
+    seeds = list(range(1, a.seeds + 1))
+    variants = [(p, {"preset": p}, "preset") for p in PRESETS]
+    variants += [(name, dict({"preset": "standard"}, **knob), why) for name, knob, why in KNOBS]
+    if a.variants == "presets":
+        variants = [v for v in variants if v[0] in PRESETS]
+    elif a.variants != "all":
+        wanted = a.variants.split(",")
+        unknown = [w for w in wanted if w not in [v[0] for v in variants]]
+        if unknown:
+            sys.exit(f"speed_accuracy.py: unknown variants {unknown}")
+        if "reference" not in wanted:
+            wanted.append("reference")
+        variants = [v for v in variants if v[0] in wanted]
+
+    tasks = []
+    for name, extra, _ in variants:
+        for L in sizes:
+            for alpha in alphas:
+                for seed in seeds:
+                    cfg = {"schema": "runout.column/1", "grain_model": a.model, "d_m": 0.002, "R_i_over_d": L,
+                           "alpha": alpha, "mu_p": 0.4, "mu_w": 0.4, "restitution": 0.1, "seed": seed,
+                           "t_max_s": a.t_max, "correlation_t_s": 0.05}
+                    cfg.update(extra)
+                    tag = f"{name.replace('/', '_')}/L{L:g}_a{alpha:g}_s{seed}"
+                    tasks.append((name, L, alpha, seed, cfg, os.path.join(a.out, tag)))
+    print(f"{len(tasks)} runs on {a.jobs} workers", file=sys.stderr)
+    rows = []
+    t_start = time.monotonic()
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
+        futs = {ex.submit(run_one, a.runout, t[4], t[5]): t for t in tasks}
+        for i, fut in enumerate(cf.as_completed(futs)):
+            name, L, alpha, seed, _, _ = futs[fut]
+            r = fut.result()
+            r.update({"variant": name, "R_i_over_d": L, "alpha": alpha, "seed": seed})
+            rows.append(r)
+            print(f"[{i + 1}/{len(tasks)}] {name} L={L:g} alpha={alpha:g} seed={seed}: {r['status']} "
+                  f"R={r['runout']:.3g} wall={r['wall_s']:.1f}s", file=sys.stderr)
+    elapsed = time.monotonic() - t_start
+    os.makedirs(a.out, exist_ok=True)
+    keys = ["variant", "R_i_over_d", "alpha", "seed", "exit", "status", "n_grains", "steps", "wall_s",
+            "particle_steps_per_s", "runout", "H_inf_m", "halt_time_s", "xi_m", "message"]
+    rows.sort(key=lambda r: (r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]))
+    with open(os.path.join(a.out, "runs.csv"), "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+    by = {(r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]): r for r in rows}
+    ok = lambda r: r is not None and r["status"] == "at_rest"
+    # Seed noise of the reference, per quantity: std over seeds / mean, averaged over columns.
+    noise = {}
+    for q, _ in QUANTITIES:
+        per_col = []
+        for L in sizes:
+            for alpha in alphas:
+                vals = [by.get(("reference", L, alpha, s)) for s in seeds]
+                vals = [v[q] for v in vals if ok(v) and math.isfinite(v[q])]
+                if len(vals) > 1 and statistics.fmean(vals) != 0:
+                    per_col.append(statistics.stdev(vals) / abs(statistics.fmean(vals)))
+        noise[q] = statistics.fmean(per_col) if per_col else float("nan")
+
+    table = []
+    for name, _, why in variants:
+        wall_v = wall_r = 0.0
+        pss = []
+        diffs = {q: [] for q, _ in QUANTITIES}
+        n_ok = n_all = 0
+        failed = []
+        for L in sizes:
+            for alpha in alphas:
+                for s in seeds:
+                    v, r = by.get((name, L, alpha, s)), by.get(("reference", L, alpha, s))
+                    n_all += 1
+                    if not ok(v):
+                        failed.append(f"L{L:g} a{alpha:g} s{s}: {v['status'] if v else 'missing'}")
+                        continue
+                    n_ok += 1
+                    pss.append(v["particle_steps_per_s"])
+                    if ok(r):
+                        wall_v += v["wall_s"]
+                        wall_r += r["wall_s"]
+                        for q, _ in QUANTITIES:
+                            diffs[q].append(rel(v[q], r[q]))
+        row = {"variant": name, "what": why, "ok": f"{n_ok}/{n_all}",
+               "speedup": wall_r / wall_v if wall_v > 0 else float("nan"),
+               "pss": statistics.median(pss) if pss else float("nan"), "failed": failed}
+        for q, _ in QUANTITIES:
+            row[q] = mean_std(diffs[q])
+        table.append(row)
+
+    lines = ["| variant | what | runs at rest | speed-up vs reference | particle-steps/s (median) | "
+             + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
+             "|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
+    for t in table:
+        lines.append(f"| {t['variant']} | {t['what']} | {t['ok']} | {t['speedup']:.2f} | {t['pss']:.3g} | "
+                     + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
+    lines.append("| seed noise (reference) | std over seeds / mean | | | | "
+                 + " | ".join(f"{100 * noise[q]:.1f} %" if math.isfinite(noise[q]) else "-" for q, _ in QUANTITIES)
+                 + " |")
+    table_md = "\n".join(lines) + "\n"
+    with open(os.path.join(a.out, "table.md"), "w") as f:
+        f.write(table_md)
+    print(table_md)
+
+    # Plot: speed-up against |mean dR| per variant.
+    dat = os.path.join(a.out, "speed_accuracy.dat")
+    with open(dat, "w") as f:
+        f.write("# variant speedup dR_mean dR_std\n")
+        for t in table:
+            m, s, _ = t["runout"]
+            if math.isfinite(t["speedup"]) and math.isfinite(m):
+                f.write(f"\"{t['variant']}\" {t['speedup']:.6g} {100 * abs(m):.6g} {100 * s:.6g}\n")
+    gp = os.path.join(a.out, "speed_accuracy.gp")
+    with open(gp, "w") as f:
+        f.write("set terminal svg size 900,600 enhanced font 'Sans,12' background rgb 'white'\n"
+                "set encoding utf8\nset output 'speed_accuracy.svg'\nset grid\nset logscale x\n"
+                "set xlabel 'speed-up against the reference preset (wall time ratio)'\n"
+                "set ylabel '|mean run-out difference| [%] (bars: std over seeds)'\n"
+                f"set title 'Speed against accuracy ({a.model}, R_i/d {a.sizes}, α {a.alphas}, {a.seeds} seeds)'\n"
+                f"plot 'speed_accuracy.dat' using 2:3:4 with yerrorbars pt 7 notitle, '' using 2:3:1 with labels "
+                f"offset 1,1 left notitle, {100 * noise['runout'] if math.isfinite(noise['runout']) else 0} "
+                "dt 2 title 'seed noise of R'\n")
+    subprocess.run(["gnuplot", "speed_accuracy.gp"], cwd=a.out, check=False)
+
+    if a.doc:
+        with open(a.doc, "w") as f:
+            f.write(DOC_HEAD)
+            f.write(f"Generated by `bench/speed_accuracy.py --sizes {a.sizes} --alphas {a.alphas} --seeds {a.seeds} "
+                    f"--model {a.model} --variants {a.variants} --jobs {a.jobs}` on {platform.node()} "
+                    f"({os.cpu_count()} cores) in {elapsed / 60:.0f} min, "
+                    f"{time.strftime('%Y-%m-%d', time.gmtime())}. mu_p = mu_w = 0.4, e = 0.1, d = 2 mm; "
+                    "every run computes xi at t = 0.05 s. R is quantised in steps of d / R_i by the histogram "
+                    "rule (bin = d), which is part of the seed noise at small R_i/d.\n\n")
+            f.write(table_md)
+            f.write("\n![speed against accuracy](speed-accuracy.svg)\n\n")
+            failed = [(t["variant"], x) for t in table for x in t["failed"]]
+            if failed:
+                f.write("Runs that did not come to rest (left out of the differences):\n\n")
+                for v, x in failed:
+                    f.write(f"- {v}: {x}\n")
+                f.write("\n")
+            f.write(choose_text(table, noise))
+        svg = os.path.join(a.out, "speed_accuracy.svg")
+        if os.path.exists(svg):
+            import shutil
+            shutil.copy(svg, os.path.join(os.path.dirname(a.doc) or ".", "speed-accuracy.svg"))
+
+
+def choose_text(table, noise):
+    out = ["## Which preset for which tolerance\n"]
+    for tol in (0.02, 0.05, 0.10):
+        good = [t for t in table if t["variant"] in PRESETS and math.isfinite(t["runout"][0])
+                and abs(t["runout"][0]) + t["runout"][1] <= tol]
+        if good:
+            best = max(good, key=lambda t: t["speedup"])
+            out.append(f"- run-out within {int(tol * 100)} % of the reference (|mean| + std over seeds): "
+                       f"`{best['variant']}`, speed-up {best['speedup']:.2f}.")
+        else:
+            out.append(f"- run-out within {int(tol * 100)} %: only `reference` itself in this ensemble.")
+    out.append(f"\nSeed noise of the reference run-out: {100 * noise['runout']:.1f} % (std over seeds / mean). "
+               "Differences below it cannot be told from a different packing.\n")
+    return "\n".join(out) + "\n"
+
+
+DOC_HEAD = """# Speed against accuracy
+
+What each fidelity knob buys and costs, measured: every preset and every single-knob variation of
+`standard` runs the same columns with the same seeds as `reference`, and the table gives the wall-time
+speed-up and how much the run-out R, the final height H_inf, the halt time and the correlation length xi
+differ from `reference` (mean +- standard deviation over seeds and columns of the paired relative
+difference). The last row is the seed noise: how much the reference itself changes from one packing to
+another. The presets are defined in `proto/src/presets.cpp` and documented in docs/config.md.
+
+"""
+
+if __name__ == "__main__":
+    main()
