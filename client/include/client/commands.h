@@ -18,8 +18,8 @@ namespace runout::client {
 /// `submit CONFIG... [--idempotency-key K]`.
 struct SubmitArgs {
   std::vector<std::string> configs;  ///< column config files; "-" reads stdin
-  std::string preset;                ///< --preset: overrides each config's preset
   std::string idempotency_key;       ///< "" -> generated; with several configs, K-1, K-2, ... are used
+  std::string preset;                ///< --preset: overrides each config's preset
 };
 
 /// `sweep BASE.json (--grid GRID.json | --axis NAME=v1,v2,...)`.
@@ -27,8 +27,8 @@ struct SweepArgs {
   std::string base;               ///< base config file, possibly incomplete
   std::string grid_file;          ///< JSON object {key: [values]}
   std::vector<std::string> axes;  ///< NAME=v1,v2,... (added to the grid file's axes)
-  std::string preset;             ///< --preset: set in the base config
   std::string idempotency_key;
+  std::string preset;             ///< --preset: set in the base config
 };
 
 /// `list [--state S]... [--sweep ID] [--owner U] [--limit N] [--cursor C]`.
@@ -73,8 +73,8 @@ struct ServerArgs {
 /// `run CONFIG -o DIR`: one column locally (no server).
 struct RunArgs {
   std::string config;
-  std::string preset;  ///< --preset: overrides the config's preset
   std::string out_dir = "runout-out";
+  std::string preset;  ///< --preset: overrides the config's preset
 };
 
 /// Fetches one file of job args.job_id into args.out_dir/name (through a ".name.part" file renamed at the
