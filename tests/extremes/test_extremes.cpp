@@ -166,12 +166,15 @@ std::vector<Case> fullMatrix() {
     for (double L : sphere ? std::vector<double>{2, 5, 10, 30} : std::vector<double>{2, 5, 10}) {
       for (double alpha : {0.2, 1.0, 5.0, 20.0}) {
         if (alpha * L < 1.0) continue;  // lower than one grain: refused (small matrix)
-        if (!sphere && alpha * L > 50) continue;
+        // Bench size: at most about 2.5 L^3 alpha ~ 50,000 grains (a few CPU minutes each for spheres).
+        if (L * L * L * alpha > (sphere ? 20000.0 : 2000.0)) continue;
         for (double mu : {0.0, 0.4, 1.2}) {
           for (double e : {0.01, 0.1, 1.0}) {
             const bool endless = mu == 0.0 || e == 1.0;
             Case c;
             c.name = std::string(model) + "_L" + num(L) + "_a" + num(alpha) + "_mu" + num(mu) + "_e" + num(e);
+            for (char& ch : c.name) ch = ch == '.' ? 'p' : ch;  // gtest names: letters, digits, '_'
+            c.json = "";
             c.json = "\"grain_model\": \"" + std::string(model) + "\", \"R_i_over_d\": " + num(L) +
                      ", \"alpha\": " + num(alpha) + ", \"mu_p\": " + num(mu) + ", \"mu_w\": " + num(mu) +
                      ", \"restitution\": " + num(e) + (endless ? ", \"t_max_s\": 0.3" : "") +
