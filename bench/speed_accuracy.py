@@ -46,28 +46,37 @@ PRESETS = ["reference", "standard", "draft"]
 QUANTITIES = [("runout", "R"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
 
 
-def run_one(runout, cfg, out_dir):
+def run_one(runout, cfg, out_dir, reuse=False):
     os.makedirs(out_dir, exist_ok=True)
+    summary = os.path.join(out_dir, "summary.json")
+    if reuse and os.path.exists(summary):
+        with open(os.path.join(out_dir, "config.in.json")) as f:
+            if json.load(f) == cfg:
+                return summary_row(summary, 0, "", None)
     path = os.path.join(out_dir, "config.in.json")
     with open(path, "w") as f:
         json.dump(cfg, f)
     t0 = time.monotonic()
     p = subprocess.run([runout, "run", path, "-o", out_dir, "--json", "-q"], capture_output=True, text=True)
     wall = time.monotonic() - t0
+    return summary_row(summary, p.returncode, p.stderr, wall)
+
+
+def summary_row(path, exit_code, stderr, wall):
     s = {}
     try:
-        with open(os.path.join(out_dir, "summary.json")) as f:
+        with open(path) as f:
             s = json.load(f)
     except (OSError, ValueError):
         pass
     corr = s.get("diagnostics", {}).get("correlation", {})
     return {
-        "exit": p.returncode,
+        "exit": exit_code,
         "status": s.get("status", "no summary"),
-        "message": s.get("message", p.stderr.strip()[-200:]),
+        "message": s.get("message", stderr.strip()[-200:]),
         "n_grains": s.get("n_grains", 0),
         "steps": s.get("steps", 0),
-        "wall_s": s.get("wall_s", wall),
+        "wall_s": s.get("wall_s", wall if wall is not None else float("nan")),
         "particle_steps_per_s": s.get("particle_steps_per_s", 0.0),
         "runout": s.get("runout", float("nan")),
         "H_inf_m": s.get("H_inf_m", float("nan")),
@@ -109,6 +118,8 @@ def main():
     ap.add_argument("--out", default="out/speed-accuracy")
     ap.add_argument("--doc", default="")
     ap.add_argument("--t-max", type=float, default=5.0)
+    ap.add_argument("--reuse", action="store_true",
+                    help="take a run's summary.json from an earlier run into OUT when its config is the same")
     a = ap.parse_args()
     sizes = [float(x) for x in a.sizes.split(",")]
     alphas = [float(x) for x in a.alphas.split(",")]
@@ -141,7 +152,7 @@ def main():
     rows = []
     t_start = time.monotonic()
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
-        futs = {ex.submit(run_one, a.runout, t[4], t[5]): t for t in tasks}
+        futs = {ex.submit(run_one, a.runout, t[4], t[5], a.reuse): t for t in tasks}
         for i, fut in enumerate(cf.as_completed(futs)):
             name, L, alpha, seed, _, _ = futs[fut]
             r = fut.result()
