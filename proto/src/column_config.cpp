@@ -629,13 +629,19 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
   }
   // A column lower than one grain holds no complete layer: spheres get no lattice site at all, Voronoi
   // cells are slivers of the prism. Refused (the extremes matrix, tests/extremes).
-  if (config.H_i_m < config.d_m * (1.0 - kDerivedSlack)) {
-    const double alpha_min = config.d_m / config.R_i_m;
+  // Spheres: the first lattice layer sits at 0.51 d_max and a sphere must fit below H_i, so their
+  // minimum is 1.03 d_max (lattice spacing 1.02 d_max plus the jitter), d_max = d (1 + p / 2).
+  const double min_height = config.grain_model == GrainModel::kSphere
+                                ? 1.03 * config.d_m * (1.0 + 0.5 * config.polydispersity)
+                                : config.d_m;
+  if (config.H_i_m < min_height * (1.0 - kDerivedSlack)) {
+    const double alpha_min = min_height / config.R_i_m;
     return height->first ? outOfRange("H_i_m", "H_i_m = " + formatNumber(config.H_i_m) + " m is lower than one grain",
-                                      "[d_m, 1000] m = [" + formatNumber(config.d_m) + ", 1000] m")
+                                      "[" + formatNumber(min_height) + ", 1000] m")
                          : outOfRange("alpha", "alpha * R_i_m = " + formatNumber(config.H_i_m) +
                                                    " m is lower than one grain (d_m = " + formatNumber(config.d_m) + " m)",
-                                      "[d_m / R_i_m, 100] = [" + formatNumber(alpha_min) + ", 100]");
+                                      "[" + formatNumber(alpha_min) + ", 100] (H_i at least " +
+                                          formatNumber(min_height) + " m)");
   }
 
   // Grain-count estimate from the column volume: a Voronoi lattice has one cell per d^3, of which

@@ -118,6 +118,9 @@ std::vector<Case> smallMatrix() {
       // Refused up front, with the field named.
       refused("size_below_one_grain", sph + R"("R_i_over_d": 0.5, "alpha": 2)", "/R_i_over_d"),
       refused("column_lower_than_a_grain", vor + R"("R_i_over_d": 2, "alpha": 0.2)", "/alpha"),
+      // H_i = d exactly: enough for a Voronoi layer, not for the sphere lattice (first layer at 0.51 d);
+      // the full matrix found it building 0 spheres.
+      refused("sphere_column_exactly_one_grain_high", sph + R"("R_i_over_d": 5, "alpha": 0.2)", "/alpha"),
       refused("alpha_above_100", sph + R"("R_i_over_d": 2, "alpha": 150)", "/alpha"),
       refused("negative_friction", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_p": -0.1)", "/mu_p"),
       refused("friction_above_2", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_w": 2.5)", "/mu_w"),
@@ -165,7 +168,7 @@ std::vector<Case> fullMatrix() {
     const bool sphere = std::string(model) == "sphere";
     for (double L : sphere ? std::vector<double>{2, 5, 10, 30} : std::vector<double>{2, 5, 10}) {
       for (double alpha : {0.2, 1.0, 5.0, 20.0}) {
-        if (alpha * L < 1.0) continue;  // lower than one grain: refused (small matrix)
+        if (alpha * L < (sphere ? 1.03 : 1.0)) continue;  // lower than one grain: refused (small matrix)
         // Bench size: at most about 2.5 L^3 alpha ~ 50,000 grains (a few CPU minutes each for spheres).
         if (L * L * L * alpha > (sphere ? 20000.0 : 2000.0)) continue;
         for (double mu : {0.0, 0.4, 1.2}) {
@@ -196,6 +199,22 @@ TEST_P(Extremes, SaneEndOrRefused) { checkSaneEnd(GetParam()); }
 INSTANTIATE_TEST_SUITE_P(Matrix, Extremes,
                          ::testing::ValuesIn(std::getenv("RUNOUT_EXTREMES_FULL") ? fullMatrix() : smallMatrix()),
                          [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
+
+}  // namespace
+}  // namespace runout
+
+namespace runout {
+namespace {
+
+// A scene that holds no grain (the config layer refuses the columns known to build none; this is the
+// engine's own guard) fails at once with a message instead of stepping an empty world to t_max.
+TEST(ExtremesEngine, AnEmptySceneFailsAtOnceWithAMessage) {
+  engine::ColumnDef def;
+  const engine::ColumnRun run = engine::runScene(engine::ColumnScene{}, def);
+  EXPECT_EQ(run.status, engine::RunStatus::kFailed);
+  EXPECT_NE(run.message.find("no grain"), std::string::npos) << run.message;
+  EXPECT_EQ(run.steps, 0);
+}
 
 }  // namespace
 }  // namespace runout

@@ -134,6 +134,15 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   const auto wall0 = Clock::now();
   ColumnRun run;
   World& w = scene.world;
+  if (w.size() == 0) {
+    // Nothing to simulate: say so instead of stepping an empty world to t_max.
+    run.status = RunStatus::kFailed;
+    run.message = "the column holds no grain (H_i = " + std::to_string(def.H_i_m) + " m, R_i = " +
+                  std::to_string(def.R_i_m) + " m, d = " + std::to_string(def.d_m) +
+                  " m): make the column taller or wider than one grain";
+    run.scene = std::move(scene);
+    return run;
+  }
   RunRecorder recorder(record, scene.params.dt_s);
   if (recorder.wantsEnergy()) scene.params.track_energy = true;
   Solver solver(w, scene.params);
