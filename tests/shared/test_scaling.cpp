@@ -7,19 +7,11 @@
 
 #include "shared/analysis/scaling.h"
 
+#include "gauss.h"
+
 namespace runout::analysis {
 namespace {
 
-// Portable standard normal (Box-Muller on the 53-bit uniform), unlike std::normal_distribution.
-struct Gauss {
-  std::mt19937_64 rng;
-  explicit Gauss(std::uint64_t seed) : rng(seed) {}
-  double uniform() { return static_cast<double>(rng() >> 11) * 0x1p-53; }
-  double operator()() {
-    const double u1 = 1.0 - uniform(), u2 = uniform();
-    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
-  }
-};
 
 constexpr double kNu = 1.39, kBeta1 = 0.28, kAcInf = 0.2;
 
