@@ -64,7 +64,7 @@ struct RealField {
 };
 
 // Header order. R_i_m and H_i_m and their alternatives are handled apart: they are one-of pairs.
-const std::array<RealField, 19> kRealFields = {{
+const std::array<RealField, 21> kRealFields = {{
     {"d_m", &ColumnConfig::d_m, openLeft(1e-6, 1.0)},
     {"kept_fraction", &ColumnConfig::kept_fraction, openLeft(0.0, 1.0)},
     {"regularity", &ColumnConfig::regularity, closedInterval(0.0, 1.0)},
@@ -84,6 +84,8 @@ const std::array<RealField, 19> kRealFields = {{
     {"stop_hold_s", &ColumnConfig::stop_hold_s, closedInterval(0.0, 10.0)},
     {"t_max_s", &ColumnConfig::t_max_s, openLeft(0.0, 1000.0)},
     {"settle_s", &ColumnConfig::settle_s, closedInterval(0.0, 10.0)},
+    {"sleep_speed_rel", &ColumnConfig::sleep_speed_rel, closedInterval(0.0, 0.1)},
+    {"sleep_hold_s", &ColumnConfig::sleep_hold_s, openLeft(0.0, 10.0)},
 }};
 
 constexpr Interval kRadiusRange = openLeft(0.0, 100.0);            // R_i_m [m]

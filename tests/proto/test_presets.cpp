@@ -70,3 +70,32 @@ TEST(Presets, BadNameOrTypeIsRefusedNamingTheField) {
 
 }  // namespace
 }  // namespace runout::proto
+
+namespace runout::proto {
+namespace {
+
+// Grain sleeping is a knob of its own, off in every preset until the table says otherwise.
+TEST(Presets, SleepingIsOffInEveryPresetAndRangeChecked) {
+  for (const char* p : {"draft", "standard", "reference"}) {
+    auto c = decodeColumnConfig(config(std::string(R"(, "preset": ")") + p + "\""));
+    ASSERT_TRUE(c.ok());
+    EXPECT_EQ(c->sleep_speed_rel, 0.0) << p;
+  }
+  auto on = decodeColumnConfig(config(R"(, "sleep_speed_rel": 0.001, "sleep_hold_s": 0.05)"));
+  ASSERT_TRUE(on.ok()) << on.error().message;
+  EXPECT_DOUBLE_EQ(on->sleep_speed_rel, 0.001);
+  EXPECT_DOUBLE_EQ(on->sleep_hold_s, 0.05);
+  auto back = decodeColumnConfig(encodeColumnConfig(*on));
+  ASSERT_TRUE(back.ok());
+  EXPECT_DOUBLE_EQ(back->sleep_speed_rel, 0.001);
+  auto fast = decodeColumnConfig(config(R"(, "sleep_speed_rel": 0.5)"));
+  ASSERT_FALSE(fast.ok());
+  EXPECT_EQ(fast.error().path, "/sleep_speed_rel");
+  EXPECT_NE(fast.error().message.find("0.1"), std::string::npos) << fast.error().message;
+  auto zero = decodeColumnConfig(config(R"(, "sleep_hold_s": 0)"));
+  ASSERT_FALSE(zero.ok());
+  EXPECT_EQ(zero.error().path, "/sleep_hold_s");
+}
+
+}  // namespace
+}  // namespace runout::proto

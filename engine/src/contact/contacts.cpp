@@ -48,6 +48,7 @@ void Solver::sphereContacts() {
   std::int64_t active = 0;
   for (GrainPair& p : pairs_) {
     const int a = p.a, b = p.b;
+    if (bothAsleep(a, b)) continue;  // frozen together: the spring keeps its state
     const Vec3 d = w_.x[b] - w_.x[a];
     const double r_sum = w_.radius[a] + w_.radius[b];
     const double d2 = d.squaredNorm();
@@ -62,6 +63,7 @@ void Solver::sphereContacts() {
     const bool first = !p.touching;
     p.touching = true;
     ++active;
+    wakeIfPushed(a, b);
     const double dist = std::sqrt(d2);
     ContactGeom g;
     g.n = d / dist;
@@ -118,6 +120,7 @@ void Solver::polyContacts() {
   std::int64_t evals = 0;
   for (GrainPair& p : pairs_) {
     const int a = p.a, b = p.b;
+    if (bothAsleep(a, b)) continue;  // frozen together: the springs keep their state
     const double r_sum = w_.radius[a] + w_.radius[b];
     // Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b apart: the
     // relative motion bounds the change, so a column falling as a block does not widen the window.
@@ -158,6 +161,7 @@ void Solver::polyContacts() {
     const int springs = static_cast<int>(touch_.size());
     p.touching = springs > 0;
     if (springs == 0) continue;
+    wakeIfPushed(a, b);
     active += springs;
     max_springs = std::max<std::int64_t>(max_springs, springs);
     // Pass 2: forces.
@@ -225,6 +229,7 @@ void Solver::polyContacts() {
 template <int kRecord>
 void Solver::sphereWalls() {
   const int n = w_.size();
+  const bool skipAsleep = sleeping_ && (kRecord & kRecordContacts) == 0;
   const double dt = params_.dt_s;
     for (int pass = 0; pass < 2; ++pass) {
     const bool floor = pass == 0;
@@ -235,6 +240,7 @@ void Solver::sphereWalls() {
     std::vector<Vec3>& rolls = floor ? floor_roll_ : tube_roll_;
     std::vector<std::uint8_t>& touching = floor ? floor_touch_ : tube_touch_;
     for (int i = 0; i < n; ++i) {
+      if (skipAsleep && asleep_[i]) continue;  // frozen on the wall: the spring keeps its state
       const double r = w_.radius[i];
       ContactGeom g;
       double gap;
@@ -290,6 +296,7 @@ void Solver::sphereWalls() {
 template <int kRecord>
 void Solver::polyWalls() {
   const int n = w_.size();
+  const bool skipAsleep = sleeping_ && (kRecord & kRecordContacts) == 0;
   const double dt = params_.dt_s;
   const double margin = params_.skin_m;
   const ShapeTable& s = w_.shapes;
@@ -303,6 +310,7 @@ void Solver::polyWalls() {
     std::vector<std::uint8_t>& touching = floor ? floor_touch_ : tube_touch_;
     const double R = params_.tube_radius_m;
     for (int i = 0; i < n; ++i) {
+      if (skipAsleep && asleep_[i]) continue;  // frozen on the wall: the springs keep their state
       const double gap_c = floor ? w_.x[i].z() : R - std::hypot(w_.x[i].x(), w_.x[i].y());
       if (gap_c >= w_.bound_radius[i] + margin) continue;
       const double r = w_.radius[i];

@@ -106,6 +106,8 @@ ColumnScene buildColumn(const ColumnDef& def) {
   SolverParams& p = scene.params;
   p.dt_s = info.m_min_kg > 0.0 ? def.dt_safety * std::sqrt(info.m_min_kg / def.k_n_N_m) : 1e-6;
   p.skin_m = def.skin_m;
+  p.sleep_speed_m_s = def.sleep_speed_m_s;
+  p.sleep_time_s = def.sleep_hold_s;
   p.tube_radius_m = def.R_i_m;
   const double zeta = dampingRatioForRestitution(def.restitution);
   auto material = [&](double mu, double mu_roll) {
@@ -209,6 +211,12 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
       if (t_rel >= t_arm && below_since >= 0.0 && t_rel - below_since >= def.stop_hold_s) {
         status = RunStatus::kAtRest;
         run.halt_time_s = below_since;
+        break;
+      }
+      // Every grain asleep: nothing is left that could move one, so the hold is moot.
+      if (t_rel >= t_arm && solver.stats().asleep == w.size()) {
+        status = RunStatus::kAtRest;
+        run.halt_time_s = below_since >= 0.0 ? below_since : t_rel;
         break;
       }
     }

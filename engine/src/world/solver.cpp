@@ -74,11 +74,76 @@ Solver::Solver(World& world, const SolverParams& params) : w_(world), params_(pa
   if (params_.track_energy) {
     for (auto* a : {&e_fd_, &e_td_, &e_ft_, &e_tt_, &e_tr_}) a->assign(n, Vec3::Zero());
   }
+  sleeping_ = params_.sleep_speed_m_s > 0.0;
+  if (sleeping_) {
+    asleep_.assign(n, 0);
+    wake_.assign(n, 0);
+    still_s_.assign(n, 0.0);
+    speed_.assign(n, 0.0);
+    lever_.resize(n);
+    for (int i = 0; i < n; ++i) lever_[i] = reach_[i] + w_.radius[i];
+  }
   updateWorldGeometry(w_);
   updateAngularVelocity(w_);
 }
 
+void Solver::wakeAll() {
+  if (!sleeping_) return;
+  for (int i = 0; i < w_.size(); ++i) {
+    asleep_[i] = 0;
+    wake_[i] = 0;
+    still_s_[i] = 0.0;
+  }
+  stats_.asleep = 0;
+  primed_ = false;  // the sleepers' forces were not evaluated in full
+}
+
+void Solver::updateSleep() {
+  const int n = w_.size();
+  const double dt = params_.dt_s;
+  const double v_sleep = params_.sleep_speed_m_s;
+  std::int64_t count = 0;
+  for (int i = 0; i < n; ++i) {
+    if (asleep_[i]) {
+      if (!wake_[i]) {
+        ++count;
+        continue;
+      }
+      // Woken: it starts from rest. Its force this step missed the contacts with other sleepers, so
+      // it is dropped: the next step's first half kick is zero and the full force comes after it.
+      asleep_[i] = 0;
+      wake_[i] = 0;
+      still_s_[i] = 0.0;
+      speed_[i] = 0.0;
+      w_.force[i].setZero();
+      w_.torque[i].setZero();
+      ++stats_.wakes;
+      continue;
+    }
+    const double sp = w_.v[i].norm() + w_.omega[i].norm() * lever_[i];
+    speed_[i] = sp;
+    if (sp >= v_sleep) {
+      still_s_[i] = 0.0;
+      continue;
+    }
+    still_s_[i] += dt;
+    if (still_s_[i] < params_.sleep_time_s) continue;
+    asleep_[i] = 1;
+    speed_[i] = 0.0;
+    if (account_) {  // the kinetic energy it still had leaves the system: count it as damping
+      work_[0] -= 0.5 * w_.mass[i] * w_.v[i].squaredNorm() + 0.5 * w_.omega[i].dot(w_.L[i]);
+    }
+    w_.v[i].setZero();
+    w_.L[i].setZero();
+    w_.omega[i].setZero();
+    ++count;
+  }
+  stats_.asleep = count;
+  stats_.sleeping_grain_steps += count;
+}
+
 void Solver::removeTube() {
+  wakeAll();  // a grain asleep against the tube would hang in the air
   tube_ = false;
   for (auto& x : tube_xi_) x.setZero();
   for (auto& x : tube_roll_) x.setZero();
@@ -200,6 +265,7 @@ bool Solver::step() {
   {
     StageTimer t(stats_.stage_s[SolverStats::kIntegrate]);
     integrateSecondHalf();
+    if (sleeping_) updateSleep();
     if (account_) {
       power_last_ = dissipativePower();
       for (int c = 0; c < 3; ++c) work_[c] += params_.dt_s * power_last_[c];
@@ -218,13 +284,16 @@ void Solver::integrateFirstHalf() {
   const int n = w_.size();
   const double dt = params_.dt_s;
   const double h = 0.5 * dt;
+  const std::uint8_t* asleep = sleeping_ ? asleep_.data() : nullptr;
   for (int i = 0; i < n; ++i) {
+    if (asleep && asleep[i]) continue;
     w_.v[i] += h * w_.inv_mass[i] * w_.force[i];
     w_.x[i] += dt * w_.v[i];
     w_.L[i] += h * w_.torque[i];
   }
   if (w_.shape == GrainShape::kSpheroPolyhedron) {
     for (int i = 0; i < n; ++i) {
+      if (asleep && asleep[i]) continue;
       Quat q = w_.q[i];
       Vec3 pi = q.conjugate() * w_.L[i];
       const Vec3& inertia = w_.inertia[i];
@@ -244,7 +313,9 @@ void Solver::integrateFirstHalf() {
 void Solver::integrateSecondHalf() {
   const int n = w_.size();
   const double h = 0.5 * params_.dt_s;
+  const std::uint8_t* asleep = sleeping_ ? asleep_.data() : nullptr;
   for (int i = 0; i < n; ++i) {
+    if (asleep && asleep[i]) continue;
     w_.v[i] += h * w_.inv_mass[i] * w_.force[i];
     w_.L[i] += h * w_.torque[i];
   }

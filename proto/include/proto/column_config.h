@@ -59,6 +59,10 @@ struct ColumnConfig {
   double stop_hold_s = 0.05;         ///< ... held for this long [s], [0, 10]
   double t_max_s = 5.0;              ///< hard stop in simulated time [s], (0, 1000]
   double settle_s = 0.0;             ///< settle inside the tube before release [s], [0, 10]
+  /// grain sleeping: a grain slower than this * sqrt(g d) for sleep_hold_s is frozen until a moving
+  /// neighbour touches it (docs/engine.md 14), [0, 0.1]; 0 = off (every preset)
+  double sleep_speed_rel = 0.0;
+  double sleep_hold_s = 0.02;        ///< ... held for this long [s], (0, 10]
   std::uint64_t seed = 1;            ///< RNG seed for seeds jitter, deletion, sphere placement, any uint64
   std::int64_t max_grains = 200000;  ///< refuse scenes estimated above this many grains, [1, 10^7]
 

@@ -42,6 +42,8 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.stop_hold_s = c.stop_hold_s;
   d.t_max_s = c.t_max_s;
   d.settle_s = c.settle_s;
+  d.sleep_speed_m_s = c.sleep_speed_rel * std::sqrt(engine::kGravity * c.d_m);
+  d.sleep_hold_s = c.sleep_hold_s;
   d.seed = c.seed;
   return d;
 }
@@ -165,6 +167,12 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
                    {"max_springs_per_pair", run.stats.max_springs_per_pair},
                    {"feature_evals_per_step",
                     run.steps > 0 ? static_cast<double>(run.stats.feature_evals) / run.steps : 0.0}};
+  if (c.sleep_speed_rel > 0.0) {
+    const double grain_steps = static_cast<double>(w.size()) * run.steps;
+    s["sleep"] = {{"asleep_at_end", run.stats.asleep},
+                  {"asleep_fraction", grain_steps > 0 ? run.stats.sleeping_grain_steps / grain_steps : 0.0},
+                  {"wakes", run.stats.wakes}};
+  }
   const double pss = run.wall_s > 0.0 ? static_cast<double>(w.size()) * run.steps / run.wall_s : 0.0;
   static const char* kStage[] = {"external", "broad", "contacts", "walls", "integrate", "checks"};
   json stages;

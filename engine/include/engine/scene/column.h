@@ -37,6 +37,8 @@ struct ColumnDef {
   double stop_hold_s = 0.05;        ///< ... for this long [s]
   double t_max_s = 5.0;             ///< simulated time limit after release [s]
   double settle_s = 0.0;            ///< settling inside the tube before release [s]
+  double sleep_speed_m_s = 0.0;     ///< grain sleeping below this speed (SolverParams); 0 = off [m/s]
+  double sleep_hold_s = 0.02;       ///< ... held for this long [s]
   std::uint64_t seed = 1;
 };
 

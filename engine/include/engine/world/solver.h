@@ -35,6 +35,13 @@ struct SolverParams {
   /// Solver::energyBudget. Off by default: the contact loops are compiled without the bookkeeping,
   /// so a run that does not ask pays nothing.
   bool track_energy = false;
+  /// Grain sleeping (docs/engine.md 14), off at 0: a grain whose speed |v| + |omega| l (l: its centre to
+  /// its farthest surface point) stays below sleep_speed_m_s for sleep_time_s is frozen: not integrated,
+  /// its contacts with other sleeping grains and with the walls not evaluated (their springs keep their
+  /// state). A touching neighbour moving faster than sleep_speed_m_s wakes it; removing the tube wakes
+  /// every grain. The kinetic energy a grain has when it falls asleep is counted as damping.
+  double sleep_speed_m_s = 0.0;
+  double sleep_time_s = 0.02;  ///< [s]
 };
 
 /// The energy budget [J]: the current state (kinetic, potential, elastic) and the work dissipated since
@@ -75,6 +82,9 @@ struct SolverStats {
   std::int64_t active_contacts = 0;   ///< touching feature pairs / sphere pairs at the last step
   std::int64_t max_springs_per_pair = 0;  ///< most simultaneous feature contacts of one grain pair
   std::int64_t feature_evals = 0;     ///< feature-pair distance evaluations, summed over all steps
+  std::int64_t asleep = 0;            ///< grains asleep after the last step (SolverParams::sleep_speed_m_s)
+  std::int64_t sleeping_grain_steps = 0;  ///< grains asleep, summed over all steps
+  std::int64_t wakes = 0;             ///< times a sleeping grain was woken by a moving neighbour
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
 };
@@ -122,6 +132,11 @@ class Solver {
   /// Force list rebuild on the next step (after the world was edited by hand).
   void invalidateLists() { need_rebuild_ = true; }
 
+  /// Grain sleeping (SolverParams::sleep_speed_m_s): whether grain i is asleep now.
+  bool asleep(int i) const { return sleeping_ && asleep_[i] != 0; }
+  /// Wake every grain (the scene changed: a wall went, the world was edited).
+  void wakeAll();
+
  private:
   struct FeaturePair {
     std::uint64_t key;   ///< (type, local feature a, local feature b), sorted within a grain pair
@@ -157,6 +172,17 @@ class Solver {
   std::array<double, 3> elasticParts() const;
   void integrateFirstHalf();
   void integrateSecondHalf();
+  /// After the second half kick: wake the grains flagged by the contact loops, put to sleep the ones
+  /// slow for sleep_time_s.
+  void updateSleep();
+  /// In a contact loop, for a touching pair: a sleeping grain touched by a moving one wakes next step.
+  void wakeIfPushed(int a, int b) {
+    if (!sleeping_ || (asleep_[a] ^ asleep_[b]) == 0) return;
+    const int s = asleep_[a] ? a : b;
+    if (speed_[a + b - s] > params_.sleep_speed_m_s) wake_[s] = 1;
+  }
+  /// In a contact loop: skip a pair whose grains both sleep (not while a capture wants every contact).
+  bool bothAsleep(int a, int b) const { return sleeping_ && !capture_ && (asleep_[a] & asleep_[b]) != 0; }
   bool checks();
   void computeForces();
   /// Record a failure. `during_step`: found while computing the step in progress (else after it).
@@ -198,6 +224,12 @@ class Solver {
   struct Touch { int feature; Vec3 ca, cb; double dist2; bool first; };
   std::vector<Touch> touch_;
   std::vector<int> cell_start_, cell_grain_, grain_cell_;
+  // grain sleeping (empty unless SolverParams::sleep_speed_m_s > 0)
+  bool sleeping_ = false;
+  std::vector<std::uint8_t> asleep_, wake_;  ///< (ngrain)
+  std::vector<double> still_s_;              ///< (ngrain) time slow so far [s]
+  std::vector<double> speed_;                ///< (ngrain) |v| + |omega| l after the last step [m/s]
+  std::vector<double> lever_;                ///< (ngrain) l: centre to farthest surface point [m]
   std::vector<double> proj_a_, proj_b_;            ///< rebuild scratch: vertex projections
   std::vector<char> keep_a_, keep_b_;              ///< rebuild scratch: surviving vertices
   std::vector<int> edges_a_, edges_b_;             ///< rebuild scratch: surviving edges
