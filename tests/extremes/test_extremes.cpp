@@ -20,7 +20,10 @@
 #include <string>
 #include <vector>
 
+#include "engine/contact/contact_law.h"
 #include "engine/scene/column.h"
+#include "engine/world/solver.h"
+#include "engine/world/world_builder.h"
 #include "proto/column_config.h"
 #include "server/pipeline/column_job.h"
 
@@ -169,8 +172,11 @@ std::vector<Case> fullMatrix() {
     for (double L : sphere ? std::vector<double>{2, 5, 10, 30} : std::vector<double>{2, 5, 10}) {
       for (double alpha : {0.2, 1.0, 5.0, 20.0}) {
         if (alpha * L < (sphere ? 1.03 : 1.0)) continue;  // lower than one grain: refused (small matrix)
-        // Bench size: at most about 2.5 L^3 alpha ~ 50,000 grains (a few CPU minutes each for spheres).
-        if (L * L * L * alpha > (sphere ? 20000.0 : 2000.0)) continue;
+        // Bench size: spheres up to L^3 alpha = 6000 (about 15,000 spheres: R_i/d 30 flat, 10 at alpha 5),
+        // Voronoi grains up to 300 (about 500 grains: R_i/d 10 flat, 2 at alpha 20). Measured on a 2-core
+        // VM: a 2,500-sphere alpha 20 column to rest takes about 2 minutes, a 50,000-sphere one (the
+        // earlier cap) most of an hour, a 2,700-grain Voronoi column about 20 minutes.
+        if (L * L * L * alpha > (sphere ? 6000.0 : 300.0)) continue;
         for (double mu : {0.0, 0.4, 1.2}) {
           for (double e : {0.01, 0.1, 1.0}) {
             const bool endless = mu == 0.0 || e == 1.0;
@@ -218,3 +224,72 @@ TEST(ExtremesEngine, AnEmptySceneFailsAtOnceWithAMessage) {
 
 }  // namespace
 }  // namespace runout
+
+namespace runout::engine {
+namespace {
+
+// Fast grains against the floor (the tunnelling case of sphero-polyhedra): a sphere and a tilted
+// sphero-cube of size d = 2 mm dropped at 0.3 to 30 m/s onto the floor at the standard step
+// (dt_safety 0.05, k_n 4000 N/m). Each either bounces back up with its centre never below the floor, or
+// the run fails with a message naming the overlap (the contact could not hold it within the allowed
+// fraction of the sphero-radius: lower dt_safety or raise k_n_N_m). Never a grain through the floor, never
+// a NaN, never a silent success.
+TEST(ExtremesEngine, FastGrainsBounceOrFailLoudlyNeverTunnel) {
+  constexpr double kD = 0.002, kRho = 2650.0, kKn = 4000.0;
+  for (GrainShape shape : {GrainShape::kSphere, GrainShape::kSpheroPolyhedron}) {
+    for (double v_in : {0.3, 1.0, 3.0, 10.0, 30.0}) {
+      World w;
+      w.shape = shape;
+      double gap0 = 0.0;  // lowest surface point above the floor at the start [m]
+      if (shape == GrainShape::kSphere) {
+        addSphereGrain(w, 0.5 * kD, kRho, Vec3(0, 0, 0.5 * kD + 1e-4));
+        gap0 = 1e-4;
+      } else {
+        const double half = 0.5 * kD / 1.1;
+        const double r_s = 0.05 * kD;
+        double m = 0, vol = 0;
+        Vec3 inertia;
+        boxMass(Vec3::Constant(half), r_s, kRho, m, inertia, vol);
+        // Tilted so that one vertex leads: the hardest landing for a polyhedron.
+        const Quat q(Eigen::AngleAxisd(0.6, Vec3(1, 1, 0).normalized()));
+        addPolyGrain(w, boxCore(Vec3::Constant(half)), r_s, m, inertia, Vec3(0, 0, 0), q, vol);
+        updateWorldGeometry(w);
+        double z_min = 1e300;
+        for (const Vec3& p : w.vert_world) z_min = std::min(z_min, p.z() - r_s);
+        w.x[0].z() = -z_min + 1e-4;
+        gap0 = 1e-4;
+      }
+      w.v[0] = Vec3(0, 0, -v_in);
+      ContactMaterial mat;
+      mat.k_n = kKn;
+      mat.k_t = 0.5 * kKn;
+      mat.zeta = dampingRatioForRestitution(0.5);
+      mat.mu = 0.4;
+      SolverParams p;
+      p.dt_s = 0.05 * std::sqrt(w.mass[0] / kKn);
+      p.grain_grain = p.grain_floor = p.grain_tube = mat;
+      Solver solver(w, p);
+      const double t_end = gap0 / v_in + 20.0 * std::sqrt(w.mass[0] / kKn);  // impact + ~3 contact times
+      double z_low = w.x[0].z();
+      bool ok = true;
+      while (solver.time() < t_end && (ok = solver.step())) z_low = std::min(z_low, w.x[0].z());
+      const char* what = shape == GrainShape::kSphere ? "sphere" : "sphero-cube";
+      std::printf("[measured] %s at %.1f m/s: %s, lowest centre %.3e m, v_z after %.3f m/s%s%s\n", what, v_in,
+                  ok ? "bounced" : "failed", z_low, w.v[0].z(), ok ? "" : ": ", solver.failure().message.c_str());
+      if (ok) {
+        EXPECT_GT(z_low, 0.0) << what << " at " << v_in << " m/s: centre below the floor";
+        EXPECT_GT(w.v[0].z(), 0.0) << what << " at " << v_in << " m/s: did not bounce back";
+        EXPECT_TRUE(w.x[0].allFinite() && w.v[0].allFinite());
+      } else {
+        EXPECT_NE(solver.failure().message.find("overlap"), std::string::npos) << solver.failure().message;
+      }
+      // The paper's drop heights (a column of H_i = 100 d falls at most sqrt(2 g H) = 2 m/s) must bounce.
+      if (v_in <= 1.0) {
+        EXPECT_TRUE(ok) << what << " at " << v_in << " m/s: " << solver.failure().message;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace runout::engine

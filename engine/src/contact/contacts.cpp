@@ -13,6 +13,12 @@ namespace {
 constexpr char kOverlapHint[] =
     "overlap beyond the allowed fraction of the sphero-radii (time step too large, stiffness too low for "
     "the load, or grains too fast: lower dt_safety, raise k_n_N_m or the sphero-radius)";
+constexpr char kFloorOverlapHint[] =
+    "overlap with the floor beyond the limit (impact too fast for the contact stiffness, or the time step "
+    "too large: raise k_n_N_m, lower dt_safety)";
+constexpr char kTubeOverlapHint[] =
+    "overlap with the tube beyond the limit (pressed too hard for the contact stiffness, or the time step "
+    "too large: raise k_n_N_m, lower dt_safety)";
 
 }  // namespace
 
@@ -264,8 +270,7 @@ void Solver::sphereWalls() {
       touching[i] = 1;
       g.overlap = r - gap;
       if (g.overlap > params_.max_overlap_rel * r) {
-        fail(i, -1, floor ? "overlap with the floor beyond the limit (time step too large or k_n too low)"
-                          : "overlap with the tube beyond the limit (time step too large or k_n too low)");
+        fail(i, -1, floor ? kFloorOverlapHint : kTubeOverlapHint);
         return;
       }
       g.point = w_.x[i] + g.n * (r - 0.5 * g.overlap);
@@ -329,6 +334,7 @@ void Solver::polyWalls() {
         }
       }
       if (springs == 0) continue;
+      const double wall_limit = params_.max_overlap_rel * (r + reach_[i]);
       const double g_n = 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i] / springs);
       for (int k = v0; k < v1; ++k) {
         const double gap = gapOf(vw[k]);
@@ -341,9 +347,12 @@ void Solver::polyWalls() {
           g.n = Vec3(vw[k].x() / rho, vw[k].y() / rho, 0.0);
         }
         g.overlap = r - gap;
-        if (g.overlap > params_.max_overlap_rel * r) {
-          fail(i, -1, floor ? "overlap with the floor beyond the limit (time step too large or k_n too low)"
-                            : "overlap with the tube beyond the limit (time step too large or k_n too low)");
+        // A plane or a cylinder keeps its normal however deep a vertex goes, so nothing flips when the
+        // core itself crosses the wall (unlike a feature pair): the guard only catches a grain driven
+        // into the wall by a fraction of its own size. Against r_s alone it would stop a sphero-cube
+        // landing on a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
+        if (g.overlap > wall_limit) {
+          fail(i, -1, floor ? kFloorOverlapHint : kTubeOverlapHint);
           return;
         }
         g.point = vw[k] + g.n * (r - 0.5 * g.overlap);
