@@ -40,6 +40,7 @@ KNOBS = [
     ("skin_rel=0.2", {"skin_rel": 0.2}, "thicker Verlet skin"),
     ("stop_ke=1e-4", {"stop_ke_fraction": 1e-4, "stop_hold_s": 0.02}, "earlier stop"),
     ("no_results_h5", {"results_h5": False, "series_interval_s": 0}, "no results file / series"),
+    ("sleep", {"sleep_speed_rel": 1e-3}, "grain sleeping below 1e-3 sqrt(g d) for 0.02 s"),
     ("sphere", {"grain_model": "sphere"}, "spheres instead of polyhedra"),
 ]
 PRESETS = ["reference", "standard", "draft"]
@@ -109,6 +110,8 @@ def main():
     ap.add_argument("--runout", required=True)
     ap.add_argument("--sizes", default="2.5,5,10")
     ap.add_argument("--alphas", default="1,4,10")
+    ap.add_argument("--columns", default="",
+                    help="explicit columns L:alpha,... instead of the product of --sizes and --alphas")
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--model", default="voronoi")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
@@ -118,12 +121,18 @@ def main():
     ap.add_argument("--out", default="out/speed-accuracy")
     ap.add_argument("--doc", default="")
     ap.add_argument("--t-max", type=float, default=5.0)
+    ap.add_argument("--include", default="",
+                    help="a markdown file (bench/savings.py's savings.md) for the section on what modelling only "
+                         "what the scene needs saves")
     ap.add_argument("--note", default="", help="a paragraph for the doc (conditions of the sitting)")
     ap.add_argument("--reuse", action="store_true",
                     help="take a run's summary.json from an earlier run into OUT when its config is the same")
     a = ap.parse_args()
-    sizes = [float(x) for x in a.sizes.split(",")]
-    alphas = [float(x) for x in a.alphas.split(",")]
+    if a.columns:
+        columns = [tuple(float(v) for v in c.split(":")) for c in a.columns.split(",")]
+    else:
+        columns = [(float(L), float(al)) for L in a.sizes.split(",") for al in a.alphas.split(",")]
+    ensemble = a.columns or f"R_i/d {a.sizes} x alpha {a.alphas}"
     seeds = list(range(1, a.seeds + 1))
     variants = [(p, {"preset": p}, "preset") for p in PRESETS]
     variants += [(name, dict({"preset": "standard"}, **knob), why) for name, knob, why in KNOBS]
@@ -140,8 +149,7 @@ def main():
 
     tasks = []
     for name, extra, _ in variants:
-        for L in sizes:
-            for alpha in alphas:
+        for L, alpha in columns:
                 for seed in seeds:
                     cfg = {"schema": "runout.column/1", "grain_model": a.model, "d_m": 0.002, "R_i_over_d": L,
                            "alpha": alpha, "mu_p": 0.4, "mu_w": 0.4, "restitution": 0.1, "seed": seed,
@@ -149,6 +157,9 @@ def main():
                     cfg.update(extra)
                     tag = f"{name.replace('/', '_')}/L{L:g}_a{alpha:g}_s{seed}"
                     tasks.append((name, L, alpha, seed, cfg, os.path.join(a.out, tag)))
+    # Seed-major order: a sitting cut short still holds complete paired sets for the first seeds.
+    order = {v[0]: k for k, v in enumerate(variants)}
+    tasks.sort(key=lambda t: (t[3], t[1] * t[1] * t[1] * t[2], order[t[0]]))
     print(f"{len(tasks)} runs on {a.jobs} workers", file=sys.stderr)
     rows = []
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
@@ -175,8 +186,7 @@ def main():
     noise = {}
     for q, _ in QUANTITIES:
         per_col = []
-        for L in sizes:
-            for alpha in alphas:
+        for L, alpha in columns:
                 vals = [by.get(("reference", L, alpha, s)) for s in seeds]
                 vals = [v[q] for v in vals if ok(v) and math.isfinite(v[q])]
                 if len(vals) > 1 and statistics.fmean(vals) != 0:
@@ -185,13 +195,12 @@ def main():
 
     table = []
     for name, _, why in variants:
-        wall_v = wall_r = 0.0
+        wall_v = wall_r = work_v = work_r = 0.0
         pss = []
         diffs = {q: [] for q, _ in QUANTITIES}
         n_ok = n_all = 0
         failed = []
-        for L in sizes:
-            for alpha in alphas:
+        for L, alpha in columns:
                 for s in seeds:
                     v, r = by.get((name, L, alpha, s)), by.get(("reference", L, alpha, s))
                     n_all += 1
@@ -203,28 +212,53 @@ def main():
                     if ok(r):
                         wall_v += v["wall_s"]
                         wall_r += r["wall_s"]
+                        work_v += v["steps"] * v["n_grains"]
+                        work_r += r["steps"] * r["n_grains"]
                         for q, _ in QUANTITIES:
                             diffs[q].append(rel(v[q], r[q]))
         row = {"variant": name, "what": why, "ok": f"{n_ok}/{n_all}",
                "speedup": wall_r / wall_v if wall_v > 0 else float("nan"),
+               "work": work_r / work_v if work_v > 0 else float("nan"),
                "pss": statistics.median(pss) if pss else float("nan"), "failed": failed}
         for q, _ in QUANTITIES:
             row[q] = mean_std(diffs[q])
         table.append(row)
 
-    lines = ["| variant | what | runs at rest | speed-up vs reference | particle-steps/s (median) | "
-             + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
-             "|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
+    lines = ["| variant | what | runs at rest | speed-up vs reference (wall) | work ratio (particle-steps) | "
+             "particle-steps/s (median) | " + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
+             "|---|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
     for t in table:
-        lines.append(f"| {t['variant']} | {t['what']} | {t['ok']} | {t['speedup']:.2f} | {t['pss']:.3g} | "
-                     + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
-    lines.append("| seed noise (reference) | std over seeds / mean | | | | "
+        lines.append(f"| {t['variant']} | {t['what']} | {t['ok']} | {t['speedup']:.2f} | {t['work']:.2f} | "
+                     f"{t['pss']:.3g} | " + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
+    lines.append("| seed noise (reference) | std over seeds / mean | | | | | "
                  + " | ".join(f"{100 * noise[q]:.1f} %" if math.isfinite(noise[q]) else "-" for q, _ in QUANTITIES)
                  + " |")
     table_md = "\n".join(lines) + "\n"
+    # Per column: the reference R (mean +- std over seeds) and each variant's mean paired dR, so the
+    # reader sees whether a knob's error depends on the size or the aspect ratio.
+    col_lines = ["| variant | " + " | ".join(f"R_i/d {L:g}, alpha {al:g}" for L, al in columns) + " |",
+                 "|---|" + "---|" * len(columns)]
+    ref_cells = []
+    for L, al in columns:
+        vals = [by.get(("reference", L, al, s)) for s in seeds]
+        vals = [v["runout"] for v in vals if ok(v)]
+        m, sd, _ = mean_std(vals)
+        ref_cells.append(f"R = {m:.2f} +- {sd:.2f}" if math.isfinite(m) else "-")
+    col_lines.append("| reference | " + " | ".join(ref_cells) + " |")
+    for name, _, _ in variants:
+        if name == "reference":
+            continue
+        cells = []
+        for L, al in columns:
+            d = [rel(by[(name, L, al, s)]["runout"], by[("reference", L, al, s)]["runout"]) for s in seeds
+                 if ok(by.get((name, L, al, s))) and ok(by.get(("reference", L, al, s)))]
+            cells.append(pct(*mean_std(d)[:2]))
+        col_lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    column_md = "\n".join(col_lines) + "\n"
     with open(os.path.join(a.out, "table.md"), "w") as f:
         f.write(table_md)
     print(table_md)
+    print(column_md)
 
     # Plot: speed-up against |mean dR| per variant.
     dat = os.path.join(a.out, "speed_accuracy.dat")
@@ -240,7 +274,7 @@ def main():
                 "set encoding utf8\nset output 'speed_accuracy.svg'\nset grid\nset logscale x\n"
                 "set xlabel 'speed-up against the reference preset (wall time ratio)'\n"
                 "set ylabel '|mean run-out difference| [%] (bars: std over seeds)'\n"
-                f"set title 'Speed against accuracy ({a.model}, R_i/d {a.sizes}, α {a.alphas}, {a.seeds} seeds)'\n"
+                f"set title 'Speed against accuracy ({a.model}, {ensemble}, {a.seeds} seeds)'\n"
                 f"plot 'speed_accuracy.dat' using 2:3:4 with yerrorbars pt 7 notitle, '' using 2:3:1 with labels "
                 f"offset 1,1 left notitle, {100 * noise['runout'] if math.isfinite(noise['runout']) else 0} "
                 "dt 2 title 'seed noise of R'\n")
@@ -249,7 +283,8 @@ def main():
     if a.doc:
         with open(a.doc, "w") as f:
             f.write(DOC_HEAD)
-            f.write(f"Generated by `bench/speed_accuracy.py --sizes {a.sizes} --alphas {a.alphas} --seeds {a.seeds} "
+            cols = f"--columns {a.columns}" if a.columns else f"--sizes {a.sizes} --alphas {a.alphas}"
+            f.write(f"Generated by `bench/speed_accuracy.py {cols} --seeds {a.seeds} "
                     f"--model {a.model} --variants {a.variants} --jobs {a.jobs}` on {platform.node()} "
                     f"({os.cpu_count()} cores), {sum(r['wall_s'] for r in rows if math.isfinite(r['wall_s'])) / 60:.0f} min of "
                     f"run wall time in all, "
@@ -260,6 +295,9 @@ def main():
             if a.note:
                 f.write(a.note + "\n\n")
             f.write(table_md)
+            f.write("\nRun-out difference per column (mean +- std over seeds of the paired relative difference; "
+                    "the reference row gives R itself):\n\n")
+            f.write(column_md)
             f.write("\n![speed against accuracy](speed-accuracy.svg)\n\n")
             failed = [(t["variant"], x) for t in table for x in t["failed"]]
             if failed:
@@ -268,6 +306,9 @@ def main():
                     f.write(f"- {v}: {x}\n")
                 f.write("\n")
             f.write(choose_text(table, noise))
+            if a.include:
+                with open(a.include) as inc:
+                    f.write("## What modelling only what the scene needs saves\n\n" + inc.read() + "\n")
         svg = os.path.join(a.out, "speed_accuracy.svg")
         if os.path.exists(svg):
             import shutil
