@@ -44,7 +44,11 @@ KNOBS = [
     ("sphere", {"grain_model": "sphere"}, "spheres instead of polyhedra"),
 ]
 PRESETS = ["reference", "standard", "draft"]
-QUANTITIES = [("runout", "R"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
+QUANTITIES = [("runout", "R"), ("R95", "R95"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
+# Run-out measures of a column that barely spreads (reference R below this) have no meaningful relative
+# difference (R = 0.4 against 0 is "infinitely" off): such columns enter only the absolute difference.
+SPREAD = {"runout", "R95"}
+MIN_SPREAD = 0.5
 
 
 def run_one(runout, cfg, out_dir, reuse=False):
@@ -71,7 +75,10 @@ def summary_row(path, exit_code, stderr, wall):
     except (OSError, ValueError):
         pass
     corr = s.get("diagnostics", {}).get("correlation", {})
+    r95 = mass_radius(os.path.join(os.path.dirname(path), "grains.csv"), 0.95)
+    R_i = s.get("R_i_m", float("nan"))
     return {
+        "R95": (r95 - R_i) / R_i if R_i == R_i and R_i > 0 else float("nan"),
         "exit": exit_code,
         "status": s.get("status", "no summary"),
         "message": s.get("message", stderr.strip()[-200:]),
@@ -84,6 +91,31 @@ def summary_row(path, exit_code, stderr, wall):
         "halt_time_s": s.get("halt_time_s", float("nan")),
         "xi_m": corr.get("xi_m", float("nan")) if corr.get("ok", False) else float("nan"),
     }
+
+
+def mass_radius(csv_path, fraction):
+    """The horizontal distance from the axis within which `fraction` of the grain mass lies (grains.csv):
+    a continuous run-out measure beside the paper's histogram rule, whose R moves in steps of d / R_i."""
+    pts = []
+    try:
+        with open(csv_path) as f:
+            for line in f:
+                if line.startswith("#"):
+                    continue
+                c = line.split(",")
+                pts.append((math.hypot(float(c[1]), float(c[2])), float(c[11])))
+    except (OSError, ValueError, IndexError):
+        return float("nan")
+    if not pts:
+        return float("nan")
+    pts.sort()
+    total = sum(m for _, m in pts)
+    acc = 0.0
+    for r, m in pts:
+        acc += m
+        if acc >= fraction * total:
+            return r
+    return pts[-1][0]
 
 
 def rel(a, b):
@@ -173,7 +205,7 @@ def main():
                   f"R={r['runout']:.3g} wall={r['wall_s']:.1f}s", file=sys.stderr)
     os.makedirs(a.out, exist_ok=True)
     keys = ["variant", "R_i_over_d", "alpha", "seed", "exit", "status", "n_grains", "steps", "wall_s",
-            "particle_steps_per_s", "runout", "H_inf_m", "halt_time_s", "xi_m", "message"]
+            "particle_steps_per_s", "runout", "R95", "H_inf_m", "halt_time_s", "xi_m", "message"]
     rows.sort(key=lambda r: (r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]))
     with open(os.path.join(a.out, "runs.csv"), "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
@@ -184,9 +216,16 @@ def main():
     ok = lambda r: r is not None and r["status"] == "at_rest"
     # Seed noise of the reference, per quantity: std over seeds / mean, averaged over columns.
     noise = {}
+    ref_R = {}  # mean reference R per column
+    for L, alpha in columns:
+        vals = [by.get(("reference", L, alpha, s)) for s in seeds]
+        ref_R[(L, alpha)] = mean_std([v["runout"] for v in vals if ok(v)])[0]
+    spreads = lambda col: math.isfinite(ref_R[col]) and ref_R[col] >= MIN_SPREAD
     for q, _ in QUANTITIES:
         per_col = []
         for L, alpha in columns:
+                if q in SPREAD and not spreads((L, alpha)):
+                    continue
                 vals = [by.get(("reference", L, alpha, s)) for s in seeds]
                 vals = [v[q] for v in vals if ok(v) and math.isfinite(v[q])]
                 if len(vals) > 1 and statistics.fmean(vals) != 0:
@@ -198,6 +237,7 @@ def main():
         wall_v = wall_r = work_v = work_r = 0.0
         pss = []
         diffs = {q: [] for q, _ in QUANTITIES}
+        abs_dR = []
         n_ok = n_all = 0
         failed = []
         for L, alpha in columns:
@@ -214,7 +254,10 @@ def main():
                         wall_r += r["wall_s"]
                         work_v += v["steps"] * v["n_grains"]
                         work_r += r["steps"] * r["n_grains"]
+                        abs_dR.append(v["runout"] - r["runout"])
                         for q, _ in QUANTITIES:
+                            if q in SPREAD and not spreads((L, alpha)):
+                                continue
                             diffs[q].append(rel(v[q], r[q]))
         row = {"variant": name, "what": why, "ok": f"{n_ok}/{n_all}",
                "speedup": wall_r / wall_v if wall_v > 0 else float("nan"),
@@ -222,15 +265,22 @@ def main():
                "pss": statistics.median(pss) if pss else float("nan"), "failed": failed}
         for q, _ in QUANTITIES:
             row[q] = mean_std(diffs[q])
+        row["abs_dR"] = mean_std(abs_dR)
         table.append(row)
 
     lines = ["| variant | what | runs at rest | speed-up vs reference (wall) | work ratio (particle-steps) | "
-             "particle-steps/s (median) | " + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
-             "|---|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
+             "particle-steps/s (median) | R - R_ref | " + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
+             "|---|---|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
     for t in table:
+        m, sd, _ = t["abs_dR"]
         lines.append(f"| {t['variant']} | {t['what']} | {t['ok']} | {t['speedup']:.2f} | {t['work']:.2f} | "
-                     f"{t['pss']:.3g} | " + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
-    lines.append("| seed noise (reference) | std over seeds / mean | | | | | "
+                     f"{t['pss']:.3g} | {m:+.2f} +- {sd:.2f} | "
+                     + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
+    ref_sd = [mean_std([by[("reference", L, al, s)]["runout"] for s in seeds
+                        if ok(by.get(("reference", L, al, s)))])[1] for L, al in columns]
+    ref_sd = [x for x in ref_sd if math.isfinite(x)]
+    lines.append("| seed noise (reference) | std over seeds (R - R_ref: of R itself; d*: / mean) | | | | | "
+                 + (f"{statistics.fmean(ref_sd):.2f} | " if ref_sd else "- | ")
                  + " | ".join(f"{100 * noise[q]:.1f} %" if math.isfinite(noise[q]) else "-" for q, _ in QUANTITIES)
                  + " |")
     table_md = "\n".join(lines) + "\n"
@@ -250,9 +300,13 @@ def main():
             continue
         cells = []
         for L, al in columns:
-            d = [rel(by[(name, L, al, s)]["runout"], by[("reference", L, al, s)]["runout"]) for s in seeds
-                 if ok(by.get((name, L, al, s))) and ok(by.get(("reference", L, al, s)))]
-            cells.append(pct(*mean_std(d)[:2]))
+            pairs = [(by[(name, L, al, s)]["runout"], by[("reference", L, al, s)]["runout"]) for s in seeds
+                     if ok(by.get((name, L, al, s))) and ok(by.get(("reference", L, al, s)))]
+            if spreads((L, al)):
+                cells.append(pct(*mean_std([rel(v, r) for v, r in pairs])[:2]))
+            else:
+                m, sd, _ = mean_std([v - r for v, r in pairs])
+                cells.append(f"{m:+.2f} +- {sd:.2f} (abs.)" if math.isfinite(m) else "-")
         col_lines.append(f"| {name} | " + " | ".join(cells) + " |")
     column_md = "\n".join(col_lines) + "\n"
     with open(os.path.join(a.out, "table.md"), "w") as f:
