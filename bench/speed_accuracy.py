@@ -370,30 +370,48 @@ def main():
 
 
 def choose_text(table, noise):
-    out = ["## Which preset for which tolerance\n"]
-    for tol in (0.02, 0.05, 0.10):
-        good = [t for t in table if t["variant"] in PRESETS and math.isfinite(t["runout"][0])
-                and abs(t["runout"][0]) + t["runout"][1] <= tol]
-        if good:
-            best = max(good, key=lambda t: t["speedup"])
-            out.append(f"- run-out within {int(tol * 100)} % of the reference (|mean| + std over seeds): "
-                       f"`{best['variant']}`, speed-up {best['speedup']:.2f}.")
-        else:
-            out.append(f"- run-out within {int(tol * 100)} %: only `reference` itself in this ensemble.")
-    out.append(f"\nSeed noise of the reference run-out: {100 * noise['runout']:.1f} % (std over seeds / mean). "
-               "Differences below it cannot be told from a different packing.\n")
+    out = ["## Which preset for which tolerance\n",
+           "A preset qualifies for a tolerance when |mean| + standard deviation of its paired run-out difference "
+           "is within it (on the columns that spread), for the paper's R and for the continuous R95:\n"]
+    for q, lab in (("runout", "R"), ("R95", "R95")):
+        for tol in (0.02, 0.05, 0.10):
+            good = [t for t in table if t["variant"] in PRESETS and math.isfinite(t[q][0])
+                    and abs(t[q][0]) + t[q][1] <= tol]
+            if good:
+                best = max(good, key=lambda t: t["work"])
+                out.append(f"- {lab} within {int(tol * 100)} % of the reference: `{best['variant']}`, "
+                           f"{best['work']:.2f}x fewer particle-steps, {best['speedup']:.2f}x the wall speed.")
+            else:
+                out.append(f"- {lab} within {int(tol * 100)} %: only `reference` itself in this ensemble.")
+    out.append(f"\nSeed noise of the reference: {100 * noise['runout']:.1f} % in R, {100 * noise['R95']:.1f} % in "
+               "R95 (std over seeds / mean). Differences below it cannot be told from a different packing.\n")
     return "\n".join(out) + "\n"
 
 
 DOC_HEAD = """# Speed against accuracy
 
 What each fidelity knob buys and costs, measured: every preset and every single-knob variation of
-`standard` runs the same columns with the same seeds as `reference`, and the table gives the wall-time
-speed-up and how much the run-out R, the final height H_inf, the halt time and the correlation length xi
-differ from `reference` (mean +- standard deviation over seeds and columns of the paired relative
-difference). The last row is the seed noise: how much the reference itself changes from one packing to
-another. The presets are defined in `proto/src/column_config.cpp` (`applyPreset`) and documented in
-docs/config.md ("Presets").
+`standard` runs the same columns with the same seeds as `reference` (a seed fixes the packing, so the
+pair starts from the same grains), and the table gives
+
+- **speed-up (wall)**: the reference's summed engine wall time over the variant's, on the runs both
+  finished. It is only as good as the machine was quiet: runs of different sittings and loads mix here.
+- **work ratio**: the reference's particle-steps (grains x steps) over the variant's. It does not depend
+  on the load, and for a knob that leaves the cost of a step alone (time step, stiffness, stop rule) it is
+  the speed-up; for one that changes the step (spheres, the skin, sleeping, the results file) only the wall
+  ratio and the particle-steps/s say it.
+- **R - R_ref**: the paired difference of the paper's run-out `R = (R_inf - R_i) / R_i` (histogram rule,
+  bin = d, so R moves in steps of d / R_i), mean +- standard deviation over seeds and columns.
+- **dR, dR95, dH_inf, dhalt, dxi**: the paired relative difference of R, of `R95 = (r_95 - R_i) / R_i`
+  (`r_95`: the radius holding 95 % of the grain mass, a continuous run-out without the histogram's steps),
+  of the final height, the halt time and the correlation length. The run-out ones only over the columns
+  that spread (reference R >= 0.5): a column that barely moves has no meaningful relative run-out.
+- **seed noise**: how much the reference itself changes from one packing to another (standard deviation
+  over seeds, relative to the mean for the relative columns, averaged over the columns). A difference
+  smaller than it cannot be told from a different packing.
+
+The presets are defined in `proto/src/column_config.cpp` (`applyPreset`) and documented in
+docs/config.md ("Presets"); the knobs are config fields (docs/config.md).
 
 """
 

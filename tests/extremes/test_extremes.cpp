@@ -189,6 +189,10 @@ std::vector<Case> fullMatrix() {
                      ", \"restitution\": " + num(e) + (endless ? ", \"t_max_s\": 0.3" : "") +
                      (mu == 0.0 ? ", \"mu_roll\": 0" : "");
             c.may_time_out = endless;
+            // Nothing dissipates in a frictionless elastic column: its grains keep bouncing and some
+            // meet faster than the paper's k_n can hold within the sphero-radii (voronoi_L2_a20: an
+            // overlap failure at t = 0.11 s). The run must then fail naming the stiffness that would.
+            if (!sphere && mu == 0.0 && e == 1.0) c.may_fail_with = "k_n_N_m >=";
             cases.push_back(c);
           }
         }

@@ -3,6 +3,8 @@
 // force of a grain pair is the plain sum over its touching feature pairs (MechSys' rule), with the
 // damping of each spring normalised by the number touching at once (Solver::gnFor).
 #include <cmath>
+#include <sstream>
+#include <string>
 
 #include "engine/collision/feature_pair.h"
 #include "engine/world/solver.h"
@@ -12,13 +14,26 @@ namespace {
 
 constexpr char kOverlapHint[] =
     "overlap beyond the allowed fraction of the sphero-radii (time step too large, stiffness too low for "
-    "the load, or grains too fast: lower dt_safety, raise k_n_N_m or the sphero-radius)";
+    "the load, or grains too fast: lower dt_safety, raise k_n_N_m or sphero_radius_rel)";
 constexpr char kFloorOverlapHint[] =
     "overlap with the floor beyond the limit (impact too fast for the contact stiffness, or the time step "
     "too large: raise k_n_N_m, lower dt_safety)";
 constexpr char kTubeOverlapHint[] =
     "overlap with the tube beyond the limit (pressed too hard for the contact stiffness, or the time step "
     "too large: raise k_n_N_m, lower dt_safety)";
+
+// A failed overlap says more than the hint: how deep, how fast, and about which stiffness would have held
+// it. An undamped contact stores the impact energy 1/2 m_eff v_n^2 + 1/2 k_n delta^2 (the state now) as
+// 1/2 k delta_max^2, so k_n >= (m_eff v_n^2 + k_n delta^2) / limit^2 keeps delta_max within the limit.
+std::string overlapMessage(const char* hint, double overlap, double limit, double v_n, double m_eff, double k_n) {
+  std::ostringstream os;
+  os.precision(3);
+  os << hint << "; overlap " << overlap << " m against an allowed " << limit << " m, normal approach speed "
+     << std::max(0.0, v_n) << " m/s";
+  const double k = (m_eff * std::max(0.0, v_n) * v_n + k_n * overlap * overlap) / (limit * limit);
+  if (k > k_n) os << ": about k_n_N_m >= " << k << " (now " << k_n << ") would hold it";
+  return os.str();
+}
 
 }  // namespace
 
@@ -75,7 +90,9 @@ void Solver::sphereContacts() {
     g.n = d / dist;
     g.overlap = r_sum - dist;
     if (g.overlap > max_rel * r_sum) {
-      fail(a, b, kOverlapHint);
+      const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
+      fail(a, b, overlapMessage(kOverlapHint, g.overlap, max_rel * r_sum, -(w_.v[b] - w_.v[a]).dot(g.n), m_eff,
+                                m.k_n));
       return;
     }
     g.point = w_.x[a] + g.n * (w_.radius[a] - 0.5 * g.overlap);
@@ -187,7 +204,11 @@ void Solver::polyContacts() {
       g.n = (t.cb - t.ca) / dist;
       g.overlap = r_sum - dist;
       if (g.overlap > params_.max_overlap_rel * r_sum) {
-        fail(a, b, kOverlapHint);
+        const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
+        const Vec3 p = t.ca + g.n * w_.radius[a];
+        const Vec3 vr = (w_.v[b] + w_.omega[b].cross(p - w_.x[b])) - (w_.v[a] + w_.omega[a].cross(p - w_.x[a]));
+        fail(a, b, overlapMessage(kOverlapHint, g.overlap, params_.max_overlap_rel * r_sum, -vr.dot(g.n), m_eff,
+                                  m.k_n));
         return;
       }
       g.point = t.ca + g.n * (w_.radius[a] - 0.5 * g.overlap);
@@ -270,7 +291,8 @@ void Solver::sphereWalls() {
       touching[i] = 1;
       g.overlap = r - gap;
       if (g.overlap > params_.max_overlap_rel * r) {
-        fail(i, -1, floor ? kFloorOverlapHint : kTubeOverlapHint);
+        fail(i, -1, overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap,
+                                   params_.max_overlap_rel * r, w_.v[i].dot(g.n), w_.mass[i], m.k_n));
         return;
       }
       g.point = w_.x[i] + g.n * (r - 0.5 * g.overlap);
@@ -352,7 +374,9 @@ void Solver::polyWalls() {
         // into the wall by a fraction of its own size. Against r_s alone it would stop a sphero-cube
         // landing on a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
         if (g.overlap > wall_limit) {
-          fail(i, -1, floor ? kFloorOverlapHint : kTubeOverlapHint);
+          const Vec3 vp = w_.v[i] + w_.omega[i].cross(vw[k] - w_.x[i]);
+          fail(i, -1, overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap, wall_limit, vp.dot(g.n),
+                                     w_.mass[i] / springs, m.k_n));
           return;
         }
         g.point = vw[k] + g.n * (r - 0.5 * g.overlap);
