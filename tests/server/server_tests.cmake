@@ -11,7 +11,7 @@ add_executable(test_server
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")
 add_dependencies(test_server runoutd runout-worker)
-gtest_discover_tests(test_server TEST_PREFIX "test_server." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+gtest_discover_tests(test_server TEST_PREFIX "test_server." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 add_test(NAME test_python_client
          COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/test_python_client.sh $<TARGET_FILE:runoutd>

@@ -232,7 +232,8 @@ TEST(RunoutdJobs, HundredSmallSubmissionsAllComplete) {
   std::vector<std::string> ids;
   for (int i = 0; i < 100; ++i) ids.push_back(client.submit(tinySphere(1000 + i, 0.005), numbered("h", i)));
   EXPECT_EQ(std::set<std::string>(ids.begin(), ids.end()).size(), 100u);
-  auto done = client.waitTerminal(ids, 120s);
+  // 6 s on a quiet 2-core VM; 120 s ran out when starved at nice 5 beside two benchmark runs.
+  auto done = client.waitTerminal(ids, 240s);
   ASSERT_EQ(done.size(), 100u);
   for (const auto& [id, e] : done) EXPECT_EQ(e["state"], "COMPLETED") << id << " " << e.dump();
   EXPECT_EQ(client.missedEvents(), 0);  // every terminal state came as an event
