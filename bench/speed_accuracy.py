@@ -314,24 +314,33 @@ def main():
     print(table_md)
     print(column_md)
 
-    # Plot: speed-up against |mean dR| per variant.
+    # Plot: one row per variant, its speed-ups in the label, the paired R95 difference (the continuous
+    # run-out) as mean +- std over seeds, against the band of the reference's own seed noise. A variant
+    # off the scale (spheres) is clipped to the edge and its value written in the label.
+    lim = 25.0
     dat = os.path.join(a.out, "speed_accuracy.dat")
+    rows_plot = [t for t in table if t["variant"] != "reference" and math.isfinite(t["R95"][0])]
     with open(dat, "w") as f:
-        f.write("# variant speedup dR_mean dR_std\n")
-        for t in table:
-            m, s, _ = t["runout"]
-            if math.isfinite(t["speedup"]) and math.isfinite(m):
-                f.write(f"\"{t['variant']}\" {t['speedup']:.6g} {100 * abs(m):.6g} {100 * s:.6g}\n")
+        f.write("# row dR95_mean_clipped dR95_std label\n")
+        for k, t in enumerate(reversed(rows_plot)):
+            m, sd = 100 * t["R95"][0], 100 * t["R95"][1]
+            label = f"{t['variant']}: {t['speedup']:.1f}x wall, {t['work']:.1f}x work"
+            if abs(m) > lim:
+                label += f" (dR95 {m:+.0f} +- {sd:.0f} %, off scale)"
+            f.write(f"{k} {max(-lim, min(lim, m)):.6g} {sd if abs(m) <= lim else 0:.6g} \"{label}\"\n")
     gp = os.path.join(a.out, "speed_accuracy.gp")
+    noise95 = 100 * noise["R95"] if math.isfinite(noise["R95"]) else 0
     with open(gp, "w") as f:
-        f.write("set terminal svg size 900,600 enhanced font 'Sans,12' background rgb 'white'\n"
-                "set encoding utf8\nset output 'speed_accuracy.svg'\nset grid\nset logscale x\n"
-                "set xlabel 'speed-up against the reference preset (wall time ratio)'\n"
-                "set ylabel '|mean run-out difference| [%] (bars: std over seeds)'\n"
-                f"set title 'Speed against accuracy ({a.model}, {ensemble}, {a.seeds} seeds)'\n"
-                f"plot 'speed_accuracy.dat' using 2:3:4 with yerrorbars pt 7 notitle, '' using 2:3:1 with labels "
-                f"offset 1,1 left notitle, {100 * noise['runout'] if math.isfinite(noise['runout']) else 0} "
-                "dt 2 title 'seed noise of R'\n")
+        f.write("set terminal svg size 1200,620 noenhanced font 'Sans,12' background rgb 'white'\n"
+                "set encoding utf8\nset output 'speed_accuracy.svg'\nset grid xtics\n"
+                f"set xrange [{-lim}:{lim}]\nset yrange [-0.7:{len(rows_plot) + 0.7}]\n"
+                "set lmargin 60\nset rmargin 6\nset key top right horizontal\n"
+                "set xlabel 'R95 - R95 of reference, paired by seed [%]; bars: std over seeds'\n"
+                f"set title 'Speed against accuracy ({a.model}, {a.seeds} seeds)'\n"
+                f"set object 1 rect from {-noise95},-0.7 to {noise95},{len(rows_plot) + 0.7} fc rgb '#dddddd' "
+                "fs solid 0.5 noborder behind\n"
+                "plot 'speed_accuracy.dat' using 2:1:3:ytic(4) with xerrorbars pt 7 ps 1.2 lc rgb '#1f5fa8' "
+                f"title 'variant', 1/0 with boxes fc rgb '#dddddd' fs solid 0.5 title 'seed noise of R95 (+- {noise95:.1f} %)'\n")
     subprocess.run(["gnuplot", "speed_accuracy.gp"], cwd=a.out, check=False)
 
     if a.doc:
@@ -344,15 +353,16 @@ def main():
                     f"run wall time in all, "
                     f"{time.strftime('%Y-%m-%d', time.gmtime())}. mu_p = mu_w = 0.4, e = 0.1, d = 2 mm; "
                     "every run computes xi at t = 0.05 s. R is quantised in steps of d / R_i by the histogram "
-                    "rule (bin = d), which is part of the seed noise at small R_i/d. Pairs whose reference R is 0 "
-                    "have no relative difference and are left out of dR.\n\n")
+                    "rule (bin = d), which is part of the seed noise at small R_i/d. Columns whose reference R is "
+                    f"below {MIN_SPREAD} have no meaningful relative run-out difference and enter only R - R_ref.\n\n")
             if a.note:
                 f.write(a.note + "\n\n")
             f.write(table_md)
             f.write("\nRun-out difference per column (mean +- std over seeds of the paired relative difference; "
                     "the reference row gives R itself):\n\n")
             f.write(column_md)
-            f.write("\n![speed against accuracy](speed-accuracy.svg)\n\n")
+            f.write("\n![speed against accuracy](speed-accuracy.svg)\n\nEvery run, one row each: "
+                    "[speed-accuracy-runs.csv](speed-accuracy-runs.csv).\n\n")
             failed = [(t["variant"], x) for t in table for x in t["failed"]]
             if failed:
                 f.write("Runs that did not come to rest (left out of the differences):\n\n")
@@ -363,10 +373,12 @@ def main():
             if a.include:
                 with open(a.include) as inc:
                     f.write("## What modelling only what the scene needs saves\n\n" + inc.read() + "\n")
+        import shutil
         svg = os.path.join(a.out, "speed_accuracy.svg")
+        doc_dir = os.path.dirname(a.doc) or "."
         if os.path.exists(svg):
-            import shutil
-            shutil.copy(svg, os.path.join(os.path.dirname(a.doc) or ".", "speed-accuracy.svg"))
+            shutil.copy(svg, os.path.join(doc_dir, "speed-accuracy.svg"))
+        shutil.copy(os.path.join(a.out, "runs.csv"), os.path.join(doc_dir, "speed-accuracy-runs.csv"))
 
 
 def choose_text(table, noise):
@@ -375,14 +387,18 @@ def choose_text(table, noise):
            "is within it (on the columns that spread), for the paper's R and for the continuous R95:\n"]
     for q, lab in (("runout", "R"), ("R95", "R95")):
         for tol in (0.02, 0.05, 0.10):
-            good = [t for t in table if t["variant"] in PRESETS and math.isfinite(t[q][0])
-                    and abs(t[q][0]) + t[q][1] <= tol]
+            good = [t for t in table if t["variant"] in PRESETS and t["variant"] != "reference"
+                    and math.isfinite(t[q][0]) and abs(t[q][0]) + t[q][1] <= tol]
             if good:
                 best = max(good, key=lambda t: t["work"])
                 out.append(f"- {lab} within {int(tol * 100)} % of the reference: `{best['variant']}`, "
                            f"{best['work']:.2f}x fewer particle-steps, {best['speedup']:.2f}x the wall speed.")
             else:
-                out.append(f"- {lab} within {int(tol * 100)} %: only `reference` itself in this ensemble.")
+                why = ""
+                if math.isfinite(noise[q]) and tol < noise[q]:
+                    why = (f" (the tolerance is below the reference's own seed noise, {100 * noise[q]:.1f} %: an "
+                           "ensemble this size cannot resolve it)")
+                out.append(f"- {lab} within {int(tol * 100)} %: only `reference` itself in this ensemble{why}.")
     out.append(f"\nSeed noise of the reference: {100 * noise['runout']:.1f} % in R, {100 * noise['R95']:.1f} % in "
                "R95 (std over seeds / mean). Differences below it cannot be told from a different packing.\n")
     return "\n".join(out) + "\n"
