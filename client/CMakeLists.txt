@@ -1,3 +1,3 @@
 # client/: placeholder. The targets of this module are defined in client/client.cmake by its owner, so this file
 # stays trivially valid while that work lands.
-include(${CMAKE_CURRENT_LIST_DIR}/client.cmake OPTIONAL)
+include(${CMAKE_CURRENT_LIST_DIR}/client.cmake)

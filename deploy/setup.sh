@@ -16,7 +16,7 @@ packages=(
   nlohmann-json3-dev libhdf5-dev hdf5-tools
   libzmq3-dev cppzmq-dev libsodium-dev
   libsqlite3-dev sqlite3 libcli11-dev
-  libgtest-dev libgmock-dev
+  libgtest-dev libgmock-dev clang-format
   python3 python3-zmq python3-h5py python3-numpy gnuplot-nox
 )
 

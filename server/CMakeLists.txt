@@ -1,3 +1,3 @@
 # server/: placeholder. The targets of this module are defined in server/server.cmake by its owner, so this file
 # stays trivially valid while that work lands.
-include(${CMAKE_CURRENT_LIST_DIR}/server.cmake OPTIONAL)
+include(${CMAKE_CURRENT_LIST_DIR}/server.cmake)

@@ -9,5 +9,5 @@ target_link_libraries(runout_pipeline PUBLIC runout_engine runout_proto runout_a
                       nlohmann_json::nlohmann_json PRIVATE runout_h5io)
 
 # Job store (SQLite) and the rest of runoutd are defined in their own files as they land.
-include(${CMAKE_CURRENT_LIST_DIR}/store/store.cmake OPTIONAL)
-include(${CMAKE_CURRENT_LIST_DIR}/runoutd/runoutd.cmake OPTIONAL)
+include(${CMAKE_CURRENT_LIST_DIR}/store/store.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/runoutd/runoutd.cmake)

@@ -9,7 +9,7 @@ target_compile_features(runout_shared_base PUBLIC cxx_std_20)
 # ---------------------------------------------------------------------------------------------------
 # shared/analysis: the target runout_analysis (run-out, fits, correlation, finite-size scaling) is
 # defined in shared/analysis.cmake by its owner; it links runout_shared_base. Add it there, not here.
-include(${CMAKE_CURRENT_LIST_DIR}/analysis.cmake OPTIONAL)
+include(${CMAKE_CURRENT_LIST_DIR}/analysis.cmake)
 # ---------------------------------------------------------------------------------------------------
 
 # shared/h5io: the results file format (target runout_h5io); HDF5 is linked there only.

@@ -32,8 +32,10 @@ Error makeError(ErrorCode code, std::string message, std::string path = "") {
 
 Result<double> number(const nlohmann::json& s, const char* key) {
   auto it = s.find(key);
-  if (it == s.end()) return makeError(ErrorCode::kMissingField, std::string("summary lacks ") + key, std::string("/") + key);
-  if (!it->is_number()) return makeError(ErrorCode::kWrongType, std::string(key) + " is not a number", std::string("/") + key);
+  if (it == s.end())
+    return makeError(ErrorCode::kMissingField, std::string("summary lacks ") + key, std::string("/") + key);
+  if (!it->is_number())
+    return makeError(ErrorCode::kWrongType, std::string(key) + " is not a number", std::string("/") + key);
   return it->get<double>();
 }
 
@@ -84,8 +86,9 @@ std::optional<Failure> readLocal(const std::string& dir, double beta, std::vecto
     std::sort(files.begin(), files.end());
   }
   if (files.empty()) {
-    return localFailure(ExitCode::kUsage, "usage",
-                        makeError(ErrorCode::kInvalidArgument, dir + ": no summary.json in it or its subfolders", "/from"));
+    return localFailure(
+        ExitCode::kUsage, "usage",
+        makeError(ErrorCode::kInvalidArgument, dir + ": no summary.json in it or its subfolders", "/from"));
   }
   for (const fs::path& file : files) {
     Result<std::string> text = readInput(file.string());
@@ -111,8 +114,8 @@ std::optional<Failure> readLocal(const std::string& dir, double beta, std::vecto
 }
 
 /// One job's summary from the server; a job that is not COMPLETED is skipped with its state.
-std::optional<Failure> readJob(Connection& c, const std::string& job_id, double beta, std::vector<RunPoint>& out,
-                               std::vector<std::string>& skipped) {
+std::optional<Failure> readJob(Connection& c, const std::string& job_id, double beta,
+                               std::vector<RunPoint>& out, std::vector<std::string>& skipped) {
   Result<Received> r = c.call(c.makeRequest(proto::ResultRequest{job_id}));
   if (!r) return transportFailure(r.error());
   if (const auto* e = std::get_if<Error>(&r->reply.body)) {
@@ -135,8 +138,8 @@ std::optional<Failure> readJob(Connection& c, const std::string& job_id, double 
 }
 
 /// Every job of a sweep (all states: unfinished ones are reported as skipped).
-std::optional<Failure> readSweep(Connection& c, const std::string& sweep_id, double beta, std::vector<RunPoint>& out,
-                                 std::vector<std::string>& skipped) {
+std::optional<Failure> readSweep(Connection& c, const std::string& sweep_id, double beta,
+                                 std::vector<RunPoint>& out, std::vector<std::string>& skipped) {
   std::vector<proto::JobStatus> jobs;
   proto::ListRequest req;
   req.sweep_id = sweep_id;
@@ -167,8 +170,8 @@ std::optional<Failure> readSweep(Connection& c, const std::string& sweep_id, dou
 }  // namespace
 
 /// Everything analyze and plot read, in the order given.
-std::optional<Failure> gatherRuns(const GlobalOptions& o, const AnalyzeArgs& args, std::vector<RunPoint>& runs,
-                                  std::vector<std::string>& skipped) {
+std::optional<Failure> gatherRuns(const GlobalOptions& o, const AnalyzeArgs& args,
+                                  std::vector<RunPoint>& runs, std::vector<std::string>& skipped) {
   if (args.ids.empty() && args.from_dirs.empty()) {
     return localFailure(ExitCode::kUsage, "usage",
                         makeError(ErrorCode::kInvalidArgument, "give a sweep id, job ids or --from DIR"));
@@ -311,9 +314,9 @@ nlohmann::json reportJson(const AnalysisReport& rep) {
   using nlohmann::json;
   json runs = json::array();
   for (const RunPoint& p : rep.runs) {
-    json r = {{"id", p.id},         {"status", p.status},       {"R_i_over_d", p.R_i_over_d},
-              {"alpha", p.alpha},   {"alpha_eff", p.alpha_eff}, {"mu_p", p.mu_p},
-              {"mu_w", p.mu_w},     {"runout", p.runout},       {"halt_time_s", p.halt_time_s},
+    json r = {{"id", p.id},           {"status", p.status},       {"R_i_over_d", p.R_i_over_d},
+              {"alpha", p.alpha},     {"alpha_eff", p.alpha_eff}, {"mu_p", p.mu_p},
+              {"mu_w", p.mu_w},       {"runout", p.runout},       {"halt_time_s", p.halt_time_s},
               {"H_inf_m", p.H_inf_m}, {"n_grains", p.n_grains}};
     r["xi_over_H_t"] = p.xi_over_H_t ? json(*p.xi_over_H_t) : json(nullptr);
     r["h_s_over_H_t"] = p.h_s_over_H_t ? json(*p.h_s_over_H_t) : json(nullptr);
@@ -340,61 +343,64 @@ nlohmann::json reportJson(const AnalysisReport& rep) {
                        {"R_c_std", s.boot.R_c_std}}}});
   }
   const auto& c = rep.collapse;
-  return json{{"ok", true},
-              {"runs", runs},
-              {"skipped", rep.skipped},
-              {"sizes", sizes},
-              {"size_laws",
-               {{"alpha_c", fitJson(rep.alpha_c_law)}, {"R_c", fitJson(rep.R_c_law)}, {"n_sizes", rep.sizes.size()}}},
-              {"alpha_c_inf", rep.alpha_c_inf},
-              {"alpha_c_inf_source", rep.alpha_c_inf_source},
-              {"collapse",
-               {{"ok", c.ok},
-                {"message", c.message},
-                {"nu", c.nu},
-                {"nu_std", c.nu_std},
-                {"beta1", c.beta1},
-                {"beta1_std", c.beta1_std},
-                {"cost", c.cost},
-                {"n", c.n},
-                {"n_sizes", c.n_sizes},
-                {"n_boot_ok", c.n_boot_ok}}},
-              {"xi_law",
-               {{"ok", rep.xi_law.ok},
-                {"n", rep.xi_points},
-                {"A", rep.xi_law.A},
-                {"zeta", -rep.xi_law.p},
-                {"zeta_std", rep.xi_law.p_std}}}};
+  return json{
+      {"ok", true},
+      {"runs", runs},
+      {"skipped", rep.skipped},
+      {"sizes", sizes},
+      {"size_laws",
+       {{"alpha_c", fitJson(rep.alpha_c_law)}, {"R_c", fitJson(rep.R_c_law)}, {"n_sizes", rep.sizes.size()}}},
+      {"alpha_c_inf", rep.alpha_c_inf},
+      {"alpha_c_inf_source", rep.alpha_c_inf_source},
+      {"collapse",
+       {{"ok", c.ok},
+        {"message", c.message},
+        {"nu", c.nu},
+        {"nu_std", c.nu_std},
+        {"beta1", c.beta1},
+        {"beta1_std", c.beta1_std},
+        {"cost", c.cost},
+        {"n", c.n},
+        {"n_sizes", c.n_sizes},
+        {"n_boot_ok", c.n_boot_ok}}},
+      {"xi_law",
+       {{"ok", rep.xi_law.ok},
+        {"n", rep.xi_points},
+        {"A", rep.xi_law.A},
+        {"zeta", -rep.xi_law.p},
+        {"zeta_std", rep.xi_law.p_std}}}};
 }
 
 std::string formatReport(const AnalysisReport& rep) {
   std::ostringstream out;
   char line[512];
   out << "runs (" << rep.runs.size() << ")\n";
-  std::snprintf(line, sizeof line, "  %-22s %6s %6s %5s %5s %9s %7s %7s %9s %9s\n", "id", "R_i/d", "alpha", "mu_p",
-                "mu_w", "alpha_eff", "R", "halt_s", "xi/H_t", "status");
+  std::snprintf(line, sizeof line, "  %-22s %6s %6s %5s %5s %9s %7s %7s %9s %9s\n", "id", "R_i/d", "alpha",
+                "mu_p", "mu_w", "alpha_eff", "R", "halt_s", "xi/H_t", "status");
   out << line;
   for (const RunPoint& p : rep.runs) {
     std::string id = p.id.size() > 22 ? "..." + p.id.substr(p.id.size() - 19) : p.id;
     std::snprintf(line, sizeof line, "  %-22s %6s %6s %5s %5s %9s %7s %7s %9s %9s\n", id.c_str(),
-                  fmt(p.R_i_over_d).c_str(), fmt(p.alpha).c_str(), fmt(p.mu_p, 2).c_str(), fmt(p.mu_w, 2).c_str(),
-                  fmt(p.alpha_eff).c_str(), fmt(p.runout).c_str(), fmt(p.halt_time_s).c_str(),
-                  p.xi_over_H_t ? fmt(*p.xi_over_H_t).c_str() : "-", p.status.c_str());
+                  fmt(p.R_i_over_d).c_str(), fmt(p.alpha).c_str(), fmt(p.mu_p, 2).c_str(),
+                  fmt(p.mu_w, 2).c_str(), fmt(p.alpha_eff).c_str(), fmt(p.runout).c_str(),
+                  fmt(p.halt_time_s).c_str(), p.xi_over_H_t ? fmt(*p.xi_over_H_t).c_str() : "-",
+                  p.status.c_str());
     out << line;
   }
   for (const std::string& s : rep.skipped) out << "  skipped " << s << "\n";
   out << "\ntransition point per size (break-point fit of log R against log alpha_eff; +- bootstrap std)\n";
-  std::snprintf(line, sizeof line, "  %6s %5s %18s %18s %8s %8s\n", "R_i/d", "runs", "alpha_c", "R_c", "slope<",
-                "slope>");
+  std::snprintf(line, sizeof line, "  %6s %5s %18s %18s %8s %8s\n", "R_i/d", "runs", "alpha_c", "R_c",
+                "slope<", "slope>");
   out << line;
   for (const SizeResult& s : rep.sizes) {
     if (!s.fit.ok) {
       std::snprintf(line, sizeof line, "  %6s %5zu  no fit: %s\n", fmt(s.R_i_over_d).c_str(), s.runs.size(),
                     s.fit.message.c_str());
     } else {
-      std::snprintf(line, sizeof line, "  %6s %5zu %18s %18s %8s %8s\n", fmt(s.R_i_over_d).c_str(), s.runs.size(),
-                    pm(s.fit.alpha_c, s.boot.alpha_c_std).c_str(), pm(s.fit.R_c, s.boot.R_c_std).c_str(),
-                    fmt(s.fit.slope_below).c_str(), fmt(s.fit.slope_above).c_str());
+      std::snprintf(line, sizeof line, "  %6s %5zu %18s %18s %8s %8s\n", fmt(s.R_i_over_d).c_str(),
+                    s.runs.size(), pm(s.fit.alpha_c, s.boot.alpha_c_std).c_str(),
+                    pm(s.fit.R_c, s.boot.R_c_std).c_str(), fmt(s.fit.slope_below).c_str(),
+                    fmt(s.fit.slope_above).c_str());
     }
     out << line;
   }
@@ -404,7 +410,8 @@ std::string formatReport(const AnalysisReport& rep) {
   } else {
     for (auto [name, f] : {std::pair{"alpha_c", &rep.alpha_c_law}, std::pair{"R_c", &rep.R_c_law}}) {
       if (f->ok) {
-        out << "  " << name << ": c_inf = " << fmt(f->c_inf) << ", a = " << fmt(f->a) << ", b = " << fmt(f->b) << "\n";
+        out << "  " << name << ": c_inf = " << fmt(f->c_inf) << ", a = " << fmt(f->a) << ", b = " << fmt(f->b)
+            << "\n";
       } else {
         out << "  " << name << ": no fit\n";
       }
@@ -413,9 +420,9 @@ std::string formatReport(const AnalysisReport& rep) {
   out << "\nfinite-size scaling R = L^(-beta1/nu) F[(alpha_eff - alpha_c_inf) L^(1/nu)], alpha_c_inf = "
       << fmt(rep.alpha_c_inf) << " (" << rep.alpha_c_inf_source << ")\n";
   if (rep.collapse.ok) {
-    out << "  nu = " << pm(rep.collapse.nu, rep.collapse.nu_std) << ", beta1 = "
-        << pm(rep.collapse.beta1, rep.collapse.beta1_std) << " (" << rep.collapse.n << " runs, "
-        << rep.collapse.n_sizes << " sizes, cost " << fmt(rep.collapse.cost) << ")\n";
+    out << "  nu = " << pm(rep.collapse.nu, rep.collapse.nu_std)
+        << ", beta1 = " << pm(rep.collapse.beta1, rep.collapse.beta1_std) << " (" << rep.collapse.n
+        << " runs, " << rep.collapse.n_sizes << " sizes, cost " << fmt(rep.collapse.cost) << ")\n";
   } else {
     out << "  no fit: " << rep.collapse.message << "\n";
   }

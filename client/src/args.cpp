@@ -46,7 +46,8 @@ bool startsWith(std::string_view s, std::string_view prefix) { return s.substr(0
 
 ExitCode exitCodeFor(ErrorCode code, std::string_view path) {
   if (isInputError(code)) {
-    const bool in_config = startsWith(path, "/config") || startsWith(path, "/base") || startsWith(path, "/grid");
+    const bool in_config =
+        startsWith(path, "/config") || startsWith(path, "/base") || startsWith(path, "/grid");
     return in_config ? ExitCode::kInvalidConfig : ExitCode::kUsage;
   }
   switch (code) {
@@ -91,7 +92,8 @@ Result<std::pair<std::string, std::vector<nlohmann::json>>> parseAxis(std::strin
                    "--axis '" + std::string(text) + "' has no '=': expected NAME=v1,v2,...", "/grid");
   }
   std::string name(text.substr(0, eq));
-  if (name.empty()) return invalid(ErrorCode::kInvalidArgument, "--axis '" + std::string(text) + "' has no name", "/grid");
+  if (name.empty())
+    return invalid(ErrorCode::kInvalidArgument, "--axis '" + std::string(text) + "' has no name", "/grid");
   std::string_view rest = text.substr(eq + 1);
   std::vector<nlohmann::json> values;
   while (!rest.empty()) {
@@ -111,7 +113,8 @@ Result<std::pair<std::string, std::vector<nlohmann::json>>> parseAxis(std::strin
 }
 
 Result<proto::SweepGrid> gridFromJson(const nlohmann::json& grid) {
-  if (!grid.is_object()) return invalid(ErrorCode::kWrongType, "the grid must be a JSON object {key: [values]}", "/grid");
+  if (!grid.is_object())
+    return invalid(ErrorCode::kWrongType, "the grid must be a JSON object {key: [values]}", "/grid");
   proto::SweepGrid out;
   for (const auto& [key, values] : grid.items()) {
     if (!values.is_array()) {
@@ -130,9 +133,10 @@ Result<std::vector<proto::JobState>> parseStates(const std::vector<std::string>&
                    [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
     std::optional<proto::JobState> s = proto::jobStateFromName(upper);
     if (!s) {
-      return invalid(ErrorCode::kOutOfRange,
-                     "unknown state '" + names[i] + "'; allowed PENDING, RUNNING, COMPLETED, FAILED, CANCELLED",
-                     "/states/" + std::to_string(i));
+      return invalid(
+          ErrorCode::kOutOfRange,
+          "unknown state '" + names[i] + "'; allowed PENDING, RUNNING, COMPLETED, FAILED, CANCELLED",
+          "/states/" + std::to_string(i));
     }
     states.push_back(*s);
   }

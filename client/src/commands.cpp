@@ -1,5 +1,7 @@
 // The request/reply commands: submit, sweep, status, list, cancel, result, ping. watch (watch.cpp), fetch
 // (fetch.cpp), server (server_cmd.cpp) and run (run_local.cpp) have their own files.
+#include "client/commands.h"
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -7,7 +9,6 @@
 #include <sstream>
 
 #include "client/args.h"
-#include "client/commands.h"
 
 namespace runout::client {
 
@@ -66,7 +67,8 @@ std::string withPreset(const std::string& json_text, const std::string& preset) 
   return doc.dump();
 }
 
-std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out, const std::string& preset) {
+std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out,
+                                  const std::string& preset) {
   Result<std::string> text = readInput(path);
   if (!text) return localFailure(ExitCode::kUsage, "usage", text.error());
   Result<proto::ColumnConfig> cfg = proto::decodeColumnConfig(withPreset(*text, preset));
@@ -125,8 +127,9 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
   if (auto f = loadJson(args.base, base)) return report(o, *f);
   if (base.is_object() && !args.preset.empty()) base["preset"] = args.preset;
   if (!base.is_object()) {
-    return report(o, localFailure(ExitCode::kInvalidConfig, "wrong_type",
-                                  makeError(ErrorCode::kWrongType, args.base + ": expected a JSON object", "/base")));
+    return report(
+        o, localFailure(ExitCode::kInvalidConfig, "wrong_type",
+                        makeError(ErrorCode::kWrongType, args.base + ": expected a JSON object", "/base")));
   }
   proto::SweepGrid grid;
   if (!args.grid_file.empty()) {
@@ -143,8 +146,8 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
   }
   if (grid.empty()) {
     return report(o, localFailure(ExitCode::kUsage, "usage",
-                                  makeError(ErrorCode::kInvalidArgument, "a sweep needs --grid FILE or --axis NAME=v1,...",
-                                            "/grid")));
+                                  makeError(ErrorCode::kInvalidArgument,
+                                            "a sweep needs --grid FILE or --axis NAME=v1,...", "/grid")));
   }
   // The same expansion the server does: an invalid point is reported before anything is sent.
   Result<std::vector<proto::SweepPoint>> points = proto::expandSweep(base, grid);
@@ -164,7 +167,8 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
   } else if (o.quiet) {
     for (const auto& j : reply.jobs) std::cout << j.job_id << "\n";
   } else {
-    std::cout << "sweep " << reply.sweep_id << ": " << reply.jobs.size() << " job" << (reply.jobs.size() == 1 ? "" : "s")
+    std::cout << "sweep " << reply.sweep_id << ": " << reply.jobs.size() << " job"
+              << (reply.jobs.size() == 1 ? "" : "s")
               << (reply.duplicate ? " (already submitted with this key)" : "") << "\n";
     for (const auto& j : reply.jobs) std::cout << "  " << j.job_id << "  " << j.point.dump() << "\n";
     std::cerr << "idempotency key " << key << "\n";
@@ -212,8 +216,9 @@ int cmdList(const GlobalOptions& o, const ListArgs& args) {
 
 int cmdCancel(const GlobalOptions& o, const CancelArgs& args) {
   if (args.job_id.empty() == args.sweep_id.empty()) {
-    return report(o, localFailure(ExitCode::kUsage, "usage",
-                                  makeError(ErrorCode::kInvalidArgument, "give exactly one of JOB and --sweep ID")));
+    return report(
+        o, localFailure(ExitCode::kUsage, "usage",
+                        makeError(ErrorCode::kInvalidArgument, "give exactly one of JOB and --sweep ID")));
   }
   proto::CancelRequest req;
   if (!args.job_id.empty()) req.job_id = args.job_id;
@@ -259,7 +264,8 @@ int cmdPing(const GlobalOptions& o) {
   Received r;
   const auto t0 = std::chrono::steady_clock::now();
   if (auto f = callServer(c, proto::PingRequest{}, r)) return report(o, *f);
-  const double rtt_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  const double rtt_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   const auto& reply = std::get<proto::PingReply>(r.reply.body);
   if (o.json) {
     nlohmann::json line = r.body;

@@ -23,12 +23,11 @@ Error ioError(std::string message) {
   return e;
 }
 
-
 }  // namespace
 
 /// Fetches one file into dir/name; the byte count in `bytes`.
-std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const FetchArgs& args, const std::string& name,
-                                 std::uint64_t& bytes) {
+std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const FetchArgs& args,
+                                 const std::string& name, std::uint64_t& bytes) {
   const fs::path dir(args.out_dir);
   const fs::path part = dir / ("." + name + ".part");
   const fs::path final_path = dir / name;
@@ -72,17 +71,20 @@ std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const Fe
   if (!out) return localFailure(ExitCode::kIo, "io", ioError("cannot write " + part.string()));
   std::error_code ec;
   fs::rename(part, final_path, ec);
-  if (ec) return localFailure(ExitCode::kIo, "io", ioError("cannot rename to " + final_path.string() + ": " + ec.message()));
+  if (ec)
+    return localFailure(ExitCode::kIo, "io",
+                        ioError("cannot rename to " + final_path.string() + ": " + ec.message()));
   bytes = offset;
   (void)o;
   return std::nullopt;
 }
 
-
 int cmdFetch(const GlobalOptions& o, const FetchArgs& args) {
   std::error_code ec;
   fs::create_directories(args.out_dir, ec);
-  if (ec) return report(o, localFailure(ExitCode::kIo, "io", ioError("cannot create " + args.out_dir + ": " + ec.message())));
+  if (ec)
+    return report(
+        o, localFailure(ExitCode::kIo, "io", ioError("cannot create " + args.out_dir + ": " + ec.message())));
   Connection c(o);
   std::vector<std::string> names = args.files;
   if (names.empty()) {
@@ -103,7 +105,8 @@ int cmdFetch(const GlobalOptions& o, const FetchArgs& args) {
     if (auto f = fetchFile(c, o, args, name, bytes)) return report(o, *f);
     const std::string path = (fs::path(args.out_dir) / name).string();
     if (o.json) {
-      printJsonLine({{"ok", true}, {"job_id", args.job_id}, {"file", name}, {"path", path}, {"size_bytes", bytes}});
+      printJsonLine(
+          {{"ok", true}, {"job_id", args.job_id}, {"file", name}, {"path", path}, {"size_bytes", bytes}});
     } else if (o.quiet) {
       std::cout << path << "\n";
     } else {

@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
   rc::GlobalOptions o;
   std::string server_flag;
   std::string user_flag;
-  app.add_option("--server", server_flag, "runoutd endpoint (env RUNOUT_SERVER; default tcp://127.0.0.1:5555)");
+  app.add_option("--server", server_flag,
+                 "runoutd endpoint (env RUNOUT_SERVER; default tcp://127.0.0.1:5555)");
   app.add_option("--user", user_flag, "who asks (default $USER or the login name)");
   app.add_option("--timeout-ms", o.timeout_ms, "wait this long for each reply before retrying [ms]")
       ->capture_default_str()
@@ -36,7 +37,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0, 1000));
 
   auto common = [&](CLI::App* sub, const char* quiet_help) {
-    sub->add_flag("--json", o.json, "one JSON object per line on stdout (errors as {\"ok\": false, \"error\": ...})");
+    sub->add_flag("--json", o.json,
+                  "one JSON object per line on stdout (errors as {\"ok\": false, \"error\": ...})");
     sub->add_flag("-q,--quiet", o.quiet, quiet_help);
     return sub;
   };
@@ -47,11 +49,13 @@ int main(int argc, char** argv) {
   run->add_option("config", run_a.config, "column config (JSON; see docs/config.md)")->required();
   run->add_option("-o,--out", run_a.out_dir, "output folder")->capture_default_str();
   const auto presets = CLI::IsMember({"draft", "standard", "reference"});
-  run->add_option("--preset", run_a.preset, "fidelity preset (docs/speed-accuracy.md); the config's fields still win")
+  run->add_option("--preset", run_a.preset,
+                  "fidelity preset (docs/speed-accuracy.md); the config's fields still win")
       ->check(presets);
 
   rc::SubmitArgs submit_a;
-  CLI::App* submit = common(app.add_subcommand("submit", "submit column configs as jobs"), "print job ids only");
+  CLI::App* submit =
+      common(app.add_subcommand("submit", "submit column configs as jobs"), "print job ids only");
   submit->add_option("config", submit_a.configs, "column config files ('-': stdin)")->required();
   submit->add_option("--preset", submit_a.preset, "fidelity preset for every config (docs/speed-accuracy.md)")
       ->check(presets);
@@ -59,8 +63,9 @@ int main(int argc, char** argv) {
                      "key that makes a retried submit return the first job (default: generated)");
 
   rc::SweepArgs sweep_a;
-  CLI::App* sweep = common(app.add_subcommand("sweep", "submit the cartesian product of a grid over a base config"),
-                           "print job ids only");
+  CLI::App* sweep =
+      common(app.add_subcommand("sweep", "submit the cartesian product of a grid over a base config"),
+             "print job ids only");
   sweep->add_option("base", sweep_a.base, "base column config (may lack keys the grid gives)")->required();
   sweep->add_option("--grid", sweep_a.grid_file, "JSON file {key: [values], ...}");
   sweep->add_option("--axis", sweep_a.axes, "NAME=v1,v2,... (repeatable)");
@@ -82,10 +87,13 @@ int main(int argc, char** argv) {
   list->add_option("--cursor", list_a.cursor, "continue a previous listing");
 
   rc::WatchArgs watch_a;
-  CLI::App* watch = common(app.add_subcommand("watch", "follow a job until it ends"), "no progress; print the final state");
+  CLI::App* watch =
+      common(app.add_subcommand("watch", "follow a job until it ends"), "no progress; print the final state");
   watch->add_option("job", watch_a.job_id, "job id")->required();
   watch->add_flag("--exit-status", watch_a.exit_status, "exit 4 if the job FAILED, 6 if it was CANCELLED");
-  watch->add_option("--wait-timeout-s", watch_a.wait_timeout_s, "give up with exit 9 after this long [s]; 0: never")
+  watch
+      ->add_option("--wait-timeout-s", watch_a.wait_timeout_s,
+                   "give up with exit 9 after this long [s]; 0: never")
       ->check(CLI::NonNegativeNumber);
   watch->add_flag("--no-progress", watch_a.no_progress, "no progress output");
 
@@ -94,11 +102,13 @@ int main(int argc, char** argv) {
   cancel->add_option("job", cancel_a.job_id, "job id");
   cancel->add_option("--sweep", cancel_a.sweep_id, "cancel every unfinished job of this sweep");
 
-  CLI::App* result = common(app.add_subcommand("result", "show a COMPLETED job's summary"), "print file names only");
+  CLI::App* result =
+      common(app.add_subcommand("result", "show a COMPLETED job's summary"), "print file names only");
   result->add_option("job", job_id, "job id")->required();
 
   rc::FetchArgs fetch_a;
-  CLI::App* fetch = common(app.add_subcommand("fetch", "download a COMPLETED job's files"), "print paths only");
+  CLI::App* fetch =
+      common(app.add_subcommand("fetch", "download a COMPLETED job's files"), "print paths only");
   fetch->add_option("job", fetch_a.job_id, "job id")->required();
   fetch->add_option("-o,--out", fetch_a.out_dir, "folder to write into (created)")->required();
   fetch->add_option("file", fetch_a.files, "files to fetch (default: all of the result's)");
@@ -107,11 +117,12 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(std::uint64_t{1}, runout::proto::kMaxChunkBytes));
 
   rc::ServerArgs server_a;
-  CLI::App* server = common(app.add_subcommand("server", "run a local runoutd in the foreground (args after --)"),
-                            "no banner");
+  CLI::App* server = common(
+      app.add_subcommand("server", "run a local runoutd in the foreground (args after --)"), "no banner");
   server->add_option("--bind", server_a.bind, "endpoint to bind (default: --server's)");
-  server->add_option("--data-dir", server_a.data_dir,
-                     "job store and job folders (default $RUNOUT_DATA_DIR, $XDG_DATA_HOME/runout, ~/.local/share/runout)");
+  server->add_option(
+      "--data-dir", server_a.data_dir,
+      "job store and job folders (default $RUNOUT_DATA_DIR, $XDG_DATA_HOME/runout, ~/.local/share/runout)");
   server->add_option("--endpoint-file", server_a.endpoint_file, "write the bound endpoint to this file");
   server->add_option("args", server_a.extra, "more runoutd arguments, after --");
 
@@ -136,13 +147,18 @@ int main(int argc, char** argv) {
                   "also fit runs that reached t_max before coming to rest");
     return sub;
   };
-  CLI::App* analyze = common(analysisOptions(app.add_subcommand(
-                                 "analyze", "transition points, size laws, scaling collapse of finished runs")),
-                             "no output");
-  CLI::App* plot = common(analysisOptions(app.add_subcommand("plot", "draw the paper's figures with gnuplot")),
-                          "print image paths only");
-  plot->add_option("-o,--out", analyze_a.out_dir, "folder for the figures, their data and scripts")->required();
-  plot->add_option("--format", analyze_a.format, "svg or png")->capture_default_str()->check(CLI::IsMember({"svg", "png"}));
+  CLI::App* analyze =
+      common(analysisOptions(app.add_subcommand(
+                 "analyze", "transition points, size laws, scaling collapse of finished runs")),
+             "no output");
+  CLI::App* plot =
+      common(analysisOptions(app.add_subcommand("plot", "draw the paper's figures with gnuplot")),
+             "print image paths only");
+  plot->add_option("-o,--out", analyze_a.out_dir, "folder for the figures, their data and scripts")
+      ->required();
+  plot->add_option("--format", analyze_a.format, "svg or png")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"svg", "png"}));
   plot->add_flag("--per-run", analyze_a.per_run, "per-run figures (P_dm) for every run, not only when <= 8");
 
   try {

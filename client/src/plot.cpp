@@ -21,8 +21,8 @@
 
 namespace runout::client {
 
-std::optional<Failure> gatherRuns(const GlobalOptions& o, const AnalyzeArgs& args, std::vector<RunPoint>& runs,
-                                  std::vector<std::string>& skipped);
+std::optional<Failure> gatherRuns(const GlobalOptions& o, const AnalyzeArgs& args,
+                                  std::vector<RunPoint>& runs, std::vector<std::string>& skipped);
 
 namespace {
 
@@ -77,7 +77,9 @@ class Figure {
     } else {
       g << "set terminal svg size 900,650 enhanced font 'Sans,12' background rgb 'white'\n";
     }
-    g << "set encoding utf8\nset output '" << image() << "'\n" << "set key left top\nset grid\n" << body;
+    g << "set encoding utf8\nset output '" << image() << "'\n"
+      << "set key left top\nset grid\n"
+      << body;
     if (!d || !g) return ioError("cannot write " + (dir / name_).string() + ".dat/.gp");
     return std::nullopt;
   }
@@ -107,8 +109,9 @@ bool runGnuplot(const fs::path& dir, const std::string& script, std::string& mes
   int status = 0;
   waitpid(pid, &status, 0);
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return true;
-  message = WIFEXITED(status) && WEXITSTATUS(status) == 127 ? "gnuplot not found (Debian: gnuplot-nox)"
-                                                             : "gnuplot failed on " + script + " (see gnuplot.log)";
+  message = WIFEXITED(status) && WEXITSTATUS(status) == 127
+                ? "gnuplot not found (Debian: gnuplot-nox)"
+                : "gnuplot failed on " + script + " (see gnuplot.log)";
   return false;
 }
 
@@ -175,9 +178,9 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
         f << num(lo) << " " << num(model(lo)) << "\n"
           << num(s.fit.alpha_c) << " " << num(s.fit.R_c) << "\n"
           << num(hi) << " " << num(model(hi)) << "\n";
-        plot << ", '" << fig.dataFile() << "' index " << fig.blocks() - 1 << " using 1:2 with lines lc " << (k + 1)
-             << " title sprintf('fit: α_c = %.2f, R_c = %.2f', " << s.fit.alpha_c << ", " << s.fit.R_c
-             << ")";
+        plot << ", '" << fig.dataFile() << "' index " << fig.blocks() - 1 << " using 1:2 with lines lc "
+             << (k + 1) << " title sprintf('fit: α_c = %.2f, R_c = %.2f', " << s.fit.alpha_c << ", "
+             << s.fit.R_c << ")";
       }
       ++k;
     }
@@ -233,9 +236,11 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     std::ostringstream body;
     body << "set logscale x\nset xrange [1.5:40]\nset xlabel 'R_i / d'\nset ylabel '" << sym << "'\n"
          << "set title 'Transition point against column size'\n"
-         << "plot '" << fig.dataFile() << "' index 0 using 1:2:3 with yerrorbars pt 7 title 'this sweep (+- bootstrap)'"
-         << (alpha ? ", 0.2 + 16 * x**(-0.75)" : ", 0.732 + 5.4 * x**(-0.3)") << " dt 2 title 'paper: "
-         << (alpha ? "0.2 + 16 (R_i/d)^{-0.75}" : "0.732 + 5.4 (R_i/d)^{-0.3}") << "'";
+         << "plot '" << fig.dataFile()
+         << "' index 0 using 1:2:3 with yerrorbars pt 7 title 'this sweep (+- bootstrap)'"
+         << (alpha ? ", 0.2 + 16 * x**(-0.75)" : ", 0.732 + 5.4 * x**(-0.3)")
+         << " dt 2 title 'paper: " << (alpha ? "0.2 + 16 (R_i/d)^{-0.75}" : "0.732 + 5.4 (R_i/d)^{-0.3}")
+         << "'";
     const analysis::PowerLawOffsetFit& law = alpha ? rep.alpha_c_law : rep.R_c_law;
     if (law.ok) {
       body << ", " << law.c_inf << " + " << law.a << " * x**(" << law.b << ") title 'fit: " << num(law.c_inf)
@@ -260,15 +265,16 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
       analysis::collapseCoordinates(L, a, R, rep.alpha_c_inf, rep.collapse.nu, rep.collapse.beta1, &X, &Y);
       auto& b = fig.block(sizeLabel(s.R_i_over_d) + ": X Y");
       for (std::size_t i = 0; i < X.size(); ++i) b << num(X[i]) << " " << num(Y[i]) << "\n";
-      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << k << " using 1:2 with points pt "
-           << (5 + 2 * (k % 4)) << " title '" << sizeLabel(s.R_i_over_d) << "'";
+      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << k
+           << " using 1:2 with points pt " << (5 + 2 * (k % 4)) << " title '" << sizeLabel(s.R_i_over_d)
+           << "'";
       ++k;
     }
     std::ostringstream body;
     body << "set logscale xy\nset xlabel '(α_{eff} - " << num(rep.alpha_c_inf)
          << ") (R_i/d)^{1/ν}'\nset ylabel 'R (R_i/d)^{β_1/ν}'\n"
-         << "set title sprintf('Finite-size scaling: ν = %.2f, β_1 = %.2f', " << rep.collapse.nu
-         << ", " << rep.collapse.beta1 << ")\n"
+         << "set title sprintf('Finite-size scaling: ν = %.2f, β_1 = %.2f', " << rep.collapse.nu << ", "
+         << rep.collapse.beta1 << ")\n"
          << plot.str() << "\n";
     if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
   }
@@ -281,7 +287,8 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
       for (int i : s.runs) {
         const RunPoint& p = rep.runs[i];
         if (p.xi_over_H_t && p.alpha_eff > rep.alpha_c_inf) {
-          b << num(p.alpha_eff - rep.alpha_c_inf) << " " << num(*p.xi_over_H_t) << " " << num(p.R_i_over_d) << "\n";
+          b << num(p.alpha_eff - rep.alpha_c_inf) << " " << num(*p.xi_over_H_t) << " " << num(p.R_i_over_d)
+            << "\n";
         }
       }
     }
@@ -316,10 +323,11 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     }
     const double r_inf_mm = s.value("R_inf_m", 0.0) * 1e3;
     std::ostringstream body;
-    body << "set xlabel 'r [mm]'\nset ylabel 'P_{dm}(r) [1/m]'\nset title 'Run-out histogram, " << safeName(p.id)
-         << ": R = " << sig(p.runout) << "'\nset arrow from " << r_inf_mm << ", graph 0 to " << r_inf_mm
-         << ", graph 1 nohead dt 2 lc rgb 'red'\n"
-         << "plot '" << fig.dataFile() << "' index 0 using 1:2 with histeps lw 2 title 'P_{dm}', NaN dt 2 lc rgb "
+    body << "set xlabel 'r [mm]'\nset ylabel 'P_{dm}(r) [1/m]'\nset title 'Run-out histogram, "
+         << safeName(p.id) << ": R = " << sig(p.runout) << "'\nset arrow from " << r_inf_mm << ", graph 0 to "
+         << r_inf_mm << ", graph 1 nohead dt 2 lc rgb 'red'\n"
+         << "plot '" << fig.dataFile()
+         << "' index 0 using 1:2 with histeps lw 2 title 'P_{dm}', NaN dt 2 lc rgb "
             "'red' title sprintf('R_∞ = %.1f mm', "
          << r_inf_mm << ")\n";
     if (auto e = add(std::move(fig), body.str())) return report(o, localFailure(ExitCode::kIo, "io", *e));
@@ -351,22 +359,25 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     if (file->series && file->series->size() >= 2) {
       const h5io::Series& t = *file->series;
       Figure fig("energy_" + safeName(p.id), args.format);
-      auto& b = fig.block("t_s released_potential ke_trans ke_rot elastic damping friction rolling residual [J]");
+      auto& b =
+          fig.block("t_s released_potential ke_trans ke_rot elastic damping friction rolling residual [J]");
       const double pe0 = t.potential_J[0];
       const double e0 = t.ke_trans_J[0] + t.ke_rot_J[0] + t.potential_J[0] + t.elastic_J[0] +
                         t.dissipated_damping_J[0] + t.dissipated_friction_J[0] + t.dissipated_rolling_J[0];
       for (std::size_t k = 0; k < t.size(); ++k) {
         const double total = t.ke_trans_J[k] + t.ke_rot_J[k] + t.potential_J[k] + t.elastic_J[k] +
-                             t.dissipated_damping_J[k] + t.dissipated_friction_J[k] + t.dissipated_rolling_J[k];
+                             t.dissipated_damping_J[k] + t.dissipated_friction_J[k] +
+                             t.dissipated_rolling_J[k];
         b << num(t.t_s[k]) << " " << num(pe0 - t.potential_J[k]) << " " << num(t.ke_trans_J[k]) << " "
           << num(t.ke_rot_J[k]) << " " << num(t.elastic_J[k]) << " " << num(t.dissipated_damping_J[k]) << " "
-          << num(t.dissipated_friction_J[k]) << " " << num(t.dissipated_rolling_J[k]) << " " << num(total - e0)
-          << "\n";
+          << num(t.dissipated_friction_J[k]) << " " << num(t.dissipated_rolling_J[k]) << " "
+          << num(total - e0) << "\n";
       }
       std::ostringstream body;
       body << "set xlabel 't after release [s]'\nset ylabel 'energy [mJ]'\n"
            << "set title 'Energy budget, " << safeName(p.id);
-      if (t.budget) body << ": closes to " << sig(100 * t.budget->closure_rel) << " % of the dissipated energy";
+      if (t.budget)
+        body << ": closes to " << sig(100 * t.budget->closure_rel) << " % of the dissipated energy";
       body << "'\nset key left center\n"
            << "titles = 'released\\_potential kinetic\\_translational kinetic\\_rotational elastic "
               "dissipated\\_damping dissipated\\_friction dissipated\\_rolling budget\\_residual'\n"
@@ -382,11 +393,13 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
         if (c.pairs[k] > 0) b << num(c.z_m[k] * 1e3) << " " << num(c.g[k]) << " " << c.pairs[k] << "\n";
       }
       std::ostringstream body;
-      body << "set xlabel 'z [mm]'\nset ylabel 'G(z)'\nset xrange [0:*]\nset title 'Displacement correlation at t = " << sig(c.t_s)
-           << " s, " << safeName(p.id) << "'\nplot '" << fig.dataFile()
+      body << "set xlabel 'z [mm]'\nset ylabel 'G(z)'\nset xrange [0:*]\nset title 'Displacement correlation "
+              "at t = "
+           << sig(c.t_s) << " s, " << safeName(p.id) << "'\nplot '" << fig.dataFile()
            << "' index 0 using 1:2 with points pt 7 title 'G(z)'";
       if (c.fit_ok) {
-        body << ", " << c.A << " * exp(-x / " << c.xi_m * 1e3 << ") lw 2 title sprintf('A exp(-z/ξ), ξ = %.2f mm, "
+        body << ", " << c.A << " * exp(-x / " << c.xi_m * 1e3
+             << ") lw 2 title sprintf('A exp(-z/ξ), ξ = %.2f mm, "
              << "ξ/H_t = %.3f', " << c.xi_m * 1e3 << ", " << c.xi_over_H_t << ")";
       }
       body << "\n";
@@ -408,8 +421,8 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     }
   }
   if (drawn < static_cast<int>(figs.size())) {
-    return report(o, localFailure(ExitCode::kIo, "io",
-                                  ioError(message + "; data and scripts are in " + dir.string())));
+    return report(
+        o, localFailure(ExitCode::kIo, "io", ioError(message + "; data and scripts are in " + dir.string())));
   }
   if (figs.empty()) {
     Error e;

@@ -55,8 +55,8 @@ void printJsonLine(const nlohmann::json& value) {
 
 int report(const GlobalOptions& options, const Failure& failure) {
   if (options.json) printJsonLine(failureJson(failure));
-  std::cerr << "runout" << (options.command.empty() ? "" : " " + options.command) << ": [" << failure.code << "] "
-            << failure.error.describe() << "\n";
+  std::cerr << "runout" << (options.command.empty() ? "" : " " + options.command) << ": [" << failure.code
+            << "] " << failure.error.describe() << "\n";
   return toInt(failure.exit);
 }
 
@@ -73,7 +73,9 @@ std::string formatJobRow(const proto::JobStatus& job) {
 
 std::string formatJobDetail(const proto::JobStatus& job) {
   std::string out;
-  auto line = [&](const char* key, const std::string& value) { out += format("%-12s %s\n", key, value.c_str()); };
+  auto line = [&](const char* key, const std::string& value) {
+    out += format("%-12s %s\n", key, value.c_str());
+  };
   line("job", job.job_id);
   line("user", job.user);
   line("state", std::string(proto::jobStateName(job.state)));

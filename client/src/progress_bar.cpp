@@ -52,7 +52,8 @@ void ProgressBar::update(const proto::JobStatus& job) {
     drawn_ = true;
     return;
   }
-  const std::string key = std::string(proto::jobStateName(job.state)) + fmt(" %.0f", 100.0 * clamped(job.progress.fraction));
+  const std::string key =
+      std::string(proto::jobStateName(job.state)) + fmt(" %.0f", 100.0 * clamped(job.progress.fraction));
   if (key == last_) return;
   last_ = key;
   std::fprintf(out_, "%s\n", renderProgressLine(job).c_str());

@@ -22,7 +22,8 @@ int cmdRun(const GlobalOptions& options, const RunArgs& args) {
   if (!f) {
     if (json) {
       std::cout << nlohmann::json{{"ok", false},
-                                  {"error", {{"code", "io"}, {"path", ""}, {"message", "cannot read " + config_path}}}}
+                                  {"error",
+                                   {{"code", "io"}, {"path", ""}, {"message", "cannot read " + config_path}}}}
                        .dump()
                 << "\n";
     }
@@ -49,11 +50,11 @@ int cmdRun(const GlobalOptions& options, const RunArgs& args) {
   auto progress = [&](const runout::engine::ColumnProgress& p) {
     if (quiet) return true;
     if (tty) {
-      std::fprintf(stderr, "\r  %5.1f %%  t = %.3f s  KE = %.3e J  steps = %lld   ", 100.0 * p.fraction, p.time_s,
-                   p.kinetic_energy_J, static_cast<long long>(p.steps));
+      std::fprintf(stderr, "\r  %5.1f %%  t = %.3f s  KE = %.3e J  steps = %lld   ", 100.0 * p.fraction,
+                   p.time_s, p.kinetic_energy_J, static_cast<long long>(p.steps));
     } else {
-      std::fprintf(stderr, "progress %.3f t_s=%.4f ke_J=%.4e steps=%lld\n", p.fraction, p.time_s, p.kinetic_energy_J,
-                   static_cast<long long>(p.steps));
+      std::fprintf(stderr, "progress %.3f t_s=%.4f ke_J=%.4e steps=%lld\n", p.fraction, p.time_s,
+                   p.kinetic_energy_J, static_cast<long long>(p.steps));
     }
     return true;
   };
@@ -68,10 +69,13 @@ int cmdRun(const GlobalOptions& options, const RunArgs& args) {
     std::cout << s.dump() << "\n";
   } else {
     std::printf("status       %s\n", s["status"].get<std::string>().c_str());
-    if (!s["message"].get<std::string>().empty()) std::printf("message      %s\n", s["message"].get<std::string>().c_str());
-    std::printf("grains       %d (%s)\n", s["n_grains"].get<int>(), s["grain_model"].get<std::string>().c_str());
-    std::printf("column       R_i = %.4g m, H_i = %.4g m, alpha = %.3g, alpha_eff = %.3g\n", s["R_i_m"].get<double>(),
-                s["H_i_m"].get<double>(), s["alpha"].get<double>(), s["alpha_eff"].get<double>());
+    if (!s["message"].get<std::string>().empty())
+      std::printf("message      %s\n", s["message"].get<std::string>().c_str());
+    std::printf("grains       %d (%s)\n", s["n_grains"].get<int>(),
+                s["grain_model"].get<std::string>().c_str());
+    std::printf("column       R_i = %.4g m, H_i = %.4g m, alpha = %.3g, alpha_eff = %.3g\n",
+                s["R_i_m"].get<double>(), s["H_i_m"].get<double>(), s["alpha"].get<double>(),
+                s["alpha_eff"].get<double>());
     std::printf("run-out      R_inf = %.4g m, R = (R_inf - R_i)/R_i = %.4f\n", s["R_inf_m"].get<double>(),
                 s["runout"].get<double>());
     std::printf("halt time    %.4f s (%lld steps of %.3g s)\n", s["halt_time_s"].get<double>(),

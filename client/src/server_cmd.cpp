@@ -19,8 +19,10 @@ namespace fs = std::filesystem;
 
 std::string defaultDataDir() {
   if (const char* d = std::getenv("RUNOUT_DATA_DIR"); d != nullptr && *d != '\0') return d;
-  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x != '\0') return std::string(x) + "/runout";
-  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0') return std::string(h) + "/.local/share/runout";
+  if (const char* x = std::getenv("XDG_DATA_HOME"); x != nullptr && *x != '\0')
+    return std::string(x) + "/runout";
+  if (const char* h = std::getenv("HOME"); h != nullptr && *h != '\0')
+    return std::string(h) + "/.local/share/runout";
   return "runout-data";
 }
 
@@ -30,7 +32,8 @@ std::string findRunoutd() {
   const fs::path self = fs::read_symlink("/proc/self/exe", ec);
   if (!ec) {
     const fs::path dir = self.parent_path();
-    for (const fs::path& p : {dir / "runoutd", dir / ".." / "server" / "runoutd", dir / ".." / "server" / "runoutd" / "runoutd"}) {
+    for (const fs::path& p : {dir / "runoutd", dir / ".." / "server" / "runoutd",
+                              dir / ".." / "server" / "runoutd" / "runoutd"}) {
       if (fs::is_regular_file(p, ec) && ::access(p.c_str(), X_OK) == 0) return p.lexically_normal().string();
     }
   }
@@ -42,7 +45,8 @@ std::string findRunoutd() {
 int cmdServer(const GlobalOptions& o, const ServerArgs& args) {
   const std::string bin = findRunoutd();
   const std::string data_dir = args.data_dir.empty() ? defaultDataDir() : args.data_dir;
-  std::vector<std::string> argv_s{bin, "--bind", args.bind.empty() ? o.server : args.bind, "--data-dir", data_dir};
+  std::vector<std::string> argv_s{bin, "--bind", args.bind.empty() ? o.server : args.bind, "--data-dir",
+                                  data_dir};
   if (!args.endpoint_file.empty()) {
     argv_s.push_back("--endpoint-file");
     argv_s.push_back(args.endpoint_file);
@@ -59,7 +63,8 @@ int cmdServer(const GlobalOptions& o, const ServerArgs& args) {
   ::execvp(argv[0], argv.data());
   Error e;
   e.code = ErrorCode::kIo;
-  e.message = "cannot run " + bin + ": " + std::strerror(errno) + " (build the runoutd target or put it on PATH)";
+  e.message =
+      "cannot run " + bin + ": " + std::strerror(errno) + " (build the runoutd target or put it on PATH)";
   return report(o, localFailure(ExitCode::kIo, "io", e));
 }
 

@@ -50,7 +50,8 @@ std::optional<Result<Received>> Connection::receive(std::chrono::milliseconds ti
   zmq::pollitem_t item{socket_->handle(), 0, ZMQ_POLLIN, 0};
   if (zmq::poll(&item, 1, timeout) <= 0 || (item.revents & ZMQ_POLLIN) == 0) return std::nullopt;
   std::vector<zmq::message_t> msgs;
-  if (!zmq::recv_multipart(*socket_, std::back_inserter(msgs), zmq::recv_flags::dontwait)) return std::nullopt;
+  if (!zmq::recv_multipart(*socket_, std::back_inserter(msgs), zmq::recv_flags::dontwait))
+    return std::nullopt;
   proto::Frames frames;
   frames.reserve(msgs.size());
   for (const zmq::message_t& m : msgs) frames.emplace_back(m.to_string());

@@ -50,8 +50,8 @@ int cmdWatch(const GlobalOptions& o, const WatchArgs& args) {
   const int attempts = 1 + std::max(0, o.retries);
   const auto timeout = std::chrono::milliseconds(std::max<std::int64_t>(1, o.timeout_ms));
   const bool bounded = args.wait_timeout_s > 0;
-  const Clock::time_point give_up =
-      Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(args.wait_timeout_s));
+  const Clock::time_point give_up = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                       std::chrono::duration<double>(args.wait_timeout_s));
 
   std::optional<proto::JobStatus> job;  // what we hold; its seq is the last applied
   std::string watch_rid;
@@ -119,7 +119,8 @@ int cmdWatch(const GlobalOptions& o, const WatchArgs& args) {
     }
     Received& r = **got;
     const std::string& rid = r.reply.request_id;
-    if (rid != watch_rid && (status_rid.empty() || rid != status_rid)) continue;  // stale: an earlier socket's
+    if (rid != watch_rid && (status_rid.empty() || rid != status_rid))
+      continue;  // stale: an earlier socket's
     if (const auto* e = std::get_if<Error>(&r.reply.body)) {
       bar.finish();
       return report(o, serverFailure(*e));

@@ -9,8 +9,6 @@
 // t_max_s, which is read before them.
 #include "proto/column_config.h"
 
-#include "json_fields.h"
-
 #include <algorithm>
 #include <array>
 #include <charconv>
@@ -23,6 +21,8 @@
 #include <set>
 #include <string_view>
 #include <vector>
+
+#include "json_fields.h"
 
 namespace runout::proto {
 namespace {
@@ -97,12 +97,12 @@ constexpr std::int64_t kMaxGrainsHi = 10'000'000;
 
 // Recording and analysis (docs/config.md, "Recording and analysis").
 constexpr Interval kSeriesIntervalRange = closedInterval(0.0, 10.0);  // series_interval_s [s]
-constexpr double kMaxSeriesSamples = 1e6;                              // t_max_s / series_interval_s
-constexpr std::size_t kMaxSnapshots = 1000;                            // snapshot_times_s entries
-constexpr double kNoTime = -1.0;                                       // contact_snapshot_s, correlation_t_s
-constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);              // runout_bin_rel
-constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);     // runout_threshold
-constexpr Interval kBetaRange = closedInterval(0.0, 10.0);             // alpha_eff_beta
+constexpr double kMaxSeriesSamples = 1e6;                             // t_max_s / series_interval_s
+constexpr std::size_t kMaxSnapshots = 1000;                           // snapshot_times_s entries
+constexpr double kNoTime = -1.0;                                      // contact_snapshot_s, correlation_t_s
+constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);             // runout_bin_rel
+constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);    // runout_threshold
+constexpr Interval kBetaRange = closedInterval(0.0, 10.0);            // alpha_eff_beta
 
 // The preset's values of the speed knobs (docs/config.md, "Presets"; measured in docs/speed-accuracy.md).
 void applyPreset(ColumnConfig& c) {
@@ -131,13 +131,14 @@ void applyPreset(ColumnConfig& c) {
 // Every key the schema knows, for unknown-key detection and suggestions.
 const std::vector<std::string_view>& knownKeys() {
   static const std::vector<std::string_view> keys = [] {
-    std::vector<std::string_view> k = {"schema", "grain_model", "preset", "R_i_m", "R_i_over_d", "H_i_m", "alpha"};
+    std::vector<std::string_view> k = {"schema",     "grain_model", "preset", "R_i_m",
+                                       "R_i_over_d", "H_i_m",       "alpha"};
     for (const RealField& f : kRealFields) k.push_back(f.key);
     k.push_back("seed");
     k.push_back("max_grains");
-    for (std::string_view key : {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s",
-                                 "correlation_t_s", "runout_bin_rel", "runout_threshold", "alpha_eff_beta",
-                                 "results_h5"}) {
+    for (std::string_view key :
+         {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s", "correlation_t_s",
+          "runout_bin_rel", "runout_threshold", "alpha_eff_beta", "results_h5"}) {
       k.push_back(key);
     }
     return k;
@@ -187,7 +188,6 @@ bool inInterval(const Interval& r, double v, double slack = 0.0) {
 
 /// RFC 6901 path of a top-level key: "~" -> "~0", "/" -> "~1".
 std::string pointerTo(std::string_view key) { return detail::childPath("", key); }
-
 
 Error wrongType(std::string_view key, std::string_view expected, const Json& v) {
   return makeError(ErrorCode::kWrongType, pointerTo(key),
@@ -332,8 +332,9 @@ Result<double> readOptionalTime(std::string_view key, const Json& v, double t_ma
 Result<std::vector<double>> readSnapshotTimes(std::string_view key, const Json& v, double t_max_s) {
   if (!v.is_array()) return wrongType(key, "an array of numbers", v);
   if (v.size() > kMaxSnapshots) {
-    return makeError(ErrorCode::kLimitExceeded, pointerTo(key),
-                     "has " + std::to_string(v.size()) + " entries; at most " + std::to_string(kMaxSnapshots));
+    return makeError(
+        ErrorCode::kLimitExceeded, pointerTo(key),
+        "has " + std::to_string(v.size()) + " entries; at most " + std::to_string(kMaxSnapshots));
   }
   std::vector<double> times;
   times.reserve(v.size());
@@ -349,8 +350,9 @@ Result<std::vector<double>> readSnapshotTimes(std::string_view key, const Json& 
     }
     const Interval range = closedInterval(0.0, t_max_s);
     if (!inInterval(range, t)) {
-      return makeError(ErrorCode::kOutOfRange, path,
-                       formatNumber(t) + " is out of range; allowed " + describeInterval(range) + " (t_max_s)");
+      return makeError(
+          ErrorCode::kOutOfRange, path,
+          formatNumber(t) + " is out of range; allowed " + describeInterval(range) + " (t_max_s)");
     }
     if (!times.empty() && t <= times.back()) {
       return makeError(ErrorCode::kOutOfRange, path,
@@ -638,12 +640,14 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                                 : config.d_m;
   if (config.H_i_m < min_height * (1.0 - kDerivedSlack)) {
     const double alpha_min = min_height / config.R_i_m;
-    return height->first ? outOfRange("H_i_m", "H_i_m = " + formatNumber(config.H_i_m) + " m is lower than one grain",
-                                      "[" + formatNumber(min_height) + ", 1000] m")
-                         : outOfRange("alpha", "alpha * R_i_m = " + formatNumber(config.H_i_m) +
-                                                   " m is lower than one grain (d_m = " + formatNumber(config.d_m) + " m)",
-                                      "[" + formatNumber(alpha_min) + ", 100] (H_i at least " +
-                                          formatNumber(min_height) + " m)");
+    return height->first
+               ? outOfRange("H_i_m", "H_i_m = " + formatNumber(config.H_i_m) + " m is lower than one grain",
+                            "[" + formatNumber(min_height) + ", 1000] m")
+               : outOfRange("alpha",
+                            "alpha * R_i_m = " + formatNumber(config.H_i_m) +
+                                " m is lower than one grain (d_m = " + formatNumber(config.d_m) + " m)",
+                            "[" + formatNumber(alpha_min) + ", 100] (H_i at least " +
+                                formatNumber(min_height) + " m)");
   }
 
   // Grain-count estimate from the column volume: a Voronoi lattice has one cell per d^3, of which
@@ -667,8 +671,9 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     const double samples = config.t_max_s / config.series_interval_s;
     if (samples > kMaxSeriesSamples) {
       return makeError(ErrorCode::kLimitExceeded, "/series_interval_s",
-                       "t_max_s / series_interval_s = " + formatNumber(samples) + " samples, above the limit of " +
-                           formatNumber(kMaxSeriesSamples) + "; raise /series_interval_s or lower /t_max_s");
+                       "t_max_s / series_interval_s = " + formatNumber(samples) +
+                           " samples, above the limit of " + formatNumber(kMaxSeriesSamples) +
+                           "; raise /series_interval_s or lower /t_max_s");
     }
   }
   return config;

@@ -11,7 +11,7 @@ namespace runout::client {
 namespace {
 
 nlohmann::json summary(double L, double alpha, double mu_p, double R, const char* status = "at_rest") {
-  return {{"R_i_over_d", L}, {"alpha", alpha}, {"mu_p", mu_p}, {"mu_w", 0.4}, {"runout", R},
+  return {{"R_i_over_d", L},  {"alpha", alpha},     {"mu_p", mu_p},    {"mu_w", 0.4},    {"runout", R},
           {"status", status}, {"halt_time_s", 0.3}, {"H_inf_m", 0.01}, {"n_grains", 100}};
 }
 
@@ -25,7 +25,8 @@ std::vector<RunPoint> planted(double L, double alpha_c, double R_c, std::mt19937
       const double a_eff = 0.5 * std::pow(24.0, k / double(n_alpha - 1));  // 0.5 .. 12
       const double R = a_eff <= alpha_c ? R_c * a_eff / alpha_c : R_c * std::sqrt(a_eff / alpha_c);
       const double alpha = a_eff * std::sqrt(0.4 + 2 * mu_p);
-      auto p = runPointFromSummary("j-" + std::to_string(runs.size()), summary(L, alpha, mu_p, R * std::exp(noise(rng))), 2.0);
+      auto p = runPointFromSummary("j-" + std::to_string(runs.size()),
+                                   summary(L, alpha, mu_p, R * std::exp(noise(rng))), 2.0);
       EXPECT_TRUE(p.ok());
       runs.push_back(*p);
     }

@@ -27,7 +27,8 @@ class FakeServer {
  public:
   using Script = std::function<std::vector<Reply>(const proto::Request&, int n)>;
 
-  explicit FakeServer(Script script) : script_(std::move(script)), socket_(context_, zmq::socket_type::router) {
+  explicit FakeServer(Script script)
+      : script_(std::move(script)), socket_(context_, zmq::socket_type::router) {
     socket_.set(zmq::sockopt::linger, 0);
     socket_.bind("tcp://127.0.0.1:*");
     endpoint_ = socket_.get(zmq::sockopt::last_endpoint);
@@ -174,7 +175,8 @@ TEST(Submit, RetryResendsTheSameIdempotencyKey) {
   std::ofstream(cfg) << R"({"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 2.5, "alpha": 1})";
   FakeServer server([](const proto::Request& r, int n) {
     if (n == 0) return std::vector<Reply>{};  // the reply is lost: the client must retry
-    return std::vector<Reply>{Reply{r.request_id, proto::SubmitReply{job(proto::JobState::kPending, 1), false}}};
+    return std::vector<Reply>{
+        Reply{r.request_id, proto::SubmitReply{job(proto::JobState::kPending, 1), false}}};
   });
   SubmitArgs args;
   args.configs = {cfg};
@@ -190,7 +192,8 @@ TEST(Submit, RetryResendsTheSameIdempotencyKey) {
 
 TEST(Submit, InvalidConfigIsRejectedLocally) {
   const std::string cfg = ::testing::TempDir() + "/client_submit_bad.json";
-  std::ofstream(cfg) << R"({"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 2.5, "alpha": 1, "mu_p": 3})";
+  std::ofstream(cfg)
+      << R"({"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 2.5, "alpha": 1, "mu_p": 3})";
   FakeServer server([](const proto::Request&, int) { return std::vector<Reply>{}; });
   SubmitArgs args;
   args.configs = {cfg};
@@ -207,10 +210,11 @@ TEST(Watch, GapThenTerminalEvent) {
         std::lock_guard<std::mutex> lock(m);
         watch_rid = r.request_id;
       }
-      return std::vector<Reply>{Reply{r.request_id, proto::WatchReply{job(proto::JobState::kRunning, 3, 0.1)}},
-                                event(r.request_id, proto::JobState::kRunning, 3),
-                                event(r.request_id, proto::JobState::kRunning, 4),
-                                event(r.request_id, proto::JobState::kRunning, 7)};
+      return std::vector<Reply>{
+          Reply{r.request_id, proto::WatchReply{job(proto::JobState::kRunning, 3, 0.1)}},
+          event(r.request_id, proto::JobState::kRunning, 3),
+          event(r.request_id, proto::JobState::kRunning, 4),
+          event(r.request_id, proto::JobState::kRunning, 7)};
     }
     std::string w;
     {
@@ -249,10 +253,12 @@ TEST(Watch, QuietStreamAsksStatus) {
 
 TEST(Watch, ReconnectsWhenTheServerStopsAnswering) {
   FakeServer server([](const proto::Request& r, int n) {
-    if (n == 0) return std::vector<Reply>{Reply{r.request_id, proto::WatchReply{job(proto::JobState::kRunning, 1)}}};
+    if (n == 0)
+      return std::vector<Reply>{Reply{r.request_id, proto::WatchReply{job(proto::JobState::kRunning, 1)}}};
     if (n == 1) return std::vector<Reply>{};  // the status after the quiet stream is lost
     // A new watch on a new socket: the job has finished meanwhile.
-    return std::vector<Reply>{Reply{r.request_id, proto::WatchReply{job(proto::JobState::kCompleted, 9, 1.0)}}};
+    return std::vector<Reply>{
+        Reply{r.request_id, proto::WatchReply{job(proto::JobState::kCompleted, 9, 1.0)}}};
   });
   WatchArgs args;
   args.job_id = "j-1";

@@ -45,7 +45,7 @@ TEST(Sleep, ARestingGrainFallsAsleepAndAMovingOneDoesNot) {
   addSphereGrain(w, r, kRho, Vec3(5 * kD, 0, r));
   const double m = w.mass[0];
   w.x[0].z() = w.x[1].z() = r - m * kGravity / kKn;  // equilibrium overlap
-  w.v[1] = Vec3(0.05, 0, 0);                          // frictionless floor: it slides on
+  w.v[1] = Vec3(0.05, 0, 0);                         // frictionless floor: it slides on
   Solver solver(w, params(m, 0.5, 0.0, 1e-4));
   while (solver.time() < 0.005) ASSERT_TRUE(solver.step());
   EXPECT_FALSE(solver.asleep(0)) << "asleep before sleep_time_s";
@@ -158,7 +158,8 @@ TEST(Sleep, AColumnEndsWhereItEndsWithoutSleeping) {
       "released energy\n",
       slept.scene.world.size(), r1 / kD, r0 / kD, z1 / kD, z0 / kD, slept.halt_time_s, plain.halt_time_s,
       static_cast<long long>(slept.steps), static_cast<long long>(plain.steps), share,
-      static_cast<long long>(slept.stats.wakes), max_dx / kD, (total(s.back()) - total(s.front())) / released);
+      static_cast<long long>(slept.stats.wakes), max_dx / kD,
+      (total(s.back()) - total(s.front())) / released);
   EXPECT_NEAR(r1, r0, 0.5 * kD);
   EXPECT_NEAR(z1, z0, 0.5 * kD);
   EXPECT_GT(share, 0.1);

@@ -32,10 +32,10 @@ namespace {
 
 struct Case {
   std::string name;
-  std::string json;             ///< the config (schema and d_m added)
-  std::string refused_path;     ///< non-empty: decode must fail at this JSON path
-  bool may_time_out = false;    ///< nothing can stop these grains (frictionless or elastic)
-  std::string may_fail_with;    ///< non-empty: a failure is acceptable if its message contains this
+  std::string json;           ///< the config (schema and d_m added)
+  std::string refused_path;   ///< non-empty: decode must fail at this JSON path
+  bool may_time_out = false;  ///< nothing can stop these grains (frictionless or elastic)
+  std::string may_fail_with;  ///< non-empty: a failure is acceptable if its message contains this
   /// Allowed growth of the budget total, as a fraction of the larger of the released energy and 0.1 % of
   /// the potential energy at release. 1 % everywhere except where a known defect is pinned (below).
   double energy_tol = 0.01;
@@ -128,15 +128,17 @@ std::vector<Case> smallMatrix() {
       refused("negative_friction", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_p": -0.1)", "/mu_p"),
       refused("friction_above_2", sph + R"("R_i_over_d": 2, "alpha": 2, "mu_w": 2.5)", "/mu_w"),
       refused("restitution_zero", sph + R"("R_i_over_d": 2, "alpha": 2, "restitution": 0)", "/restitution"),
-      refused("restitution_above_one", sph + R"("R_i_over_d": 2, "alpha": 2, "restitution": 1.2)", "/restitution"),
-      refused("time_step_past_the_limit", sph + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.5)", "/dt_safety"),
+      refused("restitution_above_one", sph + R"("R_i_over_d": 2, "alpha": 2, "restitution": 1.2)",
+              "/restitution"),
+      refused("time_step_past_the_limit", sph + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.5)",
+              "/dt_safety"),
       refused("zero_stiffness", sph + R"("R_i_over_d": 2, "alpha": 2, "k_n_N_m": 0)", "/k_n_N_m"),
       refused("too_many_grains", vor + R"("R_i_over_d": 200, "alpha": 50)", "/max_grains"),
       // Run to a sane end.
       runs("tall_thin_spheres", sph + R"("R_i_over_d": 2, "alpha": 20)"),
       runs("flat_wide_spheres", sph + R"("R_i_over_d": 12, "alpha": 0.25)"),
-      runs("frictionless_spheres", sph + R"("R_i_over_d": 3, "alpha": 2, "mu_p": 0, "mu_w": 0, "mu_roll": 0, "t_max_s": 0.3)",
-           true),
+      runs("frictionless_spheres",
+           sph + R"("R_i_over_d": 3, "alpha": 2, "mu_p": 0, "mu_w": 0, "mu_roll": 0, "t_max_s": 0.3)", true),
       runs("elastic_spheres", sph + R"("R_i_over_d": 3, "alpha": 2, "restitution": 1, "t_max_s": 0.2)", true),
       runs("fully_damped_high_friction_spheres",
            sph + R"("R_i_over_d": 3, "alpha": 2, "restitution": 0.01, "mu_p": 1.2, "mu_w": 1.2)"),
@@ -155,7 +157,8 @@ std::vector<Case> smallMatrix() {
       }(),
       runs("voronoi_high_friction_fully_damped",
            vor + R"("R_i_over_d": 2, "alpha": 1.5, "restitution": 0.01, "mu_p": 1.2, "mu_w": 1.2)"),
-      runs("voronoi_at_the_time_step_limit", vor + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.3)", false, "overlap"),
+      runs("voronoi_at_the_time_step_limit", vor + R"("R_i_over_d": 2, "alpha": 2, "dt_safety": 0.3)", false,
+           "overlap"),
   };
 }
 
@@ -207,7 +210,8 @@ class Extremes : public ::testing::TestWithParam<Case> {};
 TEST_P(Extremes, SaneEndOrRefused) { checkSaneEnd(GetParam()); }
 
 INSTANTIATE_TEST_SUITE_P(Matrix, Extremes,
-                         ::testing::ValuesIn(std::getenv("RUNOUT_EXTREMES_FULL") ? fullMatrix() : smallMatrix()),
+                         ::testing::ValuesIn(std::getenv("RUNOUT_EXTREMES_FULL") ? fullMatrix()
+                                                                                 : smallMatrix()),
                          [](const ::testing::TestParamInfo<Case>& info) { return info.param.name; });
 
 }  // namespace
@@ -279,7 +283,8 @@ TEST(ExtremesEngine, FastGrainsBounceOrFailLoudlyNeverTunnel) {
       while (solver.time() < t_end && (ok = solver.step())) z_low = std::min(z_low, w.x[0].z());
       const char* what = shape == GrainShape::kSphere ? "sphere" : "sphero-cube";
       std::printf("[measured] %s at %.1f m/s: %s, lowest centre %.3e m, v_z after %.3f m/s%s%s\n", what, v_in,
-                  ok ? "bounced" : "failed", z_low, w.v[0].z(), ok ? "" : ": ", solver.failure().message.c_str());
+                  ok ? "bounced" : "failed", z_low, w.v[0].z(), ok ? "" : ": ",
+                  solver.failure().message.c_str());
       if (ok) {
         EXPECT_GT(z_low, 0.0) << what << " at " << v_in << " m/s: centre below the floor";
         EXPECT_GT(w.v[0].z(), 0.0) << what << " at " << v_in << " m/s: did not bounce back";

@@ -481,8 +481,10 @@ TEST(ColumnConfigRecording, DefaultsAndValidValues) {
 
 TEST(ColumnConfigRecording, TypesAndRangesNameThePath) {
   const Doc base = Doc::minimal().set("t_max_s", "1");
-  expectError(Doc(base).set("series_interval_s", "-0.1").text(), ErrorCode::kOutOfRange, "/series_interval_s");
-  expectError(Doc(base).set("series_interval_s", "\"x\"").text(), ErrorCode::kWrongType, "/series_interval_s");
+  expectError(Doc(base).set("series_interval_s", "-0.1").text(), ErrorCode::kOutOfRange,
+              "/series_interval_s");
+  expectError(Doc(base).set("series_interval_s", "\"x\"").text(), ErrorCode::kWrongType,
+              "/series_interval_s");
   Error e = expectError(Doc(base).set("series_interval_s", "1e-7").text(), ErrorCode::kLimitExceeded,
                         "/series_interval_s");
   EXPECT_NE(e.message.find("samples"), std::string::npos) << e.message;
@@ -493,7 +495,8 @@ TEST(ColumnConfigRecording, TypesAndRangesNameThePath) {
   e = expectError(Doc(base).set("snapshot_times_s", "[0.1, 1.5]").text(), ErrorCode::kOutOfRange,
                   "/snapshot_times_s/1");
   EXPECT_NE(e.message.find("[0, 1]"), std::string::npos) << e.message;
-  expectError(Doc(base).set("snapshot_times_s", "[-0.1]").text(), ErrorCode::kOutOfRange, "/snapshot_times_s/0");
+  expectError(Doc(base).set("snapshot_times_s", "[-0.1]").text(), ErrorCode::kOutOfRange,
+              "/snapshot_times_s/0");
   e = expectError(Doc(base).set("snapshot_times_s", "[0.2, 0.2]").text(), ErrorCode::kOutOfRange,
                   "/snapshot_times_s/1");
   EXPECT_NE(e.message.find("increasing"), std::string::npos) << e.message;
@@ -508,7 +511,8 @@ TEST(ColumnConfigRecording, TypesAndRangesNameThePath) {
   e = expectError(Doc(base).set("contact_snapshot_s", "-0.5").text(), ErrorCode::kOutOfRange,
                   "/contact_snapshot_s");
   EXPECT_NE(e.message.find("-1 (none) or [0, 1]"), std::string::npos) << e.message;
-  expectError(Doc(base).set("contact_snapshot_s", "1.01").text(), ErrorCode::kOutOfRange, "/contact_snapshot_s");
+  expectError(Doc(base).set("contact_snapshot_s", "1.01").text(), ErrorCode::kOutOfRange,
+              "/contact_snapshot_s");
   expectError(Doc(base).set("correlation_t_s", "2").text(), ErrorCode::kOutOfRange, "/correlation_t_s");
   expectError(Doc(base).set("correlation_t_s", "null").text(), ErrorCode::kWrongType, "/correlation_t_s");
 

@@ -40,7 +40,8 @@ TEST(Presets, DraftAndReferenceSetTheKnobs) {
 }
 
 TEST(Presets, ExplicitFieldsOverrideThePresetInAnyKeyOrder) {
-  auto a = decodeColumnConfig(config(R"(, "dt_safety": 0.07, "preset": "draft", "series_interval_s": 0.002)"));
+  auto a =
+      decodeColumnConfig(config(R"(, "dt_safety": 0.07, "preset": "draft", "series_interval_s": 0.002)"));
   ASSERT_TRUE(a.ok());
   EXPECT_DOUBLE_EQ(a->dt_safety, 0.07);
   EXPECT_DOUBLE_EQ(a->series_interval_s, 0.002);

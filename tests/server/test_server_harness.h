@@ -232,7 +232,8 @@ class TestClient {
             done[id] = job;
           }
         }
-        std::fprintf(stderr, "test client: 5 s without events; open: %s\n", describeOpen(wanted, done).c_str());
+        std::fprintf(stderr, "test client: 5 s without events; open: %s\n",
+                     describeOpen(wanted, done).c_str());
         continue;
       }
       const std::string state = (*e)["state"];
@@ -283,7 +284,8 @@ class TestClient {
     for (const auto& id : wanted) {
       if (done.count(id)) continue;
       json job = request({{"type", "status"}, {"job_id", id}})["job"];
-      out += id + " " + job.value("state", "?") + " attempts=" + std::to_string(job.value("attempts", -1)) + ", ";
+      out += id + " " + job.value("state", "?") + " attempts=" + std::to_string(job.value("attempts", -1)) +
+             ", ";
     }
     return out;
   }

@@ -5,13 +5,11 @@
 #include <random>
 #include <vector>
 
-#include "shared/analysis/fits.h"
-
 #include "gauss.h"
+#include "shared/analysis/fits.h"
 
 namespace runout::analysis {
 namespace {
-
 
 double planted(double a) {
   constexpr double kAc = 3.0, kRc = 2.5;

@@ -5,13 +5,11 @@
 #include <random>
 #include <vector>
 
-#include "shared/analysis/scaling.h"
-
 #include "gauss.h"
+#include "shared/analysis/scaling.h"
 
 namespace runout::analysis {
 namespace {
-
 
 constexpr double kNu = 1.39, kBeta1 = 0.28, kAcInf = 0.2;
 

@@ -20,24 +20,24 @@ namespace runout::client {
 
 /// One finished run, as the across-jobs analysis sees it (from its summary.json).
 struct RunPoint {
-  std::string id;              ///< job id, or the folder it was read from
-  std::string status;          ///< the engine's end: "at_rest", "time_limit", ...
-  double R_i_over_d = 0.0;     ///< L, the relative column size [-]
-  double alpha = 0.0;          ///< H_i / R_i [-]
-  double alpha_eff = 0.0;      ///< alpha (mu_w + beta mu_p)^(-1/2), with the analysis' beta [-]
+  std::string id;           ///< job id, or the folder it was read from
+  std::string status;       ///< the engine's end: "at_rest", "time_limit", ...
+  double R_i_over_d = 0.0;  ///< L, the relative column size [-]
+  double alpha = 0.0;       ///< H_i / R_i [-]
+  double alpha_eff = 0.0;   ///< alpha (mu_w + beta mu_p)^(-1/2), with the analysis' beta [-]
   double mu_p = 0.0;
   double mu_w = 0.0;
-  double runout = 0.0;         ///< R = (R_inf - R_i) / R_i [-]
+  double runout = 0.0;  ///< R = (R_inf - R_i) / R_i [-]
   double halt_time_s = 0.0;
   double H_inf_m = 0.0;
   int n_grains = 0;
   std::optional<double> xi_over_H_t;     ///< from diagnostics.correlation, when the job asked for it
   std::optional<double> h_s_over_H_t;    ///< from diagnostics.force_network
   std::optional<double> energy_closure;  ///< diagnostics.energy.closure_rel
-  nlohmann::json summary;      ///< the whole summary, for per-job plots
-  std::string results_path;    ///< local results.h5 of the run ("" if none, or not fetched yet)
-  bool on_server = false;      ///< read from runoutd (results.h5 is fetched for per-run plots)
-  bool has_results = false;    ///< the run has a results.h5 (local file, or in the server's file list)
+  nlohmann::json summary;                ///< the whole summary, for per-job plots
+  std::string results_path;              ///< local results.h5 of the run ("" if none, or not fetched yet)
+  bool on_server = false;                ///< read from runoutd (results.h5 is fetched for per-run plots)
+  bool has_results = false;  ///< the run has a results.h5 (local file, or in the server's file list)
 };
 
 /// Reads a run point from a summary.json object. beta: the alpha_eff weight of mu_p (PHYSICS.md 5).
@@ -48,9 +48,9 @@ struct AnalyzeSettings {
   /// alpha_c_inf of the scaling collapse and the xi power law. NaN: the alpha_c size law's c_inf when that
   /// fit succeeded (>= 4 sizes), else the paper's 0.2.
   double alpha_c_inf = std::numeric_limits<double>::quiet_NaN();
-  double beta = 2.0;            ///< alpha_eff = alpha (mu_w + beta mu_p)^(-1/2)
-  int n_boot = 200;             ///< bootstrap resamples for the break point and the collapse
-  std::uint64_t seed = 1;       ///< bootstrap seed
+  double beta = 2.0;                ///< alpha_eff = alpha (mu_w + beta mu_p)^(-1/2)
+  int n_boot = 200;                 ///< bootstrap resamples for the break point and the collapse
+  std::uint64_t seed = 1;           ///< bootstrap seed
   bool include_unfinished = false;  ///< also fit runs that hit t_max before coming to rest
 };
 
@@ -64,8 +64,8 @@ struct SizeResult {
 
 struct AnalysisReport {
   std::vector<RunPoint> runs;
-  std::vector<std::string> skipped;  ///< "id: why", runs left out of the fits
-  std::vector<SizeResult> sizes;     ///< ascending R_i/d
+  std::vector<std::string> skipped;         ///< "id: why", runs left out of the fits
+  std::vector<SizeResult> sizes;            ///< ascending R_i/d
   analysis::PowerLawOffsetFit alpha_c_law;  ///< alpha_c = c_inf + a (R_i/d)^b, >= 4 sizes
   analysis::PowerLawOffsetFit R_c_law;      ///< R_c likewise
   double alpha_c_inf = 0.0;                 ///< used for the collapse and the xi law
@@ -90,9 +90,9 @@ struct AnalyzeArgs {
   std::vector<std::string> ids;
   std::vector<std::string> from_dirs;
   AnalyzeSettings settings;
-  std::string out_dir;          ///< plot only
-  std::string format = "svg";   ///< plot only: svg | png
-  bool per_run = false;         ///< plot only: per-run figures even for more than 8 runs
+  std::string out_dir;         ///< plot only
+  std::string format = "svg";  ///< plot only: svg | png
+  bool per_run = false;        ///< plot only: per-run figures even for more than 8 runs
 };
 
 int cmdAnalyze(const GlobalOptions& options, const AnalyzeArgs& args);

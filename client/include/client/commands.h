@@ -28,7 +28,7 @@ struct SweepArgs {
   std::string grid_file;          ///< JSON object {key: [values]}
   std::vector<std::string> axes;  ///< NAME=v1,v2,... (added to the grid file's axes)
   std::string idempotency_key;
-  std::string preset;             ///< --preset: set in the base config
+  std::string preset;  ///< --preset: set in the base config
 };
 
 /// `list [--state S]... [--sweep ID] [--owner U] [--limit N] [--cursor C]`.
@@ -43,7 +43,7 @@ struct ListArgs {
 /// `watch JOB [--exit-status] [--wait-timeout-s T]`.
 struct WatchArgs {
   std::string job_id;
-  bool exit_status = false;  ///< exit code from the outcome: 0 COMPLETED, 4 FAILED, 6 CANCELLED
+  bool exit_status = false;   ///< exit code from the outcome: 0 COMPLETED, 4 FAILED, 6 CANCELLED
   double wait_timeout_s = 0;  ///< give up (exit 9) when the job is not terminal after this long [s]; 0: never
   bool no_progress = false;   ///< no progress on stderr
 };
@@ -58,7 +58,7 @@ struct CancelArgs {
 struct FetchArgs {
   std::string job_id;
   std::string out_dir = ".";
-  std::vector<std::string> files;                      ///< empty: every file of the result
+  std::vector<std::string> files;                         ///< empty: every file of the result
   std::uint64_t chunk_bytes = proto::kDefaultChunkBytes;  ///< [bytes] per fetch request
 };
 
@@ -105,7 +105,8 @@ Result<std::string> readInput(const std::string& path);
 /// prefixed with the file name and its path the config's ("/mu_p"); an unreadable file is exit 2.
 /// A non-empty `preset` ("draft", "standard", "reference") is set as the config's "preset" before it is
 /// decoded (`--preset`): it replaces the file's preset; fields the file gives explicitly still win.
-std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out, const std::string& preset = "");
+std::optional<Failure> loadConfig(const std::string& path, proto::ColumnConfig& out,
+                                  const std::string& preset = "");
 
 /// The config text with "preset" set (a JSON object's key); the text unchanged when preset is empty or
 /// the text is not a JSON object (the decoder reports that).

@@ -8,17 +8,18 @@
 namespace runout::client {
 
 enum class ExitCode {
-  kOk = 0,             ///< success
-  kInternal = 1,       ///< unexpected error (a bug, or a server reply the client cannot read)
-  kUsage = 2,          ///< bad command line or unreadable input file (CLI11's parse errors map here)
-  kUnreachable = 3,    ///< server unreachable: no reply after the Lazy Pirate retries (retry later)
-  kJobFailed = 4,      ///< the job ran and failed (numerical failure, worker crash)
-  kInvalidConfig = 5,  ///< the config was rejected (locally or by the server): the message names the JSON path
-  kCancelled = 6,      ///< the job was cancelled
-  kIo = 7,             ///< a file could not be read or written
-  kNotFound = 8,       ///< no such job, sweep or file, or it belongs to another user (forbidden)
-  kWatchTimeout = 9,   ///< `watch --timeout-s` ran out before the job reached a terminal state
-  kConflict = 10,      ///< not possible in the job's state (result of an unfinished job), or a reused key
+  kOk = 0,           ///< success
+  kInternal = 1,     ///< unexpected error (a bug, or a server reply the client cannot read)
+  kUsage = 2,        ///< bad command line or unreadable input file (CLI11's parse errors map here)
+  kUnreachable = 3,  ///< server unreachable: no reply after the Lazy Pirate retries (retry later)
+  kJobFailed = 4,    ///< the job ran and failed (numerical failure, worker crash)
+  kInvalidConfig =
+      5,              ///< the config was rejected (locally or by the server): the message names the JSON path
+  kCancelled = 6,     ///< the job was cancelled
+  kIo = 7,            ///< a file could not be read or written
+  kNotFound = 8,      ///< no such job, sweep or file, or it belongs to another user (forbidden)
+  kWatchTimeout = 9,  ///< `watch --timeout-s` ran out before the job reached a terminal state
+  kConflict = 10,     ///< not possible in the job's state (result of an unfinished job), or a reused key
 };
 
 /// The process exit status of a code.

@@ -101,13 +101,15 @@ void Solver::rebuildLists() {
   std::vector<FeaturePair> feats;
   pairs.reserve(cand.size());
   if (!poly) {
-    for (const auto& [a, b] : cand) pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false, 0.0,
-                                             std::sqrt(w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]))});
+    for (const auto& [a, b] : cand)
+      pairs.push_back({a, b, 0, 0, Vec3::Zero(), Vec3::Zero(), false, 0.0,
+                       std::sqrt(w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]))});
   } else {
     const ShapeTable& s = w_.shapes;
     const std::vector<Vec3>& vw = w_.vert_world;
     face_c_.resize(s.faceCount());
-    for (int f = 0; f < s.faceCount(); ++f) face_c_[f] = w_.normal_world[f].dot(vw[s.face_vert[s.face_vert_begin[f]]]);
+    for (int f = 0; f < s.faceCount(); ++f)
+      face_c_[f] = w_.normal_world[f].dot(vw[s.face_vert[s.face_vert_begin[f]]]);
     for (const auto& [a, b] : cand) {
       const double r_sum = w_.radius[a] + w_.radius[b];
       const double reach = r_sum + skin;
@@ -160,11 +162,13 @@ void Solver::rebuildLists() {
       edges_b_.clear();
       for (int e = s.edge_begin[a]; e < s.edge_begin[a + 1]; ++e) {
         const auto& ed = s.edge[e];
-        if (keptA(ed[0]) || keptA(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], b)) edges_a_.push_back(e);
+        if (keptA(ed[0]) || keptA(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], b))
+          edges_a_.push_back(e);
       }
       for (int e = s.edge_begin[b]; e < s.edge_begin[b + 1]; ++e) {
         const auto& ed = s.edge[e];
-        if (keptB(ed[0]) || keptB(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], a)) edges_b_.push_back(e);
+        if (keptB(ed[0]) || keptB(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], a))
+          edges_b_.push_back(e);
       }
       const int begin = static_cast<int>(feats.size());
       const Vec3* nw = w_.normal_world.data();

@@ -49,7 +49,10 @@ double dampingRatioForRestitution(double e) {
   while (restitutionForDampingRatio(hi) > e && hi < 1e4) hi *= 2.0;
   for (int i = 0; i < 60; ++i) {
     const double mid = 0.5 * (lo + hi);
-    if (restitutionForDampingRatio(mid) > e) lo = mid; else hi = mid;
+    if (restitutionForDampingRatio(mid) > e)
+      lo = mid;
+    else
+      hi = mid;
   }
   const double zeta = 0.5 * (lo + hi);
   std::lock_guard<std::mutex> lock(mutex);

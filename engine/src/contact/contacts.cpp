@@ -25,7 +25,8 @@ constexpr char kTubeOverlapHint[] =
 // A failed overlap says more than the hint: how deep, how fast, and about which stiffness would have held
 // it. An undamped contact stores the impact energy 1/2 m_eff v_n^2 + 1/2 k_n delta^2 (the state now) as
 // 1/2 k delta_max^2, so k_n >= (m_eff v_n^2 + k_n delta^2) / limit^2 keeps delta_max within the limit.
-std::string overlapMessage(const char* hint, double overlap, double limit, double v_n, double m_eff, double k_n) {
+std::string overlapMessage(const char* hint, double overlap, double limit, double v_n, double m_eff,
+                           double k_n) {
   std::ostringstream os;
   os.precision(3);
   os << hint << "; overlap " << overlap << " m against an allowed " << limit << " m, normal approach speed "
@@ -41,10 +42,18 @@ void Solver::grainContacts() {
   const int rec = (params_.track_energy ? kRecordEnergy : 0) | (capture_ ? kRecordContacts : 0);
   const bool sphere = w_.shape == GrainShape::kSphere;
   switch (rec) {
-    case 0: sphere ? sphereContacts<0>() : polyContacts<0>(); break;
-    case 1: sphere ? sphereContacts<1>() : polyContacts<1>(); break;
-    case 2: sphere ? sphereContacts<2>() : polyContacts<2>(); break;
-    default: sphere ? sphereContacts<3>() : polyContacts<3>(); break;
+    case 0:
+      sphere ? sphereContacts<0>() : polyContacts<0>();
+      break;
+    case 1:
+      sphere ? sphereContacts<1>() : polyContacts<1>();
+      break;
+    case 2:
+      sphere ? sphereContacts<2>() : polyContacts<2>();
+      break;
+    default:
+      sphere ? sphereContacts<3>() : polyContacts<3>();
+      break;
   }
 }
 
@@ -52,10 +61,18 @@ void Solver::wallContacts() {
   const int rec = (params_.track_energy ? kRecordEnergy : 0) | (capture_ ? kRecordContacts : 0);
   const bool sphere = w_.shape == GrainShape::kSphere;
   switch (rec) {
-    case 0: sphere ? sphereWalls<0>() : polyWalls<0>(); break;
-    case 1: sphere ? sphereWalls<1>() : polyWalls<1>(); break;
-    case 2: sphere ? sphereWalls<2>() : polyWalls<2>(); break;
-    default: sphere ? sphereWalls<3>() : polyWalls<3>(); break;
+    case 0:
+      sphere ? sphereWalls<0>() : polyWalls<0>();
+      break;
+    case 1:
+      sphere ? sphereWalls<1>() : polyWalls<1>();
+      break;
+    case 2:
+      sphere ? sphereWalls<2>() : polyWalls<2>();
+      break;
+    default:
+      sphere ? sphereWalls<3>() : polyWalls<3>();
+      break;
   }
 }
 
@@ -91,8 +108,9 @@ void Solver::sphereContacts() {
     g.overlap = r_sum - dist;
     if (g.overlap > max_rel * r_sum) {
       const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
-      fail(a, b, overlapMessage(kOverlapHint, g.overlap, max_rel * r_sum, -(w_.v[b] - w_.v[a]).dot(g.n), m_eff,
-                                m.k_n));
+      fail(a, b,
+           overlapMessage(kOverlapHint, g.overlap, max_rel * r_sum, -(w_.v[b] - w_.v[a]).dot(g.n), m_eff,
+                          m.k_n));
       return;
     }
     g.point = w_.x[a] + g.n * (w_.radius[a] - 0.5 * g.overlap);
@@ -196,8 +214,9 @@ void Solver::polyContacts() {
     for (const Touch& t : touch_) {
       const double dist = std::sqrt(t.dist2);
       if (dist < 1e-9 * r_sum) {
-        fail(a, b, "the cores touch (overlap reached the sum of the sphero-radii): time step too large "
-                   "or stiffness too low");
+        fail(a, b,
+             "the cores touch (overlap reached the sum of the sphero-radii): time step too large "
+             "or stiffness too low");
         return;
       }
       ContactGeom g;
@@ -206,9 +225,11 @@ void Solver::polyContacts() {
       if (g.overlap > params_.max_overlap_rel * r_sum) {
         const double m_eff = w_.mass[a] * w_.mass[b] / (w_.mass[a] + w_.mass[b]);
         const Vec3 p = t.ca + g.n * w_.radius[a];
-        const Vec3 vr = (w_.v[b] + w_.omega[b].cross(p - w_.x[b])) - (w_.v[a] + w_.omega[a].cross(p - w_.x[a]));
-        fail(a, b, overlapMessage(kOverlapHint, g.overlap, params_.max_overlap_rel * r_sum, -vr.dot(g.n), m_eff,
-                                  m.k_n));
+        const Vec3 vr =
+            (w_.v[b] + w_.omega[b].cross(p - w_.x[b])) - (w_.v[a] + w_.omega[a].cross(p - w_.x[a]));
+        fail(a, b,
+             overlapMessage(kOverlapHint, g.overlap, params_.max_overlap_rel * r_sum, -vr.dot(g.n), m_eff,
+                            m.k_n));
         return;
       }
       g.point = t.ca + g.n * (w_.radius[a] - 0.5 * g.overlap);
@@ -258,7 +279,7 @@ void Solver::sphereWalls() {
   const int n = w_.size();
   const bool skipAsleep = sleeping_ && (kRecord & kRecordContacts) == 0;
   const double dt = params_.dt_s;
-    for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < 2; ++pass) {
     const bool floor = pass == 0;
     if (floor ? !params_.floor : !tube_) continue;
     const ContactMaterial& m = floor ? params_.grain_floor : params_.grain_tube;
@@ -291,15 +312,17 @@ void Solver::sphereWalls() {
       touching[i] = 1;
       g.overlap = r - gap;
       if (g.overlap > params_.max_overlap_rel * r) {
-        fail(i, -1, overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap,
-                                   params_.max_overlap_rel * r, w_.v[i].dot(g.n), w_.mass[i], m.k_n));
+        fail(i, -1,
+             overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap,
+                            params_.max_overlap_rel * r, w_.v[i].dot(g.n), w_.mass[i], m.k_n));
         return;
       }
       g.point = w_.x[i] + g.n * (r - 0.5 * g.overlap);
       const Vec3 ra = g.point - w_.x[i];
       const Vec3 vrel = -(w_.v[i] + w_.omega[i].cross(ra));  // wall (B) relative to grain (A)
       double fn = 0.0;
-      const Vec3 f = evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, first, xis[i], fn);
+      const Vec3 f =
+          evalContact(g, m, 2.0 * zeta * std::sqrt(m.k_n * w_.mass[i]), vrel, dt, first, xis[i], fn);
       w_.force[i] -= f;
       w_.torque[i] -= ra.cross(f);
       if constexpr ((kRecord & kRecordEnergy) != 0) {
@@ -375,8 +398,9 @@ void Solver::polyWalls() {
         // landing on a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
         if (g.overlap > wall_limit) {
           const Vec3 vp = w_.v[i] + w_.omega[i].cross(vw[k] - w_.x[i]);
-          fail(i, -1, overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap, wall_limit, vp.dot(g.n),
-                                     w_.mass[i] / springs, m.k_n));
+          fail(i, -1,
+               overlapMessage(floor ? kFloorOverlapHint : kTubeOverlapHint, g.overlap, wall_limit,
+                              vp.dot(g.n), w_.mass[i] / springs, m.k_n));
           return;
         }
         g.point = vw[k] + g.n * (r - 0.5 * g.overlap);
@@ -434,7 +458,8 @@ std::array<double, 3> Solver::elasticParts() const {
     for (int f = p.begin; f < p.end; ++f) {
       const FeaturePair& fp = features_[f];
       Vec3 ca, cb;
-      if (!featureClosestPoints(s, vw.data(), w_.normal_world.data(), feat_type_[f], fp.fa, fp.fb, r_sum, ca, cb))
+      if (!featureClosestPoints(s, vw.data(), w_.normal_world.data(), feat_type_[f], fp.fa, fp.fb, r_sum, ca,
+                                cb))
         continue;
       const double dist = (cb - ca).norm();
       if (dist < r_sum) spring(m, r_sum - dist, fp.xi);

@@ -55,7 +55,10 @@ void buildSpheres(const ColumnDef& def, ColumnScene& scene) {
   const Vec3 basis[4] = {Vec3(0, 0, 0), Vec3(0.5, 0.5, 0), Vec3(0.5, 0, 0.5), Vec3(0, 0.5, 0.5)};
   const int nxy = static_cast<int>(std::ceil(def.R_i_m / a)) + 1;
   const int nz = static_cast<int>(std::ceil(def.H_i_m / a)) + 1;
-  struct Site { Vec3 x; double r; };
+  struct Site {
+    Vec3 x;
+    double r;
+  };
   std::vector<Site> sites;
   for (int k = 0; k < nz; ++k)
     for (int j = -nxy; j <= nxy; ++j)
@@ -85,17 +88,24 @@ void buildSpheres(const ColumnDef& def, ColumnScene& scene) {
 
 const char* runStatusName(RunStatus s) {
   switch (s) {
-    case RunStatus::kAtRest: return "at_rest";
-    case RunStatus::kTimeLimit: return "time_limit";
-    case RunStatus::kCancelled: return "cancelled";
-    case RunStatus::kFailed: return "failed";
+    case RunStatus::kAtRest:
+      return "at_rest";
+    case RunStatus::kTimeLimit:
+      return "time_limit";
+    case RunStatus::kCancelled:
+      return "cancelled";
+    case RunStatus::kFailed:
+      return "failed";
   }
   return "failed";
 }
 
 ColumnScene buildColumn(const ColumnDef& def) {
   ColumnScene scene;
-  if (def.model == GrainShape::kSpheroPolyhedron) buildVoronoi(def, scene); else buildSpheres(def, scene);
+  if (def.model == GrainShape::kSpheroPolyhedron)
+    buildVoronoi(def, scene);
+  else
+    buildSpheres(def, scene);
   World& w = scene.world;
   ColumnBuildInfo& info = scene.info;
   info.n_grains = w.size();
@@ -139,8 +149,8 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   if (w.size() == 0) {
     // Nothing to simulate: say so instead of stepping an empty world to t_max.
     run.status = RunStatus::kFailed;
-    run.message = "the column holds no grain (H_i = " + std::to_string(def.H_i_m) + " m, R_i = " +
-                  std::to_string(def.R_i_m) + " m, d = " + std::to_string(def.d_m) +
+    run.message = "the column holds no grain (H_i = " + std::to_string(def.H_i_m) +
+                  " m, R_i = " + std::to_string(def.R_i_m) + " m, d = " + std::to_string(def.d_m) +
                   " m): make the column taller or wider than one grain";
     run.scene = std::move(scene);
     return run;

@@ -326,13 +326,15 @@ bool Solver::checks() {
   const int n = w_.size();
   for (int i = 0; i < n; ++i) {
     if (!w_.x[i].allFinite() || !w_.v[i].allFinite() || !w_.L[i].allFinite()) {
-      fail(i, -1, "position or velocity is not finite (time step too large or stiffness too high for "
-                  "the lightest grain; lower dt_safety or k_n_N_m)",
+      fail(i, -1,
+           "position or velocity is not finite (time step too large or stiffness too high for "
+           "the lightest grain; lower dt_safety or k_n_N_m)",
            false);
       return false;
     }
     if (params_.floor && w_.x[i].z() < -params_.floor_escape_m) {
-      fail(i, -1, "fell through the floor (tunnelling: the time step is too large for the impact speed)", false);
+      fail(i, -1, "fell through the floor (tunnelling: the time step is too large for the impact speed)",
+           false);
       return false;
     }
   }

@@ -41,24 +41,24 @@ struct ColumnConfig {
   /// column height [m], (0, 1000], and alpha = H_i / R_i in (0, 100]; JSON gives H_i_m or alpha
   /// (exactly one required)
   double H_i_m = 0.02;
-  double kept_fraction = 0.8;        ///< fraction of Voronoi cells kept after random deletion, (0, 1]
-  double regularity = 0.5;           ///< seed regularity q in [0, 1]: 1 = cubic lattice, 0 = fully jittered
-  double sphero_radius_rel = 0.05;   ///< sphero-radius r_s / d, (0, 0.25]
-  double polydispersity = 0.0;       ///< spheres: diameters uniform in d*(1 +- p/2), p in [0, 0.5]
-  double density_kg_m3 = 2650.0;     ///< grain density [kg/m^3], [1, 1e5]
-  double restitution = 0.1;          ///< normal coefficient of restitution e, (0, 1]
-  double k_n_N_m = 4.0e3;            ///< normal contact stiffness per contact [N/m], (0, 1e12]
-  double k_t_ratio = 0.5;            ///< k_t / k_n, [0, 1]
-  double mu_p = 0.4;                 ///< grain-grain friction coefficient, [0, 2]
-  double mu_w = 0.4;                 ///< grain-floor friction coefficient, [0, 2]
-  double mu_tube = 0.0;              ///< grain-tube friction coefficient, [0, 2]
-  double mu_roll = 0.1;              ///< spheres only: rolling-resistance coefficient, [0, 1]
-  double dt_safety = 0.05;           ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
-  double skin_rel = 0.05;            ///< Verlet skin / d, (0, 1]
-  double stop_ke_fraction = 1e-5;    ///< at rest when KE < this * released potential energy, (0, 0.1]
-  double stop_hold_s = 0.05;         ///< ... held for this long [s], [0, 10]
-  double t_max_s = 5.0;              ///< hard stop in simulated time [s], (0, 1000]
-  double settle_s = 0.0;             ///< settle inside the tube before release [s], [0, 10]
+  double kept_fraction = 0.8;       ///< fraction of Voronoi cells kept after random deletion, (0, 1]
+  double regularity = 0.5;          ///< seed regularity q in [0, 1]: 1 = cubic lattice, 0 = fully jittered
+  double sphero_radius_rel = 0.05;  ///< sphero-radius r_s / d, (0, 0.25]
+  double polydispersity = 0.0;      ///< spheres: diameters uniform in d*(1 +- p/2), p in [0, 0.5]
+  double density_kg_m3 = 2650.0;    ///< grain density [kg/m^3], [1, 1e5]
+  double restitution = 0.1;         ///< normal coefficient of restitution e, (0, 1]
+  double k_n_N_m = 4.0e3;           ///< normal contact stiffness per contact [N/m], (0, 1e12]
+  double k_t_ratio = 0.5;           ///< k_t / k_n, [0, 1]
+  double mu_p = 0.4;                ///< grain-grain friction coefficient, [0, 2]
+  double mu_w = 0.4;                ///< grain-floor friction coefficient, [0, 2]
+  double mu_tube = 0.0;             ///< grain-tube friction coefficient, [0, 2]
+  double mu_roll = 0.1;             ///< spheres only: rolling-resistance coefficient, [0, 1]
+  double dt_safety = 0.05;          ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
+  double skin_rel = 0.05;           ///< Verlet skin / d, (0, 1]
+  double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * released potential energy, (0, 0.1]
+  double stop_hold_s = 0.05;        ///< ... held for this long [s], [0, 10]
+  double t_max_s = 5.0;             ///< hard stop in simulated time [s], (0, 1000]
+  double settle_s = 0.0;            ///< settle inside the tube before release [s], [0, 10]
   /// grain sleeping: a grain slower than this * sqrt(g d) for sleep_hold_s is frozen until a moving
   /// neighbour touches it (docs/engine.md 14), [0, 0.1]; 0 = off (every preset)
   double sleep_speed_rel = 0.0;
@@ -73,15 +73,15 @@ struct ColumnConfig {
   double series_interval_s = 0.005;
   /// grain snapshots at these times [s]: at most 1000 entries, strictly increasing, each in [0, t_max_s]
   std::vector<double> snapshot_times_s;
-  bool final_snapshot = true;        ///< also a snapshot of the final state
+  bool final_snapshot = true;  ///< also a snapshot of the final state
   /// contact snapshot and strong force network at this time [s]: -1 = none, else [0, t_max_s]
   double contact_snapshot_s = -1.0;
   /// displacement correlation G(z) at this time [s]: -1 = none, else [0, t_max_s] (the paper: 0.05)
   double correlation_t_s = -1.0;
-  double runout_bin_rel = 1.0;       ///< run-out histogram (and deposit profile) bin width / d, (0, 10]
-  double runout_threshold = 0.05;    ///< R_inf: largest r with P_dm >= this * max P_dm, (0, 1)
-  double alpha_eff_beta = 2.0;       ///< beta in alpha_eff = alpha (mu_w + beta mu_p)^(-1/2), [0, 10]
-  bool results_h5 = true;            ///< write results.h5 and results.xdmf
+  double runout_bin_rel = 1.0;     ///< run-out histogram (and deposit profile) bin width / d, (0, 10]
+  double runout_threshold = 0.05;  ///< R_inf: largest r with P_dm >= this * max P_dm, (0, 1)
+  double alpha_eff_beta = 2.0;     ///< beta in alpha_eff = alpha (mu_w + beta mu_p)^(-1/2), [0, 10]
+  bool results_h5 = true;          ///< write results.h5 and results.xdmf
 };
 
 /// Parse and validate a JSON text (at most 1 MiB). Errors name the JSON path and the allowed range; the

@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   engine::ColumnDef d;
   d.model = c.grain_model == proto::GrainModel::kSphere ? engine::GrainShape::kSphere
-                                                         : engine::GrainShape::kSpheroPolyhedron;
+                                                        : engine::GrainShape::kSpheroPolyhedron;
   d.d_m = c.d_m;
   d.R_i_m = c.R_i_m;
   d.H_i_m = c.H_i_m;
@@ -83,9 +83,12 @@ nlohmann::json diagnostics(const JobAnalysis& a) {
   }
   if (a.correlation) {
     const CorrelationResult& c = *a.correlation;
-    d["correlation"] = {{"t_s", num(c.t_s)},         {"xi_m", num(c.fit.xi)},
-                        {"A", num(c.fit.A)},         {"H_t_m", num(c.H_t_m)},
-                        {"xi_over_H_t", num(c.xi_over_H_t())}, {"ok", c.fit.ok}};
+    d["correlation"] = {{"t_s", num(c.t_s)},
+                        {"xi_m", num(c.fit.xi)},
+                        {"A", num(c.fit.A)},
+                        {"H_t_m", num(c.H_t_m)},
+                        {"xi_over_H_t", num(c.xi_over_H_t())},
+                        {"ok", c.fit.ok}};
   }
   if (a.force_network) {
     const ForceNetworkResult& f = *a.force_network;
@@ -218,9 +221,9 @@ Result<nlohmann::json> runColumnJob(const proto::ColumnConfig& config, const std
   const engine::World& w = run.scene.world;
   char line[512];
   for (int i = 0; i < w.size(); ++i) {
-    std::snprintf(line, sizeof line, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", i,
-                  w.x[i].x(), w.x[i].y(), w.x[i].z(), w.q[i].w(), w.q[i].x(), w.q[i].y(), w.q[i].z(), w.v[i].x(),
-                  w.v[i].y(), w.v[i].z(), w.mass[i]);
+    std::snprintf(line, sizeof line, "%d,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n",
+                  i, w.x[i].x(), w.x[i].y(), w.x[i].z(), w.q[i].w(), w.q[i].x(), w.q[i].y(), w.q[i].z(),
+                  w.v[i].x(), w.v[i].y(), w.v[i].z(), w.mass[i]);
     csv << line;
   }
   r = writeFileAtomic((fs::path(out_dir) / "grains.csv").string(), csv.str());

@@ -6,12 +6,12 @@
 #include <cstdlib>
 
 #if defined(RUNOUT_ENABLE_ASSERTS)
-#define RUNOUT_ASSERT(cond)                                                              \
-  do {                                                                                   \
-    if (!(cond)) {                                                                       \
+#define RUNOUT_ASSERT(cond)                                                             \
+  do {                                                                                  \
+    if (!(cond)) {                                                                      \
       std::fprintf(stderr, "%s:%d: assertion failed: %s\n", __FILE__, __LINE__, #cond); \
-      std::abort();                                                                      \
-    }                                                                                    \
+      std::abort();                                                                     \
+    }                                                                                   \
   } while (0)
 #else
 #define RUNOUT_ASSERT(cond) ((void)0)

@@ -17,8 +17,8 @@ inline constexpr double kParallelSin2 = 1e-10;
 /// Closest points ca on segment [p0,p1] and cb on [q0,q1]. Parallel (and near-parallel) segments
 /// get the middle of their overlap, so aligned edges push through the centre of the shared part
 /// instead of an arbitrary end. Zero-length segments are handled as points.
-[[gnu::always_inline]] inline void closestSegmentSegment(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1, Vec3& ca,
-                                  Vec3& cb) {
+[[gnu::always_inline]] inline void closestSegmentSegment(const Vec3& p0, const Vec3& p1, const Vec3& q0,
+                                                         const Vec3& q1, Vec3& ca, Vec3& cb) {
   const Vec3 u = p1 - p0;
   const Vec3 v = q1 - q0;
   const Vec3 r = p0 - q0;
@@ -46,8 +46,8 @@ inline constexpr double kParallelSin2 = 1e-10;
         s = std::clamp((b * f - c * e) / denom, 0.0, 1.0);
       } else {
         // Parallel: middle of the overlap of q's projection onto p's parameter range.
-        const double sq0 = -c / a;                 // (q0 - p0).u / a
-        const double sq1 = sq0 + b / a;            // (q1 - p0).u / a
+        const double sq0 = -c / a;       // (q0 - p0).u / a
+        const double sq1 = sq0 + b / a;  // (q1 - p0).u / a
         const double lo = std::max(0.0, std::min(sq0, sq1));
         const double hi = std::min(1.0, std::max(sq0, sq1));
         if (lo <= hi) {
@@ -81,7 +81,8 @@ inline Vec3 closestPointSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
 /// Closest point to p on a closed convex planar polygon given by a ring of global vertex indices into
 /// `verts` and its unit normal. Inside the polygon this is the projection; outside, the nearest point
 /// on the edges whose inside test failed (for a convex polygon the nearest point lies on one of them).
-[[gnu::always_inline]] inline Vec3 closestPointPolygon(const Vec3& p, const Vec3* verts, const int* ring, int n, const Vec3& normal) {
+[[gnu::always_inline]] inline Vec3 closestPointPolygon(const Vec3& p, const Vec3* verts, const int* ring,
+                                                       int n, const Vec3& normal) {
   const Vec3 v0 = verts[ring[0]];
   const Vec3 proj = p - (p - v0).dot(normal) * normal;
   bool inside = true;

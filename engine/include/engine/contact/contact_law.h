@@ -14,11 +14,11 @@ namespace runout::engine {
 
 /// Contact parameters of one pair of surfaces (grain-grain, grain-floor, grain-tube).
 struct ContactMaterial {
-  double k_n = 4e3;       ///< normal stiffness per contact (per feature pair) [N/m]
-  double k_t = 2e3;       ///< tangential stiffness [N/m]
-  double zeta = 0.0;      ///< damping ratio of the normal dashpot (see dampingRatioForRestitution)
-  double mu = 0.4;        ///< Coulomb friction coefficient
-  double mu_roll = 0.0;   ///< rolling-resistance coefficient (spheres only; 0 = off)
+  double k_n = 4e3;      ///< normal stiffness per contact (per feature pair) [N/m]
+  double k_t = 2e3;      ///< tangential stiffness [N/m]
+  double zeta = 0.0;     ///< damping ratio of the normal dashpot (see dampingRatioForRestitution)
+  double mu = 0.4;       ///< Coulomb friction coefficient
+  double mu_roll = 0.0;  ///< rolling-resistance coefficient (spheres only; 0 = off)
 };
 
 /// Damping ratio zeta that gives restitution `e` for a head-on impact under the law as integrated:
@@ -87,8 +87,8 @@ struct ContactGeom {
 /// It acts on the whole relative rotation, rolling and twisting (spin about n) alike: without the
 /// twisting part, spheres knocked into spin about the vertical keep spinning on the floor forever and
 /// the pile never reaches the kinetic-energy stop threshold (measured on the example sphere column).
-[[gnu::always_inline]] inline Vec3 evalRolling(const Vec3& n, double k_t, double mu_roll, double r_eff, double fn, const Vec3& wrel,
-                        double dt, Vec3& theta) {
+[[gnu::always_inline]] inline Vec3 evalRolling(const Vec3& n, double k_t, double mu_roll, double r_eff,
+                                               double fn, const Vec3& wrel, double dt, Vec3& theta) {
   (void)n;
   const double k_r = k_t * r_eff * r_eff;
   theta += wrel * dt;

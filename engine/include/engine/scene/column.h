@@ -16,13 +16,13 @@ namespace runout::engine {
 /// What the user asked for, in SI units, already validated (ranges are checked by the config layer).
 struct ColumnDef {
   GrainShape model = GrainShape::kSpheroPolyhedron;
-  double d_m = 0.002;               ///< Voronoi lattice spacing / sphere diameter [m]
-  double R_i_m = 0.01;              ///< column radius [m]
-  double H_i_m = 0.02;              ///< column height [m]
-  double kept_fraction = 0.8;       ///< fraction of cells (or lattice sites) kept
-  double regularity = 0.5;          ///< Voronoi seed regularity q in [0, 1]
-  double sphero_radius_m = 1e-4;    ///< r_s [m]
-  double polydispersity = 0.0;      ///< spheres: diameters uniform in d (1 +- p/2)
+  double d_m = 0.002;             ///< Voronoi lattice spacing / sphere diameter [m]
+  double R_i_m = 0.01;            ///< column radius [m]
+  double H_i_m = 0.02;            ///< column height [m]
+  double kept_fraction = 0.8;     ///< fraction of cells (or lattice sites) kept
+  double regularity = 0.5;        ///< Voronoi seed regularity q in [0, 1]
+  double sphero_radius_m = 1e-4;  ///< r_s [m]
+  double polydispersity = 0.0;    ///< spheres: diameters uniform in d (1 +- p/2)
   double density_kg_m3 = 2650.0;
   double restitution = 0.1;
   double k_n_N_m = 4e3;
@@ -30,27 +30,27 @@ struct ColumnDef {
   double mu_p = 0.4;
   double mu_w = 0.4;
   double mu_tube = 0.0;
-  double mu_roll = 0.1;             ///< spheres only
-  double dt_safety = 0.05;          ///< dt = dt_safety sqrt(m_min / k_n)
+  double mu_roll = 0.1;     ///< spheres only
+  double dt_safety = 0.05;  ///< dt = dt_safety sqrt(m_min / k_n)
   double skin_m = 1e-4;
-  double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * potential energy at release
-  double stop_hold_s = 0.05;        ///< ... for this long [s]
-  double t_max_s = 5.0;             ///< simulated time limit after release [s]
-  double settle_s = 0.0;            ///< settling inside the tube before release [s]
-  double sleep_speed_m_s = 0.0;     ///< grain sleeping below this speed (SolverParams); 0 = off [m/s]
-  double sleep_hold_s = 0.02;       ///< ... held for this long [s]
+  double stop_ke_fraction = 1e-5;  ///< at rest when KE < this * potential energy at release
+  double stop_hold_s = 0.05;       ///< ... for this long [s]
+  double t_max_s = 5.0;            ///< simulated time limit after release [s]
+  double settle_s = 0.0;           ///< settling inside the tube before release [s]
+  double sleep_speed_m_s = 0.0;    ///< grain sleeping below this speed (SolverParams); 0 = off [m/s]
+  double sleep_hold_s = 0.02;      ///< ... held for this long [s]
   std::uint64_t seed = 1;
 };
 
 /// How the scene was built.
 struct ColumnBuildInfo {
   int n_grains = 0;
-  int n_seeds = 0;                  ///< Voronoi: seeds generated
-  int n_seeds_inside = 0;           ///< Voronoi: seeds inside the column
-  int n_deleted = 0;                ///< cells or lattice sites deleted at random
-  int n_rejected_degenerate = 0;    ///< Voronoi cells rejected because their core degenerated
-  double solid_fraction = 0.0;      ///< grain volume / (pi R_i^2 H_i)
-  double m_min_kg = 0.0;            ///< lightest grain
+  int n_seeds = 0;                ///< Voronoi: seeds generated
+  int n_seeds_inside = 0;         ///< Voronoi: seeds inside the column
+  int n_deleted = 0;              ///< cells or lattice sites deleted at random
+  int n_rejected_degenerate = 0;  ///< Voronoi cells rejected because their core degenerated
+  double solid_fraction = 0.0;    ///< grain volume / (pi R_i^2 H_i)
+  double m_min_kg = 0.0;          ///< lightest grain
   double grains_volume_m3 = 0.0;
 };
 
@@ -66,8 +66,8 @@ ColumnScene buildColumn(const ColumnDef& def);
 
 /// Progress of a run, about once per `progress_interval_s` of wall time.
 struct ColumnProgress {
-  double fraction = 0.0;       ///< rough completion estimate in [0, 1]
-  double time_s = 0.0;         ///< simulated time since release [s]
+  double fraction = 0.0;  ///< rough completion estimate in [0, 1]
+  double time_s = 0.0;    ///< simulated time since release [s]
   double kinetic_energy_J = 0.0;
   std::int64_t steps = 0;
 };
@@ -94,10 +94,10 @@ struct ColumnRun {
   double end_time_s = 0.0;            ///< simulated time after release when the run ended [s]
   double released_potential_J = 0.0;  ///< sum m g z at release [J]
   double final_kinetic_J = 0.0;
-  std::int64_t steps = 0;             ///< steps after release (plus settling steps)
+  std::int64_t steps = 0;  ///< steps after release (plus settling steps)
   double wall_s = 0.0;
   SolverStats stats;
-  RunRecord record;                   ///< what RecordDef asked for (empty when nothing was asked)
+  RunRecord record;  ///< what RecordDef asked for (empty when nothing was asked)
 };
 
 /// Build, settle (if asked), release and run to rest or t_max.

@@ -39,18 +39,18 @@ struct RecordDef {
 /// stays equal to its value at release (floor and tube work nothing: they do not move). With velocity
 /// Verlet it does so to O(dt^2): docs/engine.md, "Recording and the energy budget".
 struct SeriesSample {
-  double t_s = 0.0;                  ///< time after release [s]
-  double ke_trans_J = 0.0;           ///< sum 1/2 m v^2
-  double ke_rot_J = 0.0;             ///< sum 1/2 omega . L
-  double potential_J = 0.0;          ///< sum m g z (z from the floor)
+  double t_s = 0.0;          ///< time after release [s]
+  double ke_trans_J = 0.0;   ///< sum 1/2 m v^2
+  double ke_rot_J = 0.0;     ///< sum 1/2 omega . L
+  double potential_J = 0.0;  ///< sum m g z (z from the floor)
   /// energy stored in the normal and tangential springs (and, spheres, the rolling springs)
   double elastic_J = 0.0;
   /// work done against the normal and tangential dashpots since release (the law has no tangential
   /// dashpot, g_t = 0: in practice the normal dashpots)
   double dissipated_damping_J = 0.0;
-  double dissipated_friction_J = 0.0;///< work lost to Coulomb sliding since release
-  double dissipated_rolling_J = 0.0; ///< spheres: work lost to rolling/twisting plastic slip since release
-  double front_radius_m = 0.0;       ///< largest horizontal distance of a grain centre from the axis [m]
+  double dissipated_friction_J = 0.0;  ///< work lost to Coulomb sliding since release
+  double dissipated_rolling_J = 0.0;   ///< spheres: work lost to rolling/twisting plastic slip since release
+  double front_radius_m = 0.0;         ///< largest horizontal distance of a grain centre from the axis [m]
   std::int64_t active_contacts = 0;  ///< touching grain-grain feature (or sphere) contacts, walls not counted
 };
 
@@ -70,10 +70,10 @@ inline constexpr int kContactTube = -2;
 /// One touching contact: for polyhedra one feature-pair spring (a grain pair may have several) or one
 /// core vertex on a wall, for spheres one contact. Grain pairs come with i < j.
 struct ContactRecord {
-  int i = 0;        ///< first grain
-  int j = 0;        ///< second grain, or kContactFloor / kContactTube
-  Vec3 point;       ///< contact point (middle of the two closest points) [m]
-  Vec3 force;       ///< total force on grain i from j (normal + tangential), as applied in that step [N]
+  int i = 0;   ///< first grain
+  int j = 0;   ///< second grain, or kContactFloor / kContactTube
+  Vec3 point;  ///< contact point (middle of the two closest points) [m]
+  Vec3 force;  ///< total force on grain i from j (normal + tangential), as applied in that step [N]
   double overlap_m = 0.0;  ///< normal overlap [m]
 };
 

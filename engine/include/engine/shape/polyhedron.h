@@ -12,15 +12,15 @@ namespace runout::engine {
 /// from outside (so the right-hand normal points outwards). Vertices closer than a relative tolerance
 /// are welded when polyhedra are built by clipping, so faces have at least 3 distinct vertices.
 struct ConvexPolyhedron {
-  std::vector<Vec3> vertices;            ///< (nvert) [m]
-  std::vector<std::vector<int>> faces;   ///< (nface) x (>=3) vertex indices, CCW from outside
+  std::vector<Vec3> vertices;           ///< (nvert) [m]
+  std::vector<std::vector<int>> faces;  ///< (nface) x (>=3) vertex indices, CCW from outside
 };
 
 /// Volume, centroid and inertia of a solid of unit density.
 struct MassProps {
-  double volume = 0.0;               ///< [m^3]
-  Vec3 centroid = Vec3::Zero();      ///< [m]
-  Mat3 inertia = Mat3::Zero();       ///< about the centroid, per unit density [m^5] (times rho -> kg m^2)
+  double volume = 0.0;           ///< [m^3]
+  Vec3 centroid = Vec3::Zero();  ///< [m]
+  Mat3 inertia = Mat3::Zero();   ///< about the centroid, per unit density [m^5] (times rho -> kg m^2)
 };
 
 }  // namespace runout::engine

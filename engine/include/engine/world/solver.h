@@ -18,14 +18,14 @@ namespace runout::engine {
 
 /// What the step does, fixed for a run.
 struct SolverParams {
-  double dt_s = 1e-6;                     ///< time step [s]
-  double skin_m = 2e-4;                   ///< Verlet skin: lists rebuilt once a grain moved skin/2 [m]
-  Vec3 gravity = Vec3(0, 0, -kGravity);   ///< [m/s^2]
-  bool floor = true;                      ///< the floor plane z = 0
-  double tube_radius_m = 0.0;             ///< confining tube about the z axis; 0 = none [m]
-  ContactMaterial grain_grain;            ///< mu = mu_p
-  ContactMaterial grain_floor;            ///< mu = mu_w
-  ContactMaterial grain_tube;             ///< mu = tube friction
+  double dt_s = 1e-6;                    ///< time step [s]
+  double skin_m = 2e-4;                  ///< Verlet skin: lists rebuilt once a grain moved skin/2 [m]
+  Vec3 gravity = Vec3(0, 0, -kGravity);  ///< [m/s^2]
+  bool floor = true;                     ///< the floor plane z = 0
+  double tube_radius_m = 0.0;            ///< confining tube about the z axis; 0 = none [m]
+  ContactMaterial grain_grain;           ///< mu = mu_p
+  ContactMaterial grain_floor;           ///< mu = mu_w
+  ContactMaterial grain_tube;            ///< mu = tube friction
   /// A run stops when one contact's overlap exceeds this fraction of r_A + r_B (sphero-radii for
   /// polyhedra, radii for spheres): past it the cores interpenetrate and normals flip.
   double max_overlap_rel = 0.4;
@@ -48,15 +48,15 @@ struct SolverParams {
 /// Solver::startEnergyAccount. With velocity Verlet, total() stays at its starting value to O(dt^2)
 /// (docs/engine.md, section 13).
 struct EnergyBudget {
-  double ke_trans = 0.0;            ///< sum 1/2 m v^2
-  double ke_rot = 0.0;              ///< sum 1/2 omega . L
-  double potential = 0.0;           ///< -sum m g . x (m g z for gravity along -z)
-  double elastic_normal = 0.0;      ///< sum k_n delta^2 / 2 over touching contacts
-  double elastic_tangential = 0.0;  ///< sum k_t |xi|^2 / 2
-  double elastic_rolling = 0.0;     ///< spheres: sum k_r |theta|^2 / 2
-  double dissipated_damping = 0.0;  ///< work against the normal dashpots (no tangential dashpot: g_t = 0)
-  double dissipated_friction = 0.0; ///< Coulomb sliding: tangential work minus the change in k_t |xi|^2 / 2
-  double dissipated_rolling = 0.0;  ///< spheres: rolling work minus the change in k_r |theta|^2 / 2
+  double ke_trans = 0.0;             ///< sum 1/2 m v^2
+  double ke_rot = 0.0;               ///< sum 1/2 omega . L
+  double potential = 0.0;            ///< -sum m g . x (m g z for gravity along -z)
+  double elastic_normal = 0.0;       ///< sum k_n delta^2 / 2 over touching contacts
+  double elastic_tangential = 0.0;   ///< sum k_t |xi|^2 / 2
+  double elastic_rolling = 0.0;      ///< spheres: sum k_r |theta|^2 / 2
+  double dissipated_damping = 0.0;   ///< work against the normal dashpots (no tangential dashpot: g_t = 0)
+  double dissipated_friction = 0.0;  ///< Coulomb sliding: tangential work minus the change in k_t |xi|^2 / 2
+  double dissipated_rolling = 0.0;   ///< spheres: rolling work minus the change in k_r |theta|^2 / 2
   double kinetic() const { return ke_trans + ke_rot; }
   double elastic() const { return elastic_normal + elastic_tangential + elastic_rolling; }
   double dissipated() const { return dissipated_damping + dissipated_friction + dissipated_rolling; }
@@ -68,23 +68,23 @@ struct EnergyBudget {
 struct SolverFailure {
   bool failed = false;
   std::int64_t step = 0;
-  int grain = -1;        ///< the grain at fault (-1: none in particular)
-  int other = -1;        ///< the other grain of a contact (-1: none or a wall)
-  std::string message;   ///< names the grain, the step and the likely cause
+  int grain = -1;       ///< the grain at fault (-1: none in particular)
+  int other = -1;       ///< the other grain of a contact (-1: none or a wall)
+  std::string message;  ///< names the grain, the step and the likely cause
 };
 
 /// Counters and stage timings [s], MuJoCo-style: numerical trouble is counted, not printed.
 struct SolverStats {
   std::int64_t steps = 0;
   std::int64_t rebuilds = 0;
-  std::int64_t grain_pairs = 0;       ///< grain pairs in the Verlet list (last rebuild)
-  std::int64_t feature_pairs = 0;     ///< feature pairs in the Verlet list (last rebuild)
-  std::int64_t active_contacts = 0;   ///< touching feature pairs / sphere pairs at the last step
+  std::int64_t grain_pairs = 0;           ///< grain pairs in the Verlet list (last rebuild)
+  std::int64_t feature_pairs = 0;         ///< feature pairs in the Verlet list (last rebuild)
+  std::int64_t active_contacts = 0;       ///< touching feature pairs / sphere pairs at the last step
   std::int64_t max_springs_per_pair = 0;  ///< most simultaneous feature contacts of one grain pair
-  std::int64_t feature_evals = 0;     ///< feature-pair distance evaluations, summed over all steps
-  std::int64_t asleep = 0;            ///< grains asleep after the last step (SolverParams::sleep_speed_m_s)
+  std::int64_t feature_evals = 0;         ///< feature-pair distance evaluations, summed over all steps
+  std::int64_t asleep = 0;  ///< grains asleep after the last step (SolverParams::sleep_speed_m_s)
   std::int64_t sleeping_grain_steps = 0;  ///< grains asleep, summed over all steps
-  std::int64_t wakes = 0;             ///< times a sleeping grain was woken by a moving neighbour
+  std::int64_t wakes = 0;                 ///< times a sleeping grain was woken by a moving neighbour
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
 };
@@ -139,19 +139,19 @@ class Solver {
 
  private:
   struct FeaturePair {
-    std::uint64_t key;   ///< (type, local feature a, local feature b), sorted within a grain pair
-    int fa, fb;          ///< global feature indices (edge/vertex/face by type)
-    Vec3 xi;             ///< tangential history [m]
-    double d0;           ///< core feature distance at the last rebuild [m]
+    std::uint64_t key;  ///< (type, local feature a, local feature b), sorted within a grain pair
+    int fa, fb;         ///< global feature indices (edge/vertex/face by type)
+    Vec3 xi;            ///< tangential history [m]
+    double d0;          ///< core feature distance at the last rebuild [m]
   };
   struct GrainPair {
-    int a, b;            ///< a < b
-    int begin, end;      ///< FeaturePair range (polyhedra)
-    Vec3 xi;             ///< spheres: tangential history [m]
-    Vec3 roll;           ///< spheres: rolling history [rad]
-    bool touching;       ///< some feature touched at the last step (its histories may be non-zero)
-    double d0_min;       ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
-    double sqrt_m_eff;   ///< sqrt(m_a m_b / (m_a + m_b)) [kg^0.5]
+    int a, b;           ///< a < b
+    int begin, end;     ///< FeaturePair range (polyhedra)
+    Vec3 xi;            ///< spheres: tangential history [m]
+    Vec3 roll;          ///< spheres: rolling history [rad]
+    bool touching;      ///< some feature touched at the last step (its histories may be non-zero)
+    double d0_min;      ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
+    double sqrt_m_eff;  ///< sqrt(m_a m_b / (m_a + m_b)) [kg^0.5]
   };
 
   void rebuildLists();
@@ -161,10 +161,14 @@ class Solver {
   enum : int { kRecordEnergy = 1, kRecordContacts = 2 };
   void grainContacts();
   void wallContacts();
-  template <int kRecord> void sphereContacts();
-  template <int kRecord> void polyContacts();
-  template <int kRecord> void sphereWalls();
-  template <int kRecord> void polyWalls();
+  template <int kRecord>
+  void sphereContacts();
+  template <int kRecord>
+  void polyContacts();
+  template <int kRecord>
+  void sphereWalls();
+  template <int kRecord>
+  void polyWalls();
   /// Power of the dissipative contact forces at the current (full-step) velocities [W]: damping,
   /// tangential, rolling.
   std::array<double, 3> dissipativePower() const;
@@ -204,24 +208,29 @@ class Solver {
   // Hot copies for the contact loop, which scans every listed feature pair each step: the full records
   // (48 bytes) of a few 10^5 pairs stream megabytes per step; the contact loop reads only these
   // arrays (4 + 1 + 8 + 1 bytes a pair) and touches the record only for touching pairs.
-  std::vector<float> feat_d0_;            ///< d0 rounded down to float [m]
-  std::vector<std::uint8_t> feat_touch_;  ///< bit 0: touched at the last evaluation (xi may be non-zero)
+  std::vector<float> feat_d0_;                ///< d0 rounded down to float [m]
+  std::vector<std::uint8_t> feat_touch_;      ///< bit 0: touched at the last evaluation (xi may be non-zero)
   std::vector<std::array<int, 2>> feat_ref_;  ///< (fa, fb) of each feature pair
-  std::vector<std::uint8_t> feat_type_;   ///< FeaturePairType of each feature pair
-  std::vector<Vec3> x_ref_;            ///< (ngrain) positions at the last rebuild
-  std::vector<Quat> q_ref_;            ///< (ngrain) orientations at the last rebuild
-  std::vector<double> reach_;          ///< (ngrain) farthest core vertex from the centre [m]
+  std::vector<std::uint8_t> feat_type_;       ///< FeaturePairType of each feature pair
+  std::vector<Vec3> x_ref_;                   ///< (ngrain) positions at the last rebuild
+  std::vector<Quat> q_ref_;                   ///< (ngrain) orientations at the last rebuild
+  std::vector<double> reach_;                 ///< (ngrain) farthest core vertex from the centre [m]
   /// Motion since the last rebuild, for polyhedra: features d0 apart then are at least
   /// d0 - |dx_a - dx_b| - rot_a - rot_b apart now, which lets the contact loop skip listed pairs that
   /// cannot touch without computing their distance.
   std::vector<Vec3> dx_;     ///< (ngrain) x - x_ref [m]
   std::vector<double> rot_;  ///< (ngrain) bound on the rotational displacement of a core point [m]
   // wall histories: per vertex for polyhedra, per grain for spheres
-  std::vector<Vec3> floor_xi_, tube_xi_;      ///< tangential [m]
-  std::vector<Vec3> floor_roll_, tube_roll_;  ///< rolling (spheres) [rad]
+  std::vector<Vec3> floor_xi_, tube_xi_;                ///< tangential [m]
+  std::vector<Vec3> floor_roll_, tube_roll_;            ///< rolling (spheres) [rad]
   std::vector<std::uint8_t> floor_touch_, tube_touch_;  ///< touching at the last step
   // scratch for the two-pass feature loop (no allocation per step once grown)
-  struct Touch { int feature; Vec3 ca, cb; double dist2; bool first; };
+  struct Touch {
+    int feature;
+    Vec3 ca, cb;
+    double dist2;
+    bool first;
+  };
   std::vector<Touch> touch_;
   std::vector<int> cell_start_, cell_grain_, grain_cell_;
   // grain sleeping (empty unless SolverParams::sleep_speed_m_s > 0)
@@ -230,18 +239,18 @@ class Solver {
   std::vector<double> still_s_;              ///< (ngrain) time slow so far [s]
   std::vector<double> speed_;                ///< (ngrain) |v| + |omega| l after the last step [m/s]
   std::vector<double> lever_;                ///< (ngrain) l: centre to farthest surface point [m]
-  std::vector<double> proj_a_, proj_b_;            ///< rebuild scratch: vertex projections
-  std::vector<char> keep_a_, keep_b_;              ///< rebuild scratch: surviving vertices
-  std::vector<int> edges_a_, edges_b_;             ///< rebuild scratch: surviving edges
-  std::vector<double> face_c_;                     ///< rebuild scratch: (nface) plane offsets n.x [m]
+  std::vector<double> proj_a_, proj_b_;      ///< rebuild scratch: vertex projections
+  std::vector<char> keep_a_, keep_b_;        ///< rebuild scratch: surviving vertices
+  std::vector<int> edges_a_, edges_b_;       ///< rebuild scratch: surviving edges
+  std::vector<double> face_c_;               ///< rebuild scratch: (nface) plane offsets n.x [m]
   // Energy account (track_energy only; empty otherwise). Per grain, the dissipative contact forces and
   // torques of the last force evaluation, so their work can be taken with the full-step velocities.
-  std::vector<Vec3> e_fd_, e_td_;  ///< (ngrain) dashpot force, torque [N], [N m]
-  std::vector<Vec3> e_ft_, e_tt_;  ///< (ngrain) tangential (friction spring) force, torque
-  std::vector<Vec3> e_tr_;         ///< (ngrain) rolling torque (spheres) [N m]
-  std::array<double, 3> work_{};        ///< dt sum of the powers since the account started [J]
-  std::array<double, 3> power_first_{}; ///< powers when the account started [W]
-  std::array<double, 3> power_last_{};  ///< powers at the last step [W]
+  std::vector<Vec3> e_fd_, e_td_;               ///< (ngrain) dashpot force, torque [N], [N m]
+  std::vector<Vec3> e_ft_, e_tt_;               ///< (ngrain) tangential (friction spring) force, torque
+  std::vector<Vec3> e_tr_;                      ///< (ngrain) rolling torque (spheres) [N m]
+  std::array<double, 3> work_{};                ///< dt sum of the powers since the account started [J]
+  std::array<double, 3> power_first_{};         ///< powers when the account started [W]
+  std::array<double, 3> power_last_{};          ///< powers at the last step [W]
   double elastic_t0_ = 0.0, elastic_r0_ = 0.0;  ///< tangential, rolling energy at the start [J]
   bool account_ = false;
   std::vector<ContactRecord>* capture_ = nullptr;  ///< pending contact capture

@@ -16,15 +16,15 @@ enum class GrainShape { kSpheroPolyhedron, kSphere };
 /// Body-frame geometry of all sphero-polyhedral cores, in flat tables. Indices into vert_body /
 /// vert_world are global (not per grain), so an edge or face addresses world vertices directly.
 struct ShapeTable {
-  std::vector<int> vert_begin;                 ///< (ngrain+1) first vertex of each grain
-  std::vector<int> edge_begin;                 ///< (ngrain+1) first edge of each grain
-  std::vector<int> face_begin;                 ///< (ngrain+1) first face of each grain
-  std::vector<Vec3> vert_body;                 ///< (nvert) core vertices, body frame [m]
-  std::vector<std::array<int, 2>> edge;        ///< (nedge) global vertex indices
-  std::vector<double> edge_half_len;           ///< (nedge) half the edge length [m]
-  std::vector<int> face_vert_begin;            ///< (nface+1) first entry of each face in face_vert
-  std::vector<int> face_vert;                  ///< face vertex rings, CCW from outside, global indices
-  std::vector<Vec3> face_normal_body;          ///< (nface) unit outward normals, body frame
+  std::vector<int> vert_begin;           ///< (ngrain+1) first vertex of each grain
+  std::vector<int> edge_begin;           ///< (ngrain+1) first edge of each grain
+  std::vector<int> face_begin;           ///< (ngrain+1) first face of each grain
+  std::vector<Vec3> vert_body;           ///< (nvert) core vertices, body frame [m]
+  std::vector<std::array<int, 2>> edge;  ///< (nedge) global vertex indices
+  std::vector<double> edge_half_len;     ///< (nedge) half the edge length [m]
+  std::vector<int> face_vert_begin;      ///< (nface+1) first entry of each face in face_vert
+  std::vector<int> face_vert;            ///< face vertex rings, CCW from outside, global indices
+  std::vector<Vec3> face_normal_body;    ///< (nface) unit outward normals, body frame
 
   int vertCount() const { return static_cast<int>(vert_body.size()); }
   int edgeCount() const { return static_cast<int>(edge.size()); }
@@ -45,14 +45,14 @@ struct World {
   std::vector<double> volume;        ///< [m^3]
 
   // state
-  std::vector<Vec3> x;         ///< centre of mass [m]
-  std::vector<Vec3> v;         ///< velocity [m/s]
-  std::vector<Quat> q;         ///< orientation, body -> world (spheres: kept at identity)
-  std::vector<Vec3> L;         ///< angular momentum about the centre, world frame [kg m^2/s]
-  std::vector<Vec3> omega;     ///< angular velocity, world frame [1/s] (derived from L and q)
-  std::vector<Mat3> rot;       ///< rotation matrix of q, refreshed with the world geometry (polyhedra)
-  std::vector<Vec3> force;     ///< accumulated force [N]
-  std::vector<Vec3> torque;    ///< accumulated torque about the centre, world frame [N m]
+  std::vector<Vec3> x;       ///< centre of mass [m]
+  std::vector<Vec3> v;       ///< velocity [m/s]
+  std::vector<Quat> q;       ///< orientation, body -> world (spheres: kept at identity)
+  std::vector<Vec3> L;       ///< angular momentum about the centre, world frame [kg m^2/s]
+  std::vector<Vec3> omega;   ///< angular velocity, world frame [1/s] (derived from L and q)
+  std::vector<Mat3> rot;     ///< rotation matrix of q, refreshed with the world geometry (polyhedra)
+  std::vector<Vec3> force;   ///< accumulated force [N]
+  std::vector<Vec3> torque;  ///< accumulated torque about the centre, world frame [N m]
 
   ShapeTable shapes;               ///< polyhedra only
   std::vector<Vec3> vert_world;    ///< (nvert) world core vertices, refreshed every step [m]

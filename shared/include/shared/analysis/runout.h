@@ -8,18 +8,18 @@ namespace runout::analysis {
 
 /// Settings of the histogram rule.
 struct RunoutSettings {
-  double bin_width_m = 0.0;   ///< dr [m]; the default used by the tools is one grain size d
-  double threshold = 0.05;    ///< R_inf is the largest r with P_dm(r) >= threshold * max P_dm
+  double bin_width_m = 0.0;  ///< dr [m]; the default used by the tools is one grain size d
+  double threshold = 0.05;   ///< R_inf is the largest r with P_dm(r) >= threshold * max P_dm
 };
 
 /// P_dm(r) = N(r - dr/2, r + dr/2) / (r N_total) on bins centred at r_k = (k + 1/2) dr.
 struct RunoutHistogram {
   double bin_width_m = 0.0;
-  std::vector<double> r_m;     ///< bin centres [m]
-  std::vector<int> count;      ///< grains per bin
-  std::vector<double> p_dm;    ///< [1/m]
-  double p_max = 0.0;          ///< max P_dm [1/m]
-  double R_inf_m = 0.0;        ///< final radius [m]: the centre of the outermost bin at or above threshold
+  std::vector<double> r_m;   ///< bin centres [m]
+  std::vector<int> count;    ///< grains per bin
+  std::vector<double> p_dm;  ///< [1/m]
+  double p_max = 0.0;        ///< max P_dm [1/m]
+  double R_inf_m = 0.0;      ///< final radius [m]: the centre of the outermost bin at or above threshold
   int n_total = 0;
 };
 
