@@ -9,6 +9,7 @@ add_library(runout_engine STATIC
   src/collision/verlet_lists.cpp
   src/contact/contact_law.cpp
   src/contact/contacts.cpp
+  src/narrow/patch.cpp
   src/scene/column.cpp
   src/scene/run_recorder.cpp
 )

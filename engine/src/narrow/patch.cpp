@@ -1,0 +1,622 @@
+// The patch manifold of two sphero-polyhedra (docs/patch-contacts.md). Hot path: fixed-size stack buffers
+// only; the bounds are the kPatch* constants of patch.h, checked once per shape by makePatchShape.
+#include "patch.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <utility>
+
+#include "engine/collision/distance.h"
+
+namespace runout::engine {
+
+namespace {
+
+using Vec2 = Eigen::Vector2d;
+
+/// Cross product of 2-vectors (z of the 3D cross).
+double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+
+/// A convex polygon in the patch plane (2D coordinates in the frame of a PatchFrame).
+struct Polygon2 {
+  int n = 0;
+  std::array<Vec2, kPatchMaxPolygon> p;
+};
+
+/// Keeps the part of `in` where f(p) = c0 + g . p >= 0 (Sutherland-Hodgman against one half-plane). A vertex
+/// with f exactly 0 is kept and no intersection is made next to it, so boundaries that coincide (aligned
+/// faces) add no duplicate vertices. `out` must not alias `in`.
+void clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) {
+  out.n = 0;
+  if (in.n == 0) return;
+  double f_prev = c0 + g.dot(in.p[in.n - 1]);
+  Vec2 prev = in.p[in.n - 1];
+  for (int k = 0; k < in.n; ++k) {
+    const Vec2& cur = in.p[k];
+    const double f_cur = c0 + g.dot(cur);
+    if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
+      const double t = f_prev / (f_prev - f_cur);
+      out.p[out.n++] = prev + t * (cur - prev);
+    }
+    if (f_cur >= 0.0) out.p[out.n++] = cur;
+    prev = cur;
+    f_prev = f_cur;
+  }
+}
+
+/// Area, centroid and central second moments (per unit area) of a CCW polygon, by Green's theorem over its
+/// edges (e.g. Bourke, "Calculating the area and centroid of a polygon", and the second-moment analogue).
+/// Coordinates are shifted to the vertex mean first so the moments do not cancel.
+struct AreaMoments {
+  double area = 0.0;
+  Vec2 centroid = Vec2::Zero();
+  double sxx = 0.0, syy = 0.0, sxy = 0.0;  ///< central second moments / area [m^2]
+};
+
+AreaMoments areaMoments(const Polygon2& poly) {
+  AreaMoments m;
+  if (poly.n < 3) return m;
+  Vec2 mean = Vec2::Zero();
+  for (int k = 0; k < poly.n; ++k) mean += poly.p[k];
+  mean /= poly.n;
+  double a2 = 0.0, cx = 0.0, cy = 0.0, ixx = 0.0, iyy = 0.0, ixy = 0.0;
+  for (int k = 0; k < poly.n; ++k) {
+    const Vec2 p = poly.p[k] - mean;
+    const Vec2 q = poly.p[k + 1 == poly.n ? 0 : k + 1] - mean;
+    const double c = cross2(p, q);
+    a2 += c;
+    cx += (p.x() + q.x()) * c;
+    cy += (p.y() + q.y()) * c;
+    iyy += (p.x() * p.x() + p.x() * q.x() + q.x() * q.x()) * c;  // int x^2 dA times 12
+    ixx += (p.y() * p.y() + p.y() * q.y() + q.y() * q.y()) * c;  // int y^2 dA times 12
+    ixy += (p.x() * q.y() + 2.0 * p.x() * p.y() + 2.0 * q.x() * q.y() + q.x() * p.y()) * c;  // times 24
+  }
+  m.area = 0.5 * a2;
+  if (!(m.area > 0.0)) return AreaMoments{};
+  const Vec2 c(cx / (3.0 * a2), cy / (3.0 * a2));
+  m.centroid = mean + c;
+  m.sxx = iyy / (12.0 * m.area) - c.x() * c.x();
+  m.syy = ixx / (12.0 * m.area) - c.y() * c.y();
+  m.sxy = ixy / (24.0 * m.area) - c.x() * c.y();
+  return m;
+}
+
+/// The plane of a face-face patch: origin, orthonormal in-plane axes u, w and normal n = u x w (A -> B).
+/// Along n, at in-plane point p, the dilated surfaces of A and B lie at heights top_a(p) and bot_b(p), both
+/// affine in p; overlap(p) = top_a - bot_b and the contact point is at their mean height.
+struct PatchFrame {
+  Vec3 o, u, w, n;
+  double d0 = 0.0;  ///< overlap at p = 0 [m]
+  Vec2 dg;          ///< gradient of the overlap in (u, w)
+  double m0 = 0.0;  ///< mid height at p = 0 [m]
+  Vec2 mg;          ///< gradient of the mid height
+  double overlap(const Vec2& p) const { return d0 + dg.dot(p); }
+  Vec3 point(const Vec2& p) const { return o + p.x() * u + p.y() * w + (m0 + mg.dot(p)) * n; }
+};
+
+/// Outcode of a point against the other core's face slabs: bit f set when the point lies at least `reach` in
+/// front of face f's plane, so at least `reach` from the whole core (a convex core lies behind every plane).
+/// Two points with a common bit bound a segment (or polygon) that is wholly that far: the Cohen-Sutherland
+/// trick, sound for any convex core.
+std::uint64_t outcode(const Vec3& p, const PosedCore& other, double reach) {
+  const int nf = static_cast<int>(other.shape->face_normal.size());
+  std::uint64_t code = 0;
+  for (int f = 0; f < nf; ++f) {
+    if (other.face_normal[f].dot(p - other.face_center[f]) >= reach) code |= std::uint64_t{1} << f;
+  }
+  return code;
+}
+
+/// The per-call cull state of one grain pair: outcodes of each core's vertices against the other's slabs,
+/// and their AND over each face and edge. Stack arrays of the kPatchMax* bounds.
+struct CullCodes {
+  std::array<std::uint64_t, kPatchMaxVerts> vert_a, vert_b;
+  std::array<std::uint64_t, kPatchMaxFaces> face_a, face_b;
+
+  void compute(const PosedCore& a, const PosedCore& b, double reach) {
+    const PatchShape& sa = *a.shape;
+    const PatchShape& sb = *b.shape;
+    for (std::size_t v = 0; v < sa.vert.size(); ++v) vert_a[v] = outcode(a.vert[v], b, reach);
+    for (std::size_t v = 0; v < sb.vert.size(); ++v) vert_b[v] = outcode(b.vert[v], a, reach);
+    faceCodes(sa, vert_a, face_a);
+    faceCodes(sb, vert_b, face_b);
+  }
+  static void faceCodes(const PatchShape& s, const std::array<std::uint64_t, kPatchMaxVerts>& vc,
+                        std::array<std::uint64_t, kPatchMaxFaces>& fc) {
+    for (std::size_t f = 0; f + 1 < s.face_begin.size(); ++f) {
+      std::uint64_t c = ~std::uint64_t{0};
+      for (int k = s.face_begin[f]; k < s.face_begin[f + 1]; ++k) c &= vc[s.face_vert[k]];
+      fc[f] = c;
+    }
+  }
+};
+
+/// Clips face fa of A against face fb of B in the plane normal to their bisector; `extra` [m] widens both
+/// sphero-radii by extra/2 (0 for the contact, the skin for counting). The result is the part of the
+/// overlap of the projected faces where the dilated faces overlap; frame set for it. Returns the area.
+double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, double extra, Polygon2& poly,
+                    PatchFrame& fr, AreaMoments& mom) {
+  const PatchShape& sa = *a.shape;
+  const PatchShape& sb = *b.shape;
+  const Vec3& na = a.face_normal[fa];
+  const Vec3& nb = b.face_normal[fb];
+  fr.n = (na - nb).normalized();
+  // Any in-plane basis: area, centroid and moments do not depend on it (nor do the manifold points, which
+  // come from the principal axes).
+  const Vec3 helper = std::abs(fr.n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+  fr.u = fr.n.cross(helper).normalized();
+  fr.w = fr.n.cross(fr.u);
+  fr.o = 0.5 * (a.face_center[fa] + b.face_center[fb]);
+  const double cna = na.dot(fr.n);  // > 0
+  const double cnb = nb.dot(fr.n);  // < 0
+  const double ra = a.r_s + 0.5 * extra;
+  const double rb = b.r_s + 0.5 * extra;
+  // Height along n of A's face plane at o + p: na.(c_a - o - p.x u - p.y w) / cna; B's likewise.
+  const double ha0 = na.dot(a.face_center[fa] - fr.o) / cna;
+  const double hb0 = nb.dot(b.face_center[fb] - fr.o) / cnb;
+  const Vec2 hag(-na.dot(fr.u) / cna, -na.dot(fr.w) / cna);
+  const Vec2 hbg(-nb.dot(fr.u) / cnb, -nb.dot(fr.w) / cnb);
+  const double top0 = ha0 + ra / cna;  // A's dilated surface
+  const double bot0 = hb0 + rb / cnb;  // B's dilated surface (cnb < 0: below B's face)
+  fr.d0 = top0 - bot0;
+  fr.dg = hag - hbg;
+  fr.m0 = 0.5 * (top0 + bot0);
+  fr.mg = 0.5 * (hag + hbg);
+
+  // A's ring is CCW about na ~ n; B's is CCW about nb ~ -n, so it is reversed to be CCW about n.
+  const int a0 = sa.face_begin[fa], na_v = sa.face_begin[fa + 1] - a0;
+  const int b0 = sb.face_begin[fb], nb_v = sb.face_begin[fb + 1] - b0;
+  std::array<Vec2, kPatchMaxFaceVerts> ring_a;
+  for (int k = 0; k < na_v; ++k) {
+    const Vec3 d = a.vert[sa.face_vert[a0 + k]] - fr.o;
+    ring_a[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+  }
+  Polygon2 buf[2];
+  buf[0].n = nb_v;
+  for (int k = 0; k < nb_v; ++k) {
+    const Vec3 d = b.vert[sb.face_vert[b0 + nb_v - 1 - k]] - fr.o;
+    buf[0].p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+  }
+  int cur = 0;
+  for (int k = 0; k < na_v && buf[cur].n > 0; ++k) {
+    const Vec2& p = ring_a[k];
+    const Vec2 e = ring_a[k + 1 == na_v ? 0 : k + 1] - p;
+    // Inside = left of the edge: cross(e, x - p) = (-e.y, e.x) . x - cross(e, p) >= 0.
+    clipHalfPlane(buf[cur], -cross2(e, p), Vec2(-e.y(), e.x()), buf[1 - cur]);
+    cur = 1 - cur;
+  }
+  clipHalfPlane(buf[cur], fr.d0, fr.dg, buf[1 - cur]);  // no tension: keep overlap >= 0
+  cur = 1 - cur;
+  // Keep core gap h_b - h_a >= 0: B's face in front of A's. Without it two faces on the far sides of the
+  // pair (A's side face and B's opposite side face, normals opposed but facing away from each other) would
+  // make a "patch" as deep as a grain.
+  clipHalfPlane(buf[cur], hb0 - ha0, hbg - hag, buf[1 - cur]);
+  cur = 1 - cur;
+  poly = buf[cur];
+  mom = areaMoments(poly);
+  // A patch thinner than round-off of the face sizes is none (the features carry it).
+  const double scale = sa.face_radius[fa] + sb.face_radius[fb];
+  if (!(mom.area > 1e-12 * scale * scale)) return 0.0;
+  return mom.area;
+}
+
+/// The four points c +- sqrt(2 l1) e1, c +- sqrt(2 l2) e2 on the principal axes of the patch, weights 1/4:
+/// for any field affine in p (the overlap is), their weighted sum and first moment equal the area mean and
+/// the area-weighted first moment over the polygon exactly (docs/patch-contacts.md 2).
+void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& fr, PatchManifold& out) {
+  const double half_tr = 0.5 * (m.sxx + m.syy);
+  const double dev = std::hypot(0.5 * (m.sxx - m.syy), m.sxy);
+  const double l1 = half_tr + dev;
+  const double l2 = std::max(0.0, half_tr - dev);
+  Vec2 e1;
+  if (dev > 1e-9 * half_tr) {
+    const double phi = 0.5 * std::atan2(2.0 * m.sxy, m.sxx - m.syy);
+    e1 = Vec2(std::cos(phi), std::sin(phi));
+  } else {
+    // Isotropic second moments: every orthonormal pair is exact; take the direction of the vertex farthest
+    // from the centroid, which depends on the polygon only (not on the in-plane basis).
+    double best = -1.0;
+    e1 = Vec2::UnitX();
+    for (int k = 0; k < poly.n; ++k) {
+      const Vec2 d = poly.p[k] - m.centroid;
+      if (d.squaredNorm() > best) best = d.squaredNorm(), e1 = d;
+    }
+    e1 = best > 0.0 ? Vec2(e1 / std::sqrt(best)) : Vec2::UnitX();
+  }
+  const Vec2 e2(-e1.y(), e1.x());
+  const double s1 = std::sqrt(2.0 * l1);
+  const double s2 = std::sqrt(2.0 * l2);
+  const Vec2 p2[4] = {m.centroid + s1 * e1, m.centroid - s1 * e1, m.centroid + s2 * e2, m.centroid - s2 * e2};
+  out.count = 4;
+  double sum = 0.0;
+  for (int i = 0; i < 4; ++i) {
+    ManifoldPoint& mp = out.points[i];
+    mp.point = fr.point(p2[i]);
+    mp.normal = fr.n;
+    mp.overlap = std::max(0.0, fr.overlap(p2[i]));
+    mp.weight = 0.25;
+    sum += mp.weight * mp.overlap;
+  }
+  out.mean_overlap = sum;
+}
+
+/// Face-face search with reach widened by `extra`; fills `out` for the best pair when `out` is non-null.
+bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& codes, double extra,
+                   CandidateCounts* counts, PatchManifold* out, PatchPolygon* polygon) {
+  const PatchShape& sa = *a.shape;
+  const PatchShape& sb = *b.shape;
+  const int nfa = static_cast<int>(sa.face_normal.size());
+  const int nfb = static_cast<int>(sb.face_normal.size());
+  const double reach = a.r_s + b.r_s + extra;
+  const double cos_tol = std::cos(kPatchAngleTol);
+  double best_volume = 0.0;
+  int best_fa = -1, best_fb = -1;
+  Polygon2 poly, best_poly;
+  PatchFrame fr, best_fr;
+  AreaMoments mom, best_mom;
+  for (int fa = 0; fa < nfa; ++fa) {
+    if (codes.face_a[fa] != 0) continue;
+    const Vec3& na = a.face_normal[fa];
+    for (int fb = 0; fb < nfb; ++fb) {
+      if (codes.face_b[fb] != 0) continue;
+      if (counts) ++counts->ff_after_outcode;
+      if (-na.dot(b.face_normal[fb]) < cos_tol) continue;
+      if (counts) ++counts->ff_after_normal;
+      const double rr = sa.face_radius[fa] + sb.face_radius[fb] + reach;
+      if ((a.face_center[fa] - b.face_center[fb]).squaredNorm() >= rr * rr) continue;
+      if (counts) ++counts->ff_after_sphere;
+      const double area = clipFacePair(a, fa, b, fb, extra, poly, fr, mom);
+      if (area <= 0.0) continue;
+      if (counts) ++counts->ff_patch;
+      // Overlap volume: area times the overlap at the centroid (the overlap is affine, so that is its mean).
+      const double volume = area * std::max(0.0, fr.overlap(mom.centroid));
+      if (volume > best_volume || best_fa < 0) {
+        best_volume = volume;
+        best_fa = fa, best_fb = fb;
+        best_poly = poly, best_fr = fr, best_mom = mom;
+      }
+    }
+  }
+  if (best_fa < 0) return false;
+  if (out) {
+    *out = PatchManifold{};
+    out->kind = ManifoldKind::kFaceFace;
+    out->face_a = best_fa;
+    out->face_b = best_fb;
+    out->normal = best_fr.n;
+    out->area = best_mom.area;
+    out->centroid = best_fr.point(best_mom.centroid);
+    patchPoints(best_poly, best_mom, best_fr, *out);
+  }
+  if (polygon) {
+    polygon->count = best_poly.n;
+    for (int k = 0; k < best_poly.n; ++k) {
+      polygon->vert[k] = best_fr.point(best_poly.p[k]);
+      polygon->overlap[k] = std::max(0.0, best_fr.overlap(best_poly.p[k]));
+    }
+  }
+  return true;
+}
+
+/// One touching feature pair of the fallback.
+struct FeatureContact {
+  Vec3 point, normal;
+  double overlap;
+};
+
+/// Bounded collection of feature contacts: past capacity the shallowest is replaced by a deeper one.
+struct ContactBuffer {
+  int n = 0;
+  std::array<FeatureContact, kPatchMaxFeatureContacts> c;
+  void add(const FeatureContact& fc) {
+    if (n < kPatchMaxFeatureContacts) {
+      c[n++] = fc;
+      return;
+    }
+    int low = 0;
+    for (int i = 1; i < n; ++i)
+      if (c[i].overlap < c[low].overlap) low = i;
+    if (fc.overlap > c[low].overlap) c[low] = fc;
+  }
+};
+
+/// Gathers (into `buf`, when non-null) and counts the touching vertex-face, face-vertex and edge-edge pairs
+/// with reach r_a + r_b + extra.
+void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& codes, double extra,
+                    CandidateCounts* counts, ContactBuffer* buf) {
+  const PatchShape& sa = *a.shape;
+  const PatchShape& sb = *b.shape;
+  const double ra = a.r_s + 0.5 * extra;
+  const double reach = a.r_s + b.r_s + extra;
+  // Vertices of `pv` against the faces of `pf`; v_is_a says which grain pv is (normals point from A to B).
+  auto vertexFace = [&](const PosedCore& pv, const std::array<std::uint64_t, kPatchMaxVerts>& vcode,
+                        const PosedCore& pf, bool v_is_a) {
+    const PatchShape& sv = *pv.shape;
+    const PatchShape& sf = *pf.shape;
+    const int nf = static_cast<int>(sf.face_normal.size());
+    for (std::size_t v = 0; v < sv.vert.size(); ++v) {
+      if (vcode[v] != 0) continue;
+      if (counts) counts->vf_after_outcode += nf;
+      const Vec3& p = pv.vert[v];
+      for (int f = 0; f < nf; ++f) {
+        const double d = pf.face_normal[f].dot(p - pf.face_center[f]);
+        if (d >= reach || d <= -reach) continue;
+        if (counts) ++counts->vf_after_plane;
+        const double rr = sf.face_radius[f] + reach;
+        if ((p - pf.face_center[f]).squaredNorm() >= rr * rr) continue;
+        if (counts) ++counts->vf_after_sphere;
+        const int f0 = sf.face_begin[f];
+        const Vec3 cp =
+            closestPointPolygon(p, pf.vert, &sf.face_vert[f0], sf.face_begin[f + 1] - f0, pf.face_normal[f]);
+        const double dist = (cp - p).norm();
+        if (!(dist < reach) || dist <= 1e-300) continue;
+        if (counts) ++counts->vf_touching;
+        if (buf) {
+          const Vec3 pa = v_is_a ? p : cp;
+          const Vec3 n = v_is_a ? Vec3((cp - p) / dist) : Vec3((p - cp) / dist);
+          const double delta = reach - dist;
+          buf->add({pa + n * (ra - 0.5 * delta), n, delta});
+        }
+      }
+    }
+  };
+  vertexFace(a, codes.vert_a, b, true);
+  vertexFace(b, codes.vert_b, a, false);
+
+  const int nea = static_cast<int>(sa.edge.size());
+  const int neb = static_cast<int>(sb.edge.size());
+  // B's edges that survive the outcode test, once (a stack list of indices).
+  std::array<int, 3 * kPatchMaxVerts> live_b;
+  int n_live_b = 0;
+  for (int e = 0; e < neb && n_live_b < static_cast<int>(live_b.size()); ++e) {
+    if ((codes.vert_b[sb.edge[e][0]] & codes.vert_b[sb.edge[e][1]]) == 0) live_b[n_live_b++] = e;
+  }
+  for (int ea = 0; ea < nea; ++ea) {
+    const Vec3& p0 = a.vert[sa.edge[ea][0]];
+    const Vec3& p1 = a.vert[sa.edge[ea][1]];
+    if ((codes.vert_a[sa.edge[ea][0]] & codes.vert_a[sa.edge[ea][1]]) != 0) continue;
+    if (counts) counts->ee_after_outcode += n_live_b;
+    for (int k = 0; k < n_live_b; ++k) {
+      const int eb = live_b[k];
+      const double rr = sa.edge_radius[ea] + sb.edge_radius[eb] + reach;
+      if ((a.edge_center[ea] - b.edge_center[eb]).squaredNorm() >= rr * rr) continue;
+      if (counts) ++counts->ee_after_sphere;
+      Vec3 ca, cb;
+      closestSegmentSegment(p0, p1, b.vert[sb.edge[eb][0]], b.vert[sb.edge[eb][1]], ca, cb);
+      const double dist = (cb - ca).norm();
+      if (!(dist < reach) || dist <= 1e-300) continue;
+      if (counts) ++counts->ee_touching;
+      if (buf) {
+        const Vec3 n = (cb - ca) / dist;
+        const double delta = reach - dist;
+        buf->add({ca + n * (ra - 0.5 * delta), n, delta});
+      }
+    }
+  }
+}
+
+/// Reduces the contacts to at most four (deepest; farthest from it; largest triangle; largest quad, as in
+/// the manifold reduction of Bullet and Jolt, written from that description) with weights proportional to
+/// overlap, so that a contact entering at zero overlap enters at zero weight (continuity).
+void reduceFeatures(const ContactBuffer& buf, double scale, PatchManifold& out) {
+  out = PatchManifold{};
+  if (buf.n == 0) return;
+  out.kind = ManifoldKind::kFeatures;
+  Vec3 nsum = Vec3::Zero();
+  for (int i = 0; i < buf.n; ++i) nsum += buf.c[i].overlap * buf.c[i].normal;
+  const Vec3 nbar = nsum.norm() > 0.0 ? Vec3(nsum.normalized()) : buf.c[0].normal;
+  auto tang = [&](const Vec3& d) { return Vec3(d - d.dot(nbar) * nbar); };
+  std::array<int, kManifoldMaxPoints> pick{};
+  int np = 0;
+  int i1 = 0;
+  for (int i = 1; i < buf.n; ++i)
+    if (buf.c[i].overlap > buf.c[i1].overlap) i1 = i;
+  pick[np++] = i1;
+  const double tol2 = 1e-12 * scale * scale;
+  int i2 = -1;
+  double best = tol2;
+  for (int i = 0; i < buf.n; ++i) {
+    const double d2 = tang(buf.c[i].point - buf.c[i1].point).squaredNorm();
+    if (d2 > best) best = d2, i2 = i;
+  }
+  if (i2 >= 0) {
+    pick[np++] = i2;
+    const Vec3 e12 = buf.c[i2].point - buf.c[i1].point;
+    int i3 = -1;
+    double best3 = 1e-6 * best;  // relative to |e12|^2: collinear within 1e-3 of its length is a line
+    double sign3 = 1.0;
+    for (int i = 0; i < buf.n; ++i) {
+      const double s = e12.cross(buf.c[i].point - buf.c[i1].point).dot(nbar);
+      if (std::abs(s) > best3) best3 = std::abs(s), i3 = i, sign3 = s > 0.0 ? 1.0 : -1.0;
+    }
+    if (i3 >= 0) {
+      pick[np++] = i3;
+      // Fourth: the point farthest outside the triangle (largest area added), triangle oriented by sign3.
+      const int tri[3] = {i1, i2, i3};
+      int i4 = -1;
+      double best4 = 1e-6 * best;
+      for (int i = 0; i < buf.n; ++i) {
+        for (int k = 0; k < 3; ++k) {
+          const Vec3& p = buf.c[tri[k]].point;
+          const Vec3& q = buf.c[tri[(k + 1) % 3]].point;
+          const double s = -sign3 * (q - p).cross(buf.c[i].point - p).dot(nbar);
+          if (s > best4) best4 = s, i4 = i;
+        }
+      }
+      if (i4 >= 0) pick[np++] = i4;
+    }
+  }
+  double dsum = 0.0;
+  for (int k = 0; k < np; ++k) dsum += buf.c[pick[k]].overlap;
+  out.count = np;
+  Vec3 centroid = Vec3::Zero(), nw = Vec3::Zero();
+  double mean = 0.0;
+  for (int k = 0; k < np; ++k) {
+    const FeatureContact& fc = buf.c[pick[k]];
+    ManifoldPoint& mp = out.points[k];
+    mp.point = fc.point;
+    mp.normal = fc.normal;
+    mp.overlap = fc.overlap;
+    mp.weight = fc.overlap / dsum;
+    centroid += mp.weight * mp.point;
+    nw += mp.weight * mp.normal;
+    mean += mp.weight * mp.overlap;
+  }
+  out.centroid = centroid;
+  out.normal = nw.normalized();
+  out.mean_overlap = mean;
+}
+
+/// Counts the grain pair and all its feature pairs; true when the grains' bounding balls are apart.
+bool grainsApart(const PosedCore& a, const PosedCore& b, double reach, CandidateCounts* counts) {
+  const PatchShape& sa = *a.shape;
+  const PatchShape& sb = *b.shape;
+  if (counts) {
+    ++counts->grain_pairs;
+    counts->vf_total += static_cast<long long>(sa.vert.size() * sb.face_normal.size() +
+                                               sb.vert.size() * sa.face_normal.size());
+    counts->ee_total += static_cast<long long>(sa.edge.size() * sb.edge.size());
+    counts->ff_total += static_cast<long long>(sa.face_normal.size() * sb.face_normal.size());
+  }
+  const double rr = a.shape->reach + b.shape->reach + reach;
+  const bool apart = (a.center - b.center).squaredNorm() >= rr * rr;
+  if (apart && counts) ++counts->grain_rejected;
+  return apart;
+}
+
+}  // namespace
+
+PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
+  PatchShapeResult r;
+  const int nv = static_cast<int>(core.vertices.size());
+  const int nf = static_cast<int>(core.faces.size());
+  if (nv > kPatchMaxVerts) {
+    r.error = "core has " + std::to_string(nv) +
+              " vertices, more than kPatchMaxVerts = " + std::to_string(kPatchMaxVerts);
+    return r;
+  }
+  if (nf > kPatchMaxFaces) {
+    r.error = "core has " + std::to_string(nf) +
+              " faces, more than kPatchMaxFaces = " + std::to_string(kPatchMaxFaces);
+    return r;
+  }
+  PatchShape s;
+  s.vert = core.vertices;
+  s.face_begin.push_back(0);
+  std::map<std::pair<int, int>, int> edge_index;  // build time only
+  for (int f = 0; f < nf; ++f) {
+    const auto& ring = core.faces[f];
+    const int n = static_cast<int>(ring.size());
+    if (n < 3 || n > kPatchMaxFaceVerts) {
+      r.error = "face " + std::to_string(f) + " has " + std::to_string(n) +
+                " vertices, outside [3, kPatchMaxFaceVerts = " + std::to_string(kPatchMaxFaceVerts) + "]";
+      return r;
+    }
+    Vec3 newell = Vec3::Zero(), mean = Vec3::Zero();
+    for (int k = 0; k < n; ++k) {
+      const Vec3& p = core.vertices[ring[k]];
+      const Vec3& q = core.vertices[ring[(k + 1) % n]];
+      newell += Vec3((p.y() - q.y()) * (p.z() + q.z()), (p.z() - q.z()) * (p.x() + q.x()),
+                     (p.x() - q.x()) * (p.y() + q.y()));
+      mean += p;
+      s.face_vert.push_back(ring[k]);
+      const std::pair<int, int> key(std::min(ring[k], ring[(k + 1) % n]),
+                                    std::max(ring[k], ring[(k + 1) % n]));
+      edge_index.emplace(key, 0);
+    }
+    mean /= n;
+    double rad = 0.0;
+    for (int k = 0; k < n; ++k) rad = std::max(rad, (core.vertices[ring[k]] - mean).norm());
+    s.face_begin.push_back(static_cast<int>(s.face_vert.size()));
+    s.face_normal.push_back(newell.normalized());
+    s.face_center.push_back(mean);
+    s.face_radius.push_back(rad);
+  }
+  for (const auto& [key, unused] : edge_index) {
+    (void)unused;
+    s.edge.push_back({key.first, key.second});
+    s.edge_center.push_back(0.5 * (core.vertices[key.first] + core.vertices[key.second]));
+    s.edge_radius.push_back(0.5 * (core.vertices[key.first] - core.vertices[key.second]).norm());
+  }
+  if (static_cast<int>(s.edge.size()) > 3 * kPatchMaxVerts) {
+    r.error = "core has " + std::to_string(s.edge.size()) + " edges, more than 3 kPatchMaxVerts";
+    return r;
+  }
+  for (const Vec3& v : s.vert) s.reach = std::max(s.reach, v.norm());
+  r.shape = std::move(s);
+  return r;
+}
+
+PosedCore PosedGrain::view() const {
+  PosedCore c;
+  c.shape = shape;
+  c.vert = vert.data();
+  c.face_normal = face_normal.data();
+  c.face_center = face_center.data();
+  c.edge_center = edge_center.data();
+  c.center = x;
+  c.r_s = r_s;
+  return c;
+}
+
+PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, double r_s) {
+  PosedGrain g;
+  g.shape = &shape;
+  g.x = x;
+  g.r_s = r_s;
+  const Mat3 rot = q.normalized().toRotationMatrix();
+  for (const Vec3& v : shape.vert) g.vert.push_back(x + rot * v);
+  for (const Vec3& n : shape.face_normal) g.face_normal.push_back(rot * n);
+  for (const Vec3& c : shape.face_center) g.face_center.push_back(x + rot * c);
+  for (const Vec3& c : shape.edge_center) g.edge_center.push_back(x + rot * c);
+  return g;
+}
+
+bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, CandidateCounts* counts,
+                   PatchPolygon* polygon) {
+  const double reach = a.r_s + b.r_s;
+  if (grainsApart(a, b, reach, counts)) return false;
+  CullCodes codes;
+  codes.compute(a, b, reach);
+  return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
+}
+
+PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
+  PatchManifold out;
+  const double reach = a.r_s + b.r_s;
+  if (grainsApart(a, b, reach, counts)) return out;
+  CullCodes codes;
+  codes.compute(a, b, reach);
+  ContactBuffer buf;
+  gatherFeatures(a, b, codes, 0.0, counts, &buf);
+  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  return out;
+}
+
+PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
+                                   PatchPolygon* polygon) {
+  PatchManifold out;
+  const double reach = a.r_s + b.r_s;
+  if (grainsApart(a, b, reach, counts)) return out;
+  CullCodes codes;
+  codes.compute(a, b, reach);
+  if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
+  if (polygon) polygon->count = 0;
+  ContactBuffer buf;
+  gatherFeatures(a, b, codes, 0.0, counts, &buf);
+  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  return out;
+}
+
+void countCandidates(const PosedCore& a, const PosedCore& b, double margin_m, CandidateCounts& counts) {
+  const double reach = a.r_s + b.r_s + margin_m;
+  if (grainsApart(a, b, reach, &counts)) return;
+  CullCodes codes;
+  codes.compute(a, b, reach);
+  facePatchImpl(a, b, codes, margin_m, &counts, nullptr, nullptr);
+  gatherFeatures(a, b, codes, margin_m, &counts, nullptr);
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,175 @@
+// Contact manifold of two sphero-polyhedra for the `patch` contact law (issue 11; method and formulas in
+// docs/patch-contacts.md): one face-face patch by clipping two nearly parallel, opposed faces, reduced to at
+// most four points that reproduce the force and the tilting moment of the patch; where no face pair touches,
+// the touching vertex-face and edge-edge contacts reduced to at most four points. Weights sum to one per
+// grain pair, so the pair's stiffness does not grow with the number of touching features (the MechSys
+// feature sum of docs/engine.md section 4 is the reference this replaces).
+//
+// Pure functions of two posed cores: no state, no heap allocation per call (every buffer is a fixed-size
+// std::array on the stack, sized by the bounds below, which makePatchShape enforces once per shape).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "engine/base/math.h"
+#include "engine/shape/polyhedron.h"
+
+namespace runout::engine {
+
+/// Most vertices a core may have (the per-vertex cull masks live in stack arrays of this size). Voronoi
+/// cores of docs/grains.md have about 27 on average and well under 100.
+inline constexpr int kPatchMaxVerts = 128;
+/// Most faces a core may have: one bit per face of the other grain in a vertex's 64-bit outcode.
+inline constexpr int kPatchMaxFaces = 64;
+/// Most vertices of one face; the clipped polygon of two faces has at most twice this plus one.
+inline constexpr int kPatchMaxFaceVerts = 32;
+/// Capacity of the clipped-polygon buffer: the intersection of two convex n-gons has at most 2n vertices, and
+/// each of the two half-plane clips after it (overlap >= 0, core gap >= 0) adds at most one.
+inline constexpr int kPatchMaxPolygon = 2 * kPatchMaxFaceVerts + 2;
+/// Capacity of the touching feature contacts gathered by the fallback before reduction; past it the
+/// shallowest is replaced (a grain pair of Voronoi cores touches at up to 31 feature pairs, docs/engine.md
+/// 12).
+inline constexpr int kPatchMaxFeatureContacts = 64;
+/// Points of a manifold (Jolt and Bullet reduce to four as well: the fewest that resist tilting about both
+/// in-plane axes).
+inline constexpr int kManifoldMaxPoints = 4;
+
+/// Two faces are candidates for a patch when the angle between one's outward normal and the other's inward
+/// normal is below this [rad] (5 degrees): -n_a . n_b >= cos(kPatchAngleTol). Overlaps are measured along the
+/// bisector normal, which differs from either face's own normal by half the angle, so the measured overlap
+/// is within 1 - cos(2.5 deg) = 0.1 % of the penetration normal to either face.
+inline constexpr double kPatchAngleTol = 5.0 * kPi / 180.0;
+
+/// A core in its body frame, flattened for the patch routines. Built once per shape; read only afterwards.
+struct PatchShape {
+  std::vector<Vec3> vert;                ///< (nvert) body frame [m]; origin = the grain centre
+  std::vector<int> face_begin;           ///< (nface + 1) offsets into face_vert
+  std::vector<int> face_vert;            ///< CCW rings seen from outside, local vertex indices
+  std::vector<Vec3> face_normal;         ///< (nface) unit outward normals (Newell), body frame
+  std::vector<Vec3> face_center;         ///< (nface) mean of the face's vertices, body frame [m]
+  std::vector<double> face_radius;       ///< (nface) largest |vertex - face_center| of the face [m]
+  std::vector<std::array<int, 2>> edge;  ///< (nedge) local vertex pairs, each edge once
+  std::vector<Vec3> edge_center;         ///< (nedge) midpoint, body frame [m]
+  std::vector<double> edge_radius;       ///< (nedge) half length [m]
+  double reach = 0.0;  ///< largest |vertex| [m]: a ball about the centre that holds the core
+};
+
+/// PatchShape of a core given in its body frame, or an error naming the bound it breaks (more than
+/// kPatchMaxVerts vertices, kPatchMaxFaces faces or kPatchMaxFaceVerts vertices on a face, or a face with
+/// fewer than 3).
+struct PatchShapeResult {
+  std::optional<PatchShape> shape;  ///< set on success
+  std::string error;                ///< empty on success
+};
+PatchShapeResult makePatchShape(const ConvexPolyhedron& core_body);
+
+/// A posed core: the shape plus its world-frame vertices, normals and face and edge centres. The pointers
+/// address caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like
+/// the shape's. Not owning.
+struct PosedCore {
+  const PatchShape* shape = nullptr;
+  const Vec3* vert = nullptr;         ///< (nvert) world frame [m]
+  const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit
+  const Vec3* face_center = nullptr;  ///< (nface) world frame [m]
+  const Vec3* edge_center = nullptr;  ///< (nedge) world frame [m]
+  Vec3 center = Vec3::Zero();         ///< world position of the body origin [m]
+  double r_s = 0.0;                   ///< sphero-radius [m]
+};
+
+/// World-frame arrays of one pose, owning; for tests, benchmarks and callers without world arrays of their
+/// own. world point = x + q * body point.
+struct PosedGrain {
+  const PatchShape* shape = nullptr;
+  std::vector<Vec3> vert, face_normal, face_center, edge_center;  ///< world frame, as in PosedCore
+  Vec3 x = Vec3::Zero();                                          ///< [m]
+  double r_s = 0.0;                                               ///< [m]
+  /// The non-owning view of these arrays (valid while this object lives and is not resized).
+  PosedCore view() const;
+};
+/// Poses `shape` at position x [m] and orientation q (body -> world), sphero-radius r_s [m].
+PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, double r_s);
+
+/// Which rule produced a manifold.
+enum class ManifoldKind : std::uint8_t {
+  kNone,      ///< no contact: the dilated cores do not overlap
+  kFaceFace,  ///< one patch from two clipped faces
+  kFeatures,  ///< vertex-face and edge-edge contacts (no face pair touches)
+};
+
+/// One point of a manifold. The pair's normal force under the patch law is sum_i k_n weight_i overlap_i
+/// along normal_i (docs/patch-contacts.md 3).
+struct ManifoldPoint {
+  Vec3 point = Vec3::Zero();    ///< contact point, midway between the two dilated surfaces [m]
+  Vec3 normal = Vec3::UnitZ();  ///< unit, from A to B
+  double overlap = 0.0;         ///< penetration of the dilated surfaces at the point, >= 0 [m]
+  double weight = 0.0;          ///< share of the pair's stiffness, >= 0; the weights of a manifold sum to 1
+};
+
+/// The contact of one grain pair.
+struct PatchManifold {
+  ManifoldKind kind = ManifoldKind::kNone;
+  int count = 0;                                           ///< points used, 0..kManifoldMaxPoints
+  std::array<ManifoldPoint, kManifoldMaxPoints> points{};  ///< the first `count` are valid
+  Vec3 normal = Vec3::UnitZ();  ///< pair normal A -> B: the faces' bisector (kFaceFace) or the
+                                ///< overlap-weighted mean of the points' normals (kFeatures)
+  Vec3 centroid =
+      Vec3::Zero();           ///< area centroid of the patch (kFaceFace), weighted mean point (kFeatures) [m]
+  double area = 0.0;          ///< patch area where the dilated faces overlap [m^2]; 0 for kFeatures
+  double mean_overlap = 0.0;  ///< sum_i weight_i overlap_i [m]: the patch's area-mean overlap for kFaceFace
+  int face_a = -1;            ///< A's face of the patch (kFaceFace), else -1
+  int face_b = -1;            ///< B's face of the patch (kFaceFace), else -1
+};
+
+/// The clipped patch polygon of a face-face manifold, for tests and visualisation: CCW about the pair normal.
+struct PatchPolygon {
+  int count = 0;                                   ///< vertices used
+  std::array<Vec3, kPatchMaxPolygon> vert{};       ///< midway between the dilated faces [m]
+  std::array<double, kPatchMaxPolygon> overlap{};  ///< penetration at each vertex [m], >= 0
+};
+
+/// How many candidates each cull level let through (summed over calls). The benchmark of
+/// docs/patch-contacts.md 5 reads them; the contact path fills them when given a non-null pointer.
+struct CandidateCounts {
+  long long grain_pairs = 0;       ///< grain pairs seen
+  long long grain_rejected = 0;    ///< rejected by the bounding balls of the two grains
+  long long vf_total = 0;          ///< vertex-face pairs, both directions (V_a F_b + F_a V_b)
+  long long vf_after_outcode = 0;  ///< vertex inside the other core's face slabs (outcode 0)
+  long long vf_after_plane = 0;    ///< |distance to the face's plane| below the reach
+  long long vf_after_sphere = 0;   ///< vertex within the face's bounding ball plus the reach
+  long long vf_touching = 0;       ///< exact closest-point distance below the reach
+  long long ee_total = 0;          ///< edge-edge pairs E_a E_b
+  long long ee_after_outcode = 0;  ///< neither edge wholly in front of one of the other core's face slabs
+  long long ee_after_sphere = 0;   ///< edge bounding balls within the reach
+  long long ee_touching = 0;       ///< exact closest-point distance below the reach
+  long long ff_total = 0;          ///< face pairs F_a F_b
+  long long ff_after_outcode = 0;  ///< neither face wholly in front of one of the other core's face slabs
+  long long ff_after_normal = 0;   ///< opposed within kPatchAngleTol
+  long long ff_after_sphere = 0;   ///< face bounding balls within the reach
+  long long ff_patch = 0;          ///< clipped polygon of positive area
+};
+
+/// The contact manifold of A and B: the face-face patch of largest overlap volume (area times mean overlap)
+/// when a face pair touches, else the feature contacts, else kNone. Swapping A and B gives the same points,
+/// overlaps and weights with opposite normals (up to round-off in which points a reduction picks on exact
+/// ties, docs/patch-contacts.md 2).
+PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr,
+                                   PatchPolygon* polygon = nullptr);
+
+/// Only the face-face rule: true and `out` set when a face pair touches with positive patch area.
+bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
+                   CandidateCounts* counts = nullptr, PatchPolygon* polygon = nullptr);
+
+/// Only the fallback: the touching vertex-face, face-vertex and edge-edge contacts reduced to at most four
+/// points with overlap-proportional weights. kNone when none touches.
+PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr);
+
+/// Runs every cull level with the reach r_a + r_b + margin_m and counts the feature pairs that pass each and
+/// whose exact distance is below that reach (no manifold is built). margin_m = 0 is the contact test, the
+/// skin the Verlet-list build.
+void countCandidates(const PosedCore& a, const PosedCore& b, double margin_m, CandidateCounts& counts);
+
+}  // namespace runout::engine
