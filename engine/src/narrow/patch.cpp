@@ -285,6 +285,9 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
     out->kind = ManifoldKind::kFaceFace;
     out->face_a = best_fa;
     out->face_b = best_fb;
+    const double c = -a.face_normal[best_fa].dot(b.face_normal[best_fb]);
+    const double sn = a.face_normal[best_fa].cross(b.face_normal[best_fb]).norm();
+    out->face_angle_rad = std::atan2(sn, c);
     out->normal = best_fr.n;
     out->area = best_mom.area;
     out->centroid = best_fr.point(best_mom.centroid);

@@ -44,6 +44,18 @@ inline constexpr int kManifoldMaxPoints = 4;
 /// is within 1 - cos(2.5 deg) = 0.1 % of the penetration normal to either face.
 inline constexpr double kPatchAngleTol = 5.0 * kPi / 180.0;
 
+/// Share of the face-face manifold in the hand-over to the feature manifold, by the angle between the two
+/// faces [rad]: 1 up to kPatchAngleTol / 2, falling linearly to 0 at kPatchAngleTol. A law that applies
+/// beta (patch) + (1 - beta) (features) is continuous where the patch appears or vanishes by angle; without
+/// it the normal force of an edge-led tilted face jumps by up to 2x at the tolerance (docs/patch-contacts.md
+/// 4).
+inline double patchBlendWeight(double face_angle_rad) {
+  const double lo = 0.5 * kPatchAngleTol;
+  if (face_angle_rad <= lo) return 1.0;
+  if (face_angle_rad >= kPatchAngleTol) return 0.0;
+  return (kPatchAngleTol - face_angle_rad) / (kPatchAngleTol - lo);
+}
+
 /// A core in its body frame, flattened for the patch routines. Built once per shape; read only afterwards.
 struct PatchShape {
   std::vector<Vec3> vert;                ///< (nvert) body frame [m]; origin = the grain centre
@@ -122,6 +134,8 @@ struct PatchManifold {
   double mean_overlap = 0.0;  ///< sum_i weight_i overlap_i [m]: the patch's area-mean overlap for kFaceFace
   int face_a = -1;            ///< A's face of the patch (kFaceFace), else -1
   int face_b = -1;            ///< B's face of the patch (kFaceFace), else -1
+  double face_angle_rad =
+      0.0;  ///< angle between A's face normal and B's inward face normal (kFaceFace) [rad]
 };
 
 /// The clipped patch polygon of a face-face manifold, for tests and visualisation: CCW about the pair normal.

@@ -177,6 +177,51 @@ TEST(Patch, TiltPastTheOverlapClipsThePatch) {
   EXPECT_LT(t.x(), 0.0);
 }
 
+// B tilted by theta about x with its lowest edge (body y = z = -h) at core gap 2 r - delta_edge over A's top.
+PosedGrain edgeLedCube(const PatchShape& cube, double theta, double delta_edge) {
+  const Quat q(Eigen::AngleAxisd(theta, Vec3::UnitX()));
+  const Vec3 e = q * Vec3(0, -kH, -kH);
+  return poseGrain(cube, Vec3(0, 0, kH + 2 * kR - delta_edge - e.z()), q, kR);
+}
+
+double normalForce(const PatchManifold& m) {
+  Vec3 f, t;
+  forceOnB(m, Vec3::Zero(), f, t);
+  return f.z();
+}
+
+// The hand-over from the patch to the features at kPatchAngleTol, for a face led by its lowest edge at a
+// fixed overlap. The patch is then a strip whose overlap falls from delta at the edge to 0, mean delta / 2;
+// the features see the edge's ends at delta. So the unblended law jumps by 2x (pinned here, so the number in
+// docs/patch-contacts.md 4 is checked), and the blend of patchBlendWeight is continuous.
+TEST(Patch, HandOverToFeaturesAtTheAngleTolerance) {
+  const PatchShape cube = cubeShape();
+  const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
+  const double delta = 0.01;
+  const PosedGrain below = edgeLedCube(cube, kPatchAngleTol * (1 - 1e-6), delta);
+  const PosedGrain above = edgeLedCube(cube, kPatchAngleTol * (1 + 1e-6), delta);
+  const PatchManifold m_below = computePatchManifold(a.view(), below.view());
+  const PatchManifold m_above = computePatchManifold(a.view(), above.view());
+  ASSERT_EQ(m_below.kind, ManifoldKind::kFaceFace);
+  ASSERT_EQ(m_above.kind, ManifoldKind::kFeatures);
+  EXPECT_NEAR(m_below.face_angle_rad, kPatchAngleTol, 1e-6);
+  const double f_patch = normalForce(m_below);
+  const double f_feat = normalForce(m_above);
+  std::printf("at the angle tolerance: patch %.4f k delta, features %.4f k delta\n", f_patch / (kKn * delta),
+              f_feat / (kKn * delta));
+  EXPECT_NEAR(f_patch / f_feat, 0.5, 0.01);
+  // Blended: beta = 0 at the tolerance, so the force there is the features' on both sides.
+  const PatchManifold f_below = featureManifold(a.view(), below.view());
+  ASSERT_EQ(f_below.kind, ManifoldKind::kFeatures);
+  const double beta = patchBlendWeight(m_below.face_angle_rad);
+  EXPECT_LT(beta, 1e-5);
+  const double blended = beta * f_patch + (1 - beta) * normalForce(f_below);
+  EXPECT_NEAR(blended, f_feat, 1e-4 * f_feat);
+  // Below half the tolerance the patch alone acts.
+  EXPECT_EQ(patchBlendWeight(0.5 * kPatchAngleTol), 1.0);
+  EXPECT_EQ(patchBlendWeight(0.0), 1.0);
+}
+
 TEST(Patch, CubeEdgeOnFaceUsesTheFallback) {
   const PatchShape cube = cubeShape();
   const double delta = 0.01;
