@@ -155,6 +155,68 @@ TEST(Patch, TiltedFaceGivesRestoringMoment) {
   }
 }
 
+// The four points are a quadrature exact to degree 2 over the patch: for the affine overlap field they give
+// its area mean, its first moment about the centroid and its mean square (the elastic energy of
+// docs/patch-contacts.md 3) exactly. Reference integrals over the polygon by a fan of triangles with the
+// edge-midpoint rule (exact for quadratics on a triangle).
+void expectExactQuadrature(const PatchManifold& m, const PatchPolygon& poly) {
+  ASSERT_GE(poly.count, 3);
+  double area = 0.0, i1 = 0.0, i2 = 0.0;
+  Vec3 moment = Vec3::Zero();
+  for (int k = 1; k + 1 < poly.count; ++k) {
+    const int t[3] = {0, k, k + 1};
+    const double at =
+        0.5 * (poly.vert[t[1]] - poly.vert[t[0]]).cross(poly.vert[t[2]] - poly.vert[t[0]]).dot(m.normal);
+    area += at;
+    for (int e = 0; e < 3; ++e) {
+      const int p = t[e], q = t[(e + 1) % 3];
+      const double d = 0.5 * (poly.overlap[p] + poly.overlap[q]);
+      const Vec3 x = 0.5 * (poly.vert[p] + poly.vert[q]) - m.centroid;
+      i1 += at / 3 * d;
+      i2 += at / 3 * d * d;
+      moment += at / 3 * d * x;
+    }
+  }
+  double q1 = 0.0, q2 = 0.0;
+  Vec3 qm = Vec3::Zero();
+  for (int i = 0; i < m.count; ++i) {
+    const ManifoldPoint& p = m.points[i];
+    q1 += p.weight * p.overlap;
+    q2 += p.weight * p.overlap * p.overlap;
+    qm += p.weight * p.overlap * (p.point - m.centroid);
+  }
+  const double dmax = *std::max_element(poly.overlap.begin(), poly.overlap.begin() + poly.count);
+  EXPECT_NEAR(area, m.area, 1e-12 * m.area);
+  EXPECT_NEAR(q1, i1 / area, 1e-9 * dmax);
+  EXPECT_NEAR(q2, i2 / area, 1e-9 * dmax * dmax);
+  // In-plane part of the first moment (the points sit at the mid height, the polygon too).
+  const Vec3 dm = qm - moment / area;
+  EXPECT_LT((dm - dm.dot(m.normal) * m.normal).norm(), 1e-9 * dmax * std::sqrt(m.area));
+}
+
+TEST(Patch, FourPointsAreExactForTheOverlapField) {
+  const PatchShape cube = cubeShape();
+  const PatchShape small = cubeShape(0.3);
+  const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
+  // A small cube turned about z (an octagonal patch), tilted about a skew axis, half off A's edge.
+  const Quat q = Quat(Eigen::AngleAxisd(0.02, Vec3(1, 0.4, 0).normalized())) *
+                 Quat(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
+  const PosedGrain b = poseGrain(small, Vec3(0.4, -0.15, kH + 0.3 + 2 * kR - 0.006), q, kR);
+  PatchPolygon poly;
+  const PatchManifold m = computePatchManifold(a.view(), b.view(), nullptr, &poly);
+  ASSERT_EQ(m.kind, ManifoldKind::kFaceFace);
+  EXPECT_GE(poly.count, 5);
+  expectExactQuadrature(m, poly);
+  // And the points lie in the polygon.
+  for (int i = 0; i < m.count; ++i) {
+    for (int e = 0; e < poly.count; ++e) {
+      const Vec3& p = poly.vert[e];
+      const Vec3& r = poly.vert[(e + 1) % poly.count];
+      EXPECT_GE((r - p).cross(m.points[i].point - p).dot(m.normal), -1e-12);
+    }
+  }
+}
+
 TEST(Patch, TiltPastTheOverlapClipsThePatch) {
   const PatchShape cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
@@ -172,6 +234,7 @@ TEST(Patch, TiltPastTheOverlapClipsThePatch) {
   }
   EXPECT_EQ(zero_count, 2) << "the no-tension edge of the patch";
   for (int i = 0; i < m.count; ++i) EXPECT_GE(m.points[i].overlap, 0.0);
+  expectExactQuadrature(m, poly);
   Vec3 f, t;
   forceOnB(m, m.centroid, f, t);
   EXPECT_LT(t.x(), 0.0);
