@@ -496,7 +496,8 @@ TEST(PatchVoronoi, NeighbouringCellsMeetInOnePatch) {
       }
     }
   }
-  std::printf("Voronoi column (seed 11): %d face-face patches, %d feature manifolds\n", face_face, features);
+  std::printf("Voronoi column (seed 11, %zu grains): %d face-face patches, %d feature manifolds\n",
+              g.posed.size(), face_face, features);
   // Cells of a tessellation meet face to face: nearly every touching pair is a patch (the rest are cells
   // whose shared face vanished in the erosion and which now touch at an edge or a corner).
   EXPECT_GT(face_face, 3 * features);
