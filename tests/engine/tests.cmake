@@ -16,7 +16,7 @@ gtest_discover_tests(test_engine TEST_PREFIX "test_engine." PROPERTIES TIMEOUT 6
 
 # test_patch: the contact geometry of the patch law (engine/src/narrow/patch.h, a private header), alone so it
 # builds and runs without the solver tests.
-add_executable(test_patch ${CMAKE_CURRENT_LIST_DIR}/narrow/test_patch.cpp)
+add_executable(test_patch ${CMAKE_CURRENT_LIST_DIR}/narrow/test_patch.cpp ${CMAKE_CURRENT_LIST_DIR}/narrow/alloc_counter.cpp)
 target_include_directories(test_patch PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_link_libraries(test_patch PRIVATE runout_engine GTest::gtest_main)
 gtest_discover_tests(test_patch TEST_PREFIX "test_patch.")

@@ -269,9 +269,11 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
       if (counts) ++counts->ff_after_sphere;
       const double area = clipFacePair(a, fa, b, fb, extra, poly, fr, mom);
       if (area <= 0.0) continue;
-      if (counts) ++counts->ff_patch;
       // Overlap volume: area times the overlap at the centroid (the overlap is affine, so that is its mean).
+      // Zero (faces exactly at the reach) is no contact, as `dist < reach` is strict for the features.
       const double volume = area * std::max(0.0, fr.overlap(mom.centroid));
+      if (!(volume > 0.0)) continue;
+      if (counts) ++counts->ff_patch;
       if (volume > best_volume || best_fa < 0) {
         best_volume = volume;
         best_fa = fa, best_fb = fb;
@@ -428,7 +430,7 @@ void reduceFeatures(const ContactBuffer& buf, double scale, PatchManifold& out) 
     pick[np++] = i2;
     const Vec3 e12 = buf.c[i2].point - buf.c[i1].point;
     int i3 = -1;
-    double best3 = 1e-6 * best;  // relative to |e12|^2: collinear within 1e-3 of its length is a line
+    double best3 = 1e-6 * best;  // |e12 x d| below 1e-6 |e12|^2: within 1e-6 |e12| of the line, collinear
     double sign3 = 1.0;
     for (int i = 0; i < buf.n; ++i) {
       const double s = e12.cross(buf.c[i].point - buf.c[i1].point).dot(nbar);

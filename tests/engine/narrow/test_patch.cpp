@@ -15,6 +15,10 @@
 #include "engine/shape/voronoi_column.h"
 #include "narrow/patch.h"
 
+// Allocations of this executable so far (alloc_counter.cpp replaces the global operator new; apart, so its
+// malloc/free pairing is not inlined into this file).
+long long allocationCount();
+
 namespace runout::engine {
 namespace {
 
@@ -422,13 +426,13 @@ double polygonArea(const ConvexPolyhedron& p, const std::vector<int>& ring) {
 
 // A jittered column (q = 0) with the paper's r_s = 0.05 d, posed as built: world frame = the generator's.
 // Contact radius r_s (1 + excess): neighbours whose cores sit exactly 2 r_s apart overlap by 2 excess r_s.
-VoronoiGrains voronoiGrains(double excess) {
+VoronoiGrains voronoiGrains(double excess, double regularity = 0.0) {
   VoronoiColumnDef def;
   def.d = 0.002;
   def.radius = 3.0 * def.d;
   def.height = 4.0 * def.d;
   def.kept_fraction = 0.8;
-  def.regularity = 0.0;
+  def.regularity = regularity;
   def.sphero_radius = 0.05 * def.d;
   def.seed = 11;
   const VoronoiColumn col = generateVoronoiColumn(def);
@@ -462,9 +466,12 @@ double faceArea(const PosedCore& c, int f) {
   return 0.5 * sum.norm();
 }
 
-TEST(PatchVoronoi, NeighbouringCellsMeetInOnePatch) {
+class PatchVoronoiByRegularity : public ::testing::TestWithParam<double> {};
+
+// q = 0: jittered cells; q = 1: the cubic lattice, where every patch is an isotropic square or rectangle.
+TEST_P(PatchVoronoiByRegularity, NeighbouringCellsMeetInOnePatch) {
   const double excess = 0.01;
-  const VoronoiGrains g = voronoiGrains(excess);
+  const VoronoiGrains g = voronoiGrains(excess, GetParam());
   ASSERT_GT(g.posed.size(), 50u);
   const double delta = 2 * excess * g.r_s;  // the overlap of coincident faces
   int face_face = 0, features = 0;
@@ -496,12 +503,44 @@ TEST(PatchVoronoi, NeighbouringCellsMeetInOnePatch) {
       }
     }
   }
-  std::printf("Voronoi column (seed 11, %zu grains): %d face-face patches, %d feature manifolds\n",
-              g.posed.size(), face_face, features);
+  std::printf("Voronoi column (q %.1f, seed 11, %zu grains): %d face-face patches, %d feature manifolds\n",
+              GetParam(), g.posed.size(), face_face, features);
   // Cells of a tessellation meet face to face: nearly every touching pair is a patch (the rest are cells
   // whose shared face vanished in the erosion and which now touch at an edge or a corner).
   EXPECT_GT(face_face, 3 * features);
   EXPECT_GT(face_face, 100);
+}
+
+INSTANTIATE_TEST_SUITE_P(Regularity, PatchVoronoiByRegularity, ::testing::Values(0.0, 1.0));
+
+// The hot path allocates nothing: every buffer is a fixed-size stack array (patch.h bounds).
+TEST(PatchVoronoi, ManifoldMakesNoHeapAllocation) {
+  const VoronoiGrains g = voronoiGrains(0.01);
+  const PatchShape cube = cubeShape();
+  const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
+  const Quat q(Eigen::AngleAxisd(kPi / 4, Vec3::UnitX()));
+  const PosedGrain b = poseGrain(cube, Vec3(0, 0, kH + 2 * kR - 0.01 + kH * std::sqrt(2.0)), q, kR);
+  std::vector<PosedCore> views;
+  for (const PosedGrain& p : g.posed) views.push_back(p.view());
+  PatchPolygon poly;
+  CandidateCounts counts;
+  int kinds[3] = {0, 0, 0};
+  const long long before = allocationCount();
+  for (std::size_t i = 0; i < views.size(); ++i) {
+    for (std::size_t j = i + 1; j < views.size(); ++j) {
+      ++kinds[static_cast<int>(computePatchManifold(views[i], views[j], &counts, &poly).kind)];
+      countCandidates(views[i], views[j], 0.1 * g.d, counts);
+    }
+  }
+  ++kinds[static_cast<int>(computePatchManifold(a.view(), b.view()).kind)];  // the feature fallback
+  const long long after = allocationCount();
+  EXPECT_EQ(after - before, 0);
+  {
+    std::vector<int> probe(16);  // the counter is live: one allocation must register
+    EXPECT_EQ(allocationCount(), after + 1) << probe.size();
+  }
+  EXPECT_GT(kinds[static_cast<int>(ManifoldKind::kFaceFace)], 0);
+  EXPECT_GT(kinds[static_cast<int>(ManifoldKind::kFeatures)], 0);
 }
 
 // Brute-force counts: every vertex-face (both ways) and edge-edge pair by exact distance.
