@@ -77,13 +77,17 @@ struct PatchShapeResult {
   std::optional<PatchShape> shape;  ///< set on success
   std::string error;                ///< empty on success
 };
+/// Flattens `core_body` (vertex and face order kept, so world arrays of the engine's ShapeTable built from
+/// the same core index alike); edges in increasing (low, high) vertex order.
 PatchShapeResult makePatchShape(const ConvexPolyhedron& core_body);
 
 /// A posed core: the shape plus its world-frame vertices, normals and face and edge centres. The pointers
 /// address caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like
-/// the shape's. Not owning.
+/// the shape's. Not owning. From the engine's arrays: vert = vert_world + (grain's first vertex), face_normal
+/// = normal_world + (grain's first face), when the PatchShape came from the same body-frame core; the face
+/// and edge centres are two more world arrays to refresh with them.
 struct PosedCore {
-  const PatchShape* shape = nullptr;
+  const PatchShape* shape = nullptr;  ///< the body-frame shape (topology, radii, reach)
   const Vec3* vert = nullptr;         ///< (nvert) world frame [m]
   const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit
   const Vec3* face_center = nullptr;  ///< (nface) world frame [m]
@@ -95,7 +99,7 @@ struct PosedCore {
 /// World-frame arrays of one pose, owning; for tests, benchmarks and callers without world arrays of their
 /// own. world point = x + q * body point.
 struct PosedGrain {
-  const PatchShape* shape = nullptr;
+  const PatchShape* shape = nullptr;                              ///< the posed shape (not owned)
   std::vector<Vec3> vert, face_normal, face_center, edge_center;  ///< world frame, as in PosedCore
   Vec3 x = Vec3::Zero();                                          ///< [m]
   double r_s = 0.0;                                               ///< [m]
