@@ -27,7 +27,9 @@ struct Polygon2 {
 
 /// Keeps the part of `in` where f(p) = c0 + g . p >= 0 (Sutherland-Hodgman against one half-plane). A vertex
 /// with f exactly 0 is kept and no intersection is made next to it, so boundaries that coincide (aligned
-/// faces) add no duplicate vertices. `out` must not alias `in`.
+/// faces) add no duplicate vertices. `out` must not alias `in`. A convex input gains at most one vertex; a
+/// round-off-crumpled one could gain more, so the output stops at the buffer's capacity instead of
+/// overrunning it (the polygon then loses a sliver, never memory).
 void clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) {
   out.n = 0;
   if (in.n == 0) return;
@@ -38,9 +40,9 @@ void clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) 
     const double f_cur = c0 + g.dot(cur);
     if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
       const double t = f_prev / (f_prev - f_cur);
-      out.p[out.n++] = prev + t * (cur - prev);
+      if (out.n < kPatchMaxPolygon) out.p[out.n++] = prev + t * (cur - prev);
     }
-    if (f_cur >= 0.0) out.p[out.n++] = cur;
+    if (f_cur >= 0.0 && out.n < kPatchMaxPolygon) out.p[out.n++] = cur;
     prev = cur;
     f_prev = f_cur;
   }
