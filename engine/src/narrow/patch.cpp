@@ -404,9 +404,10 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
   }
 }
 
-/// Reduces the contacts to at most four (deepest; farthest from it; largest triangle; largest quad, as in
-/// the manifold reduction of Bullet and Jolt, written from that description) with weights proportional to
-/// overlap, so that a contact entering at zero overlap enters at zero weight (continuity).
+/// Reduces the contacts to at most four (deepest; farthest from it; largest triangle; largest quad: the idea
+/// of the area-maximising reductions of Bullet and Jolt, our own code, not checked against theirs) with
+/// weights proportional to overlap, so that a contact entering at zero overlap enters at zero weight
+/// (continuity).
 void reduceFeatures(const ContactBuffer& buf, double scale, PatchManifold& out) {
   out = PatchManifold{};
   if (buf.n == 0) return;
