@@ -6,6 +6,7 @@ add_library(runout_client STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/args.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/fetch.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/keys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/plot.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/printing.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/progress_bar.cpp

@@ -1,6 +1,7 @@
 // runout: the command-line client. Wires the commands (client/commands.h) to CLI11: the local `run` and the
 // service commands that talk to runoutd. docs/cli.md is the manual; exit codes in client/exit_codes.h.
 #include <CLI/CLI.hpp>
+#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 
@@ -8,6 +9,7 @@
 #include "client/args.h"
 #include "client/commands.h"
 #include "client/exit_codes.h"
+#include "client/keys.h"
 
 namespace {
 
@@ -29,6 +31,12 @@ int main(int argc, char** argv) {
   app.add_option("--server", server_flag,
                  "runoutd endpoint (env RUNOUT_SERVER; default tcp://127.0.0.1:5555)");
   app.add_option("--user", user_flag, "who asks (default $USER or the login name)");
+  runout::client::KeySources keys;
+  app.add_option("--key", keys.key_flag,
+                 "your CURVE keypair file (env RUNOUT_KEY; default ~/.config/runout/key.json)");
+  app.add_option("--server-key", keys.server_key_flag,
+                 "the server's public key, a server.pub file or Z85 text (env RUNOUT_SERVER_KEY; default "
+                 "~/.config/runout/server.pub); none: connect without CURVE");
   app.add_option("--timeout-ms", o.timeout_ms, "wait this long for each reply before retrying [ms]")
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, std::int64_t{3600000}));
@@ -128,6 +136,12 @@ int main(int argc, char** argv) {
 
   CLI::App* ping = common(app.add_subcommand("ping", "check that the server answers"), "no output");
 
+  std::string keygen_out;
+  CLI::App* keygen =
+      common(app.add_subcommand("keygen", "make your CURVE keypair (mode 0600) for a server with --users"),
+             "print the public key only");
+  keygen->add_option("--out", keygen_out, "where to write it (default ~/.config/runout/key.json)");
+
   // analyze and plot read the same runs and take the same analysis settings.
   rc::AnalyzeArgs analyze_a;
   auto analysisOptions = [&](CLI::App* sub) {
@@ -170,6 +184,38 @@ int main(int argc, char** argv) {
   o.server = rc::resolveServer(server_flag, std::getenv("RUNOUT_SERVER"));
   o.user = rc::resolveUser(user_flag);
   for (CLI::App* sub : app.get_subcommands()) o.command = sub->get_name();
+  if (keygen->parsed()) {
+    const std::string path = keygen_out.empty() ? runout::proto::defaultClientKeyPath() : keygen_out;
+    auto made = rc::generateKeyFile(path);
+    if (!made) {
+      std::fprintf(stderr, "runout keygen: %s\n", made.error().describe().c_str());
+      return rc::toInt(ExitCode::kIo);
+    }
+    if (o.json) {
+      const nlohmann::json line = {{"ok", true}, {"path", path}, {"public_key", made->public_key}};
+      std::printf("%s\n", line.dump().c_str());
+    } else if (o.quiet) {
+      std::printf("%s\n", made->public_key.c_str());
+    } else {
+      std::printf(
+          "wrote %s (mode 0600)\npublic key: %s\nsend the public key (never the file) to the "
+          "server's admin for its users file\n",
+          path.c_str(), made->public_key.c_str());
+    }
+    return rc::toInt(ExitCode::kOk);
+  }
+  if (!run->parsed() && !server->parsed()) {
+    keys.key_env = std::getenv("RUNOUT_KEY");
+    keys.server_key_env = std::getenv("RUNOUT_SERVER_KEY");
+    keys.default_key_path = runout::proto::defaultClientKeyPath();
+    keys.default_server_pub_path = runout::proto::defaultServerPubPath();
+    auto curve = rc::resolveCurveKeys(keys);
+    if (!curve) {
+      std::fprintf(stderr, "runout %s: %s\n", o.command.c_str(), curve.error().describe().c_str());
+      return rc::toInt(ExitCode::kUsage);
+    }
+    o.curve = *curve;
+  }
 
   if (run->parsed()) return rc::cmdRun(o, run_a);
   if (submit->parsed()) return rc::cmdSubmit(o, submit_a);

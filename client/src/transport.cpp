@@ -32,6 +32,13 @@ void Connection::reopen() {
   socket_ = std::make_unique<zmq::socket_t>(context_, zmq::socket_type::dealer);
   // Linger 0: a closed socket drops what it could not send, so an unreachable server never blocks exit.
   socket_->set(zmq::sockopt::linger, 0);
+  if (options_.curve) {
+    // CURVE (client side): the server proves it holds the secret of server_public; ours is checked by
+    // its ZAP handler against the users file.
+    socket_->set(zmq::sockopt::curve_serverkey, options_.curve->server_public);
+    socket_->set(zmq::sockopt::curve_publickey, options_.curve->public_key);
+    socket_->set(zmq::sockopt::curve_secretkey, options_.curve->secret_key);
+  }
   socket_->connect(options_.server);
 }
 
@@ -98,6 +105,11 @@ Error unreachableError(const GlobalOptions& options, int attempts) {
   e.message = "no reply from " + options.server + " after " + std::to_string(attempts) + " attempt" +
               (attempts == 1 ? "" : "s") + " of " + std::to_string(options.timeout_ms) +
               " ms (is runoutd running? see --server, RUNOUT_SERVER)";
+  if (options.curve) {
+    e.message +=
+        "; with CURVE keys a server that refuses the key (not in its users file) or a wrong "
+        "--server-key also looks like this";
+  }
   return e;
 }
 

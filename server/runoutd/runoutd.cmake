@@ -3,6 +3,14 @@
 find_package(cppzmq REQUIRED)
 
 add_library(runout_runoutd STATIC
+  ${CMAKE_CURRENT_LIST_DIR}/src/auth/authorize.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/auth/users_file.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/auth/zap_handler.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/data_dir.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/safe_open.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/server_auth.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/settle.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/worker_auth.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/process.cpp
@@ -10,7 +18,8 @@ add_library(runout_runoutd STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/server.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_protocol.cpp
 )
-target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)
+target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include
+                           PRIVATE ${CMAKE_CURRENT_LIST_DIR}/src)
 target_link_libraries(runout_runoutd PUBLIC runout_store runout_proto runout_pipeline cppzmq Threads::Threads)
 
 add_executable(runoutd ${CMAKE_CURRENT_LIST_DIR}/src/runoutd_main.cpp)

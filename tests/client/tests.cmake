@@ -10,6 +10,7 @@ set_tests_properties(cli_run PROPERTIES TIMEOUT 600 LABELS "client;e2e")
 add_executable(test_client
   ${CMAKE_CURRENT_LIST_DIR}/test_analyze.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_args.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_keys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_printing.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_transport.cpp
 )
@@ -25,6 +26,10 @@ if(TARGET runoutd)
            COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/service_test.sh $<TARGET_FILE:runout> $<TARGET_FILE:runoutd>
                    ${CMAKE_SOURCE_DIR})
   set_tests_properties(cli_service PROPERTIES TIMEOUT 300 LABELS "client;e2e")  # about 5 s
+  # CURVE keys end to end: keygen, runoutd --users, the client's key options and refusals (about 10 s).
+  add_test(NAME cli_auth
+           COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/auth_test.sh $<TARGET_FILE:runout> $<TARGET_FILE:runoutd>)
+  set_tests_properties(cli_auth PROPERTIES TIMEOUT 120 LABELS "client;e2e")
 endif()
 
 # analyze and plot on planted local summaries (gnuplot draws the figures): a few seconds.

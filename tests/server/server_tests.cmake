@@ -7,6 +7,9 @@ add_executable(test_server
   ${CMAKE_CURRENT_LIST_DIR}/test_server_jobs.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_crash.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_errors.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_auth.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_auth_units.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_store_safety.cpp
 )
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")

@@ -434,12 +434,20 @@ TEST_F(JobStoreTest, CacheLookupByHashAndVersion) {
   EXPECT_FALSE(
       store.findCompletedByHash(configHash(cfg), "0.1.0", std::string_view("{\"x\":1}"))->has_value());
 
-  JobSubmission again = job("bob", cfg);
+  // The cache is per user: bob's identical submit runs afresh (it must not reveal that alice ran it).
+  JobSubmission bobs = job("bob", cfg);
+  bobs.reuse_cached = true;
+  auto fresh = store.submit(bobs);
+  ASSERT_TRUE(fresh.ok());
+  EXPECT_EQ(fresh->job.state, JobState::kPending);
+  EXPECT_FALSE(fresh->job.cached_from.has_value());
+
+  JobSubmission again = job("alice", cfg);
   again.reuse_cached = true;
   auto cached = store.submit(again);
   ASSERT_TRUE(cached.ok());
   EXPECT_TRUE(cached->created_new);
-  EXPECT_EQ(cached->job.user, "bob");
+  EXPECT_EQ(cached->job.user, "alice");
   EXPECT_EQ(cached->job.state, JobState::kCompleted);
   EXPECT_EQ(cached->job.cached_from, first.id);
   EXPECT_EQ(cached->job.result_dir, "/runs/j-00000001");

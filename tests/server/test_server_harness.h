@@ -4,6 +4,7 @@
 #pragma once
 
 #include <dirent.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -61,8 +62,9 @@ class TempDir {
 /// One runoutd process.
 class ServerProcess {
  public:
-  ServerProcess(std::string data_dir, std::vector<std::string> extra_args = {})
-      : data_dir_(std::move(data_dir)), extra_(std::move(extra_args)) {
+  /// stderr_path: when set, runoutd's stderr (its log) is appended to that file instead of the test's.
+  ServerProcess(std::string data_dir, std::vector<std::string> extra_args = {}, std::string stderr_path = {})
+      : data_dir_(std::move(data_dir)), extra_(std::move(extra_args)), stderr_path_(std::move(stderr_path)) {
     start();
   }
   ~ServerProcess() { terminate(); }
@@ -78,6 +80,10 @@ class ServerProcess {
     argv.push_back(nullptr);
     pid_ = ::fork();
     if (pid_ == 0) {
+      if (!stderr_path_.empty()) {
+        const int err = ::open(stderr_path_.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0600);
+        if (err >= 0) ::dup2(err, 2);
+      }
       ::dup2(fds[1], 1);
       ::close(fds[0]);
       ::close(fds[1]);
@@ -137,16 +143,28 @@ class ServerProcess {
 
   std::string data_dir_;
   std::vector<std::string> extra_;
+  std::string stderr_path_;
   pid_t pid_ = -1;
   std::string endpoint_;
+};
+
+/// CURVE keys of a test client (Z85): the server's public key and the client's keypair.
+struct ClientCurve {
+  std::string server_public, public_key, secret_key;
 };
 
 /// A DEALER client speaking the protocol.
 class TestClient {
  public:
-  TestClient(zmq::context_t& ctx, const std::string& endpoint, std::string user = "alice")
+  TestClient(zmq::context_t& ctx, const std::string& endpoint, std::string user = "alice",
+             const ClientCurve* curve = nullptr)
       : socket_(ctx, zmq::socket_type::dealer), user_(std::move(user)) {
     socket_.set(zmq::sockopt::linger, 0);
+    if (curve != nullptr) {
+      socket_.set(zmq::sockopt::curve_serverkey, curve->server_public);
+      socket_.set(zmq::sockopt::curve_publickey, curve->public_key);
+      socket_.set(zmq::sockopt::curve_secretkey, curve->secret_key);
+    }
     socket_.connect(endpoint);
   }
 

@@ -7,6 +7,8 @@
 #include <system_error>
 #include <utility>
 
+#include "safe_open.h"
+
 namespace runout::runoutd {
 
 namespace fs = std::filesystem;
@@ -48,7 +50,7 @@ std::vector<proto::FileInfo> listFiles(const std::string& dir) {
   std::error_code ec;
   for (const auto& entry : fs::directory_iterator(dir, ec)) {
     const std::string name = entry.path().filename().string();
-    if (!entry.is_regular_file(ec) || !isFetchableName(name)) continue;
+    if (!isFetchableName(name) || !isServedFile(entry.path())) continue;
     files.push_back({name, static_cast<std::uint64_t>(entry.file_size(ec))});
   }
   std::sort(files.begin(), files.end(), [](const auto& a, const auto& b) { return a.name < b.name; });
@@ -350,12 +352,12 @@ HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::Fetch
                 "/max_bytes");
   }
   const fs::path path = fs::path(*job->result_dir) / b.file;
-  std::error_code ec;
-  if (!isFetchableName(b.file) || !fs::is_regular_file(path, ec)) {
+  // O_NOFOLLOW and only regular files of ours (safe_open.h): a planted symlink is "no file".
+  auto file = isFetchableName(b.file) ? openResultFile(path) : Result<ResultFile>(Error{});
+  if (!file) {
     return fail(r.request_id, ErrorCode::kNotFound, "job " + job->id + " has no file " + b.file, "/file");
   }
-  const std::uint64_t total = fs::file_size(path, ec);
-  if (ec) return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file + ": " + ec.message(), "");
+  const std::uint64_t total = file->size();
   if (b.offset > total) {
     return fail(
         r.request_id, ErrorCode::kOutOfRange,
@@ -368,11 +370,8 @@ HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::Fetch
   reply.offset = b.offset;
   reply.total_bytes = total;
   const std::uint64_t size = std::min<std::uint64_t>(b.max_bytes, total - b.offset);
-  reply.chunk.resize(size);
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(static_cast<std::streamoff>(b.offset));
-  if (size > 0 && !in.read(reply.chunk.data(), static_cast<std::streamsize>(size))) {
-    return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file, "");
+  if (auto read = file->readAt(b.offset, size, reply.chunk); !read) {
+    return fail(r.request_id, ErrorCode::kIo, "cannot read " + b.file + ": " + read.error().message, "");
   }
   reply.eof = b.offset + size == total;
   return ok(r, reply);

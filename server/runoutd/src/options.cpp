@@ -10,7 +10,7 @@ namespace {
 constexpr const char* kHelp =
     "usage: runoutd [--bind ENDPOINT] [--endpoint-file FILE] [--data-dir DIR] [--jobs N]\n"
     "               [--max-message-bytes N] [--worker-exe PATH] [--progress-interval-s S]\n"
-    "               [--cancel-grace-s S] [--max-attempts N]\n"
+    "               [--cancel-grace-s S] [--max-attempts N] [--users FILE] [--insecure] [--init]\n"
     "  --bind               client ROUTER endpoint (default tcp://127.0.0.1:5555; port 0: any free port)\n"
     "  --endpoint-file      write the bound endpoint to FILE (atomically) once bound\n"
     "  --data-dir           job store and runs/<id>/ (default $XDG_DATA_HOME/runout or "
@@ -20,7 +20,11 @@ constexpr const char* kHelp =
     "  --worker-exe         the runout-worker executable (default: next to runoutd)\n"
     "  --progress-interval-s  worker progress report period (default 1)\n"
     "  --cancel-grace-s     SIGKILL a cancelled worker that has not stopped after S seconds (default 1)\n"
-    "  --max-attempts       attempts before a job interrupted by a server crash is failed (default 3)\n";
+    "  --max-attempts       attempts before a job interrupted by a server crash is failed (default 3)\n"
+    "  --users              CURVE users file: clients authenticate with keys (docs/server.md); SIGHUP "
+    "reloads\n"
+    "  --insecure           allow a non-loopback --bind without --users (every request's user is trusted)\n"
+    "  --init               start a new store although job folders exist and the database is missing\n";
 
 Error bad(const std::string& message) { return Error{ErrorCode::kInvalidArgument, message, ""}; }
 
@@ -53,6 +57,10 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
       parsed.help_text = kHelp;
       return parsed;
     }
+    if (flag == "--insecure" || flag == "--init") {
+      (flag == "--insecure" ? o.insecure : o.init) = true;
+      continue;
+    }
     if (i + 1 >= args.size()) return bad(flag + " needs a value (see --help)");
     const std::string& value = args[++i];
     double number = 0.0;
@@ -63,6 +71,8 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
       o.endpoint_file = value;
     } else if (flag == "--data-dir") {
       o.data_dir = value;
+    } else if (flag == "--users") {
+      o.users_file = value;
     } else if (flag == "--worker-exe") {
       o.worker_exe = value;
     } else if (flag == "--jobs") {
@@ -92,7 +102,33 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
     }
   }
   if (o.data_dir.empty()) o.data_dir = defaultDataDir();
+  if (o.users_file.empty() && !o.insecure && !isLocalOnlyEndpoint(o.bind)) {
+    return bad("--bind " + o.bind +
+               " is reachable from other machines, and without --users every request's user is trusted: "
+               "give --users FILE (CURVE keys, docs/server.md) or, on a network you trust, --insecure");
+  }
   return parsed;
+}
+
+bool isLocalOnlyEndpoint(const std::string& endpoint) {
+  if (endpoint.rfind("ipc://", 0) == 0 || endpoint.rfind("inproc://", 0) == 0) return true;
+  if (endpoint.rfind("tcp://", 0) != 0) return false;
+  const std::string rest = endpoint.substr(6);
+  // The host part ends at the last ':' (the port); "[::1]:5555" keeps its brackets.
+  const auto colon = rest.rfind(':');
+  const std::string host = colon == std::string::npos ? rest : rest.substr(0, colon);
+  if (host == "localhost" || host == "[::1]") return true;
+  // 127.0.0.0/8, written as a dotted quad of digits.
+  if (host.rfind("127.", 0) != 0) return false;
+  int dots = 0;
+  for (char c : host) {
+    if (c == '.') {
+      ++dots;
+    } else if (c < '0' || c > '9') {
+      return false;
+    }
+  }
+  return dots == 3;
 }
 
 }  // namespace runout::runoutd

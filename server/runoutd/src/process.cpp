@@ -14,7 +14,7 @@
 namespace runout::runoutd {
 
 Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string>& args,
-                           const std::string& log_path) {
+                           const std::string& log_path, const std::vector<std::string>& extra_env) {
   // Everything the child needs is prepared before fork: after it, only async-signal-safe calls.
   std::vector<std::string> storage;
   storage.reserve(args.size() + 1);
@@ -23,6 +23,18 @@ Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string
   std::vector<char*> argv;
   for (auto& a : storage) argv.push_back(a.data());
   argv.push_back(nullptr);
+  std::vector<std::string> env_storage(extra_env);
+  std::vector<char*> envp;
+  for (char** e = environ; *e != nullptr; ++e) {
+    bool replaced = false;
+    for (const auto& x : extra_env) {
+      const auto eq = x.find('=');
+      if (eq != std::string::npos && std::strncmp(*e, x.c_str(), eq + 1) == 0) replaced = true;
+    }
+    if (!replaced) envp.push_back(*e);
+  }
+  for (auto& x : env_storage) envp.push_back(x.data());
+  envp.push_back(nullptr);
   const int log_fd = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
   if (log_fd < 0) return Error{ErrorCode::kIo, "cannot open " + log_path + ": " + std::strerror(errno), ""};
   const pid_t parent = ::getpid();
@@ -48,7 +60,7 @@ Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string
     ::dup2(log_fd, 2);
     // Close the server's sockets, the store and its lock file: a worker must not hold the data-dir lock.
     ::syscall(SYS_close_range, 3U, ~0U, 0U);
-    ::execv(argv[0], argv.data());
+    ::execve(argv[0], argv.data(), envp.data());
     ::_exit(127);
   }
   ::close(log_fd);

@@ -1,4 +1,6 @@
 // runoutd: the job service. Parses the command line, opens the store, serves until SIGTERM/SIGINT.
+#include <sys/stat.h>
+
 #include <iostream>
 #include <string>
 #include <vector>
@@ -7,6 +9,9 @@
 #include "server/runoutd/server.h"
 
 int main(int argc, char** argv) {
+  // Files 0600 and folders 0700 (the database, job folders, logs; workers inherit it): a shared machine's
+  // other users must not read other users' configs and results.
+  ::umask(077);
   const std::vector<std::string> args(argv, argv + argc);
   auto parsed = runout::runoutd::parseOptions(args);
   if (!parsed) {

@@ -11,6 +11,7 @@
 
 #include "server/pipeline/column_job.h"
 #include "server/runoutd/process.h"
+#include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"
 #include "server_impl.h"
 
@@ -25,6 +26,7 @@ void ServerImpl::schedule() {
     for (const auto& [pid, w] : workers_by_pid_) n += w.finalized ? 0 : 1;
     return n;
   };
+  if (active() < options_.jobs && !diskHasRoom()) return;  // settle.cpp; retried once a second
   while (active() < options_.jobs) {
     auto claimed = store_.claimNext("local@" + host_);
     if (!claimed) {
@@ -51,20 +53,32 @@ void ServerImpl::launch(const store::JobRecord& job) {
   fs::remove(fs::path(dir) / "summary.json", ec);  // a stale one must never pass for this attempt's
   auto fail = [&](const std::string& reason) {
     auto failed = store_.markFailed(job.id, reason);
-    if (failed) emitState(*failed);
+    if (failed) {
+      emitState(*failed);
+    } else {
+      const std::string id = job.id;
+      settleLater(
+          id, [this, id, reason] { return store_.markFailed(id, reason); }, reason, failed.error());
+    }
   };
   const std::string config_path = dir + "/config.json";
   if (auto wr = pipeline::writeFileAtomic(config_path, job.config_json + "\n"); !wr) {
     fail(wr.error().message);
     return;
   }
+  auto secret = newWorkerSecret();
+  if (!secret) {
+    fail(secret.error().message);
+    return;
+  }
+  w.secret = *secret;
   std::ostringstream interval;
   interval << options_.progress_interval_s;
   auto pid = spawnProcess(
       options_.worker_exe,
       {"--endpoint", worker_endpoint_, "--job-id", job.id, "--attempt", std::to_string(job.attempts),
        "--config", config_path, "--out-dir", dir, "--progress-interval-s", interval.str()},
-      dir + "/worker.log");
+      dir + "/worker.log", {std::string(kWorkerSecretEnv) + "=" + w.secret});
   if (!pid) {
     fail("cannot start worker: " + pid.error().message);
     return;
@@ -76,13 +90,15 @@ void ServerImpl::launch(const store::JobRecord& job) {
 
 void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {
   if (parts.size() != 3 || sendable(parts[1]) != kWorkerSignature) return;
-  const auto pid_it = pid_by_identity_.find(sendable(parts[0]));
+  const auto msg = decodeWorkerMessage(sendable(parts[2]));
+  if (!msg) return;
+  const auto pid_it = pid_by_identity_.find(workerIdentity(msg->job_id, msg->attempt));
   if (pid_it == pid_by_identity_.end()) return;  // an older attempt, or a stranger
   auto w_it = workers_by_pid_.find(pid_it->second);
   if (w_it == workers_by_pid_.end()) return;
   Worker& w = w_it->second;
-  const auto msg = decodeWorkerMessage(sendable(parts[2]));
-  if (!msg || msg->job_id != w.job_id || msg->attempt != w.attempt || w.finalized) return;
+  if (!acceptWorkerPeer(w, sendable(parts[0]), *msg)) return;
+  if (w.finalized) return;
   switch (msg->kind) {
     case WorkerMessage::Kind::kReady:
       break;
@@ -168,9 +184,13 @@ void ServerImpl::complete(Worker& w, const nlohmann::json& summary) {
     failJob(w, "cannot write the manifest: " + wr.error().message);
     return;
   }
-  auto done = store_.markCompleted(w.job_id, summary.is_object() ? summary.dump() : "{}", dir);
+  const std::string summary_text = summary.is_object() ? summary.dump() : "{}";
+  auto done = store_.markCompleted(w.job_id, summary_text, dir);
   if (!done) {
-    std::cerr << "runoutd: markCompleted " << w.job_id << ": " << done.error().describe() << std::endl;
+    const std::string id = w.job_id;
+    settleLater(
+        id, [this, id, summary_text, dir] { return store_.markCompleted(id, summary_text, dir); },
+        "the run finished but its completion could not be recorded", done.error());
     return;
   }
   proto::Progress final_progress = book_.progress(*done);
@@ -191,7 +211,9 @@ void ServerImpl::failJob(Worker& w, const std::string& reason) {
   w.finalized = true;
   auto failed = store_.markFailed(w.job_id, reason);
   if (!failed) {
-    std::cerr << "runoutd: markFailed " << w.job_id << ": " << failed.error().describe() << std::endl;
+    const std::string id = w.job_id;
+    settleLater(
+        id, [this, id, reason] { return store_.markFailed(id, reason); }, reason, failed.error());
     return;
   }
   emitState(*failed);
@@ -202,7 +224,10 @@ void ServerImpl::cancelJob(Worker& w) {
   w.finalized = true;
   auto cancelled = store_.markCancelled(w.job_id);
   if (!cancelled) {
-    std::cerr << "runoutd: markCancelled " << w.job_id << ": " << cancelled.error().describe() << std::endl;
+    const std::string id = w.job_id;
+    settleLater(
+        id, [this, id] { return store_.markCancelled(id); },
+        "cancelled, but the cancel could not be recorded", cancelled.error());
     return;
   }
   emitState(*cancelled);

@@ -34,6 +34,7 @@ sigset_t serverSignals() {
   sigaddset(&set, SIGTERM);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGCHLD);
+  sigaddset(&set, SIGHUP);  // reload the users file
   return set;
 }
 
@@ -66,6 +67,7 @@ Result<bool> ServerImpl::start() {
     // slack they arrive and get a limit_exceeded reply (PROTOCOL.md, "Transport").
     clients_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(options_.max_message_bytes + (64u << 10)));
     clients_.set(zmq::sockopt::sndhwm, 10000);
+    if (auto auth = setUpClientAuth(); !auth) return auth.error();
     clients_.bind(options_.bind);
     endpoint_ = clients_.get(zmq::sockopt::last_endpoint);
     workers_.set(zmq::sockopt::router_mandatory, 1);
@@ -93,6 +95,13 @@ int ServerImpl::run() {
             << options_.jobs << " concurrent jobs" << std::endl;
   bool stop = false;
   while (!stop) {
+    if (Clock::now() >= next_periodic_) {
+      // Once a second: retry job ends the store could not record, and look at the queue even when no
+      // request came (a claim that failed on a full disk must resume by itself when space returns).
+      next_periodic_ = Clock::now() + std::chrono::seconds(1);
+      retrySettlements();
+      schedule_needed_ = true;
+    }
     if (schedule_needed_) schedule();
     long timeout_ms = 500;
     for (const auto& [pid, w] : workers_by_pid_) {
@@ -113,6 +122,7 @@ int ServerImpl::run() {
       signalfd_siginfo info{};
       while (::read(g_signal_fd, &info, sizeof info) == static_cast<ssize_t>(sizeof info)) {
         if (info.ssi_signo == SIGTERM || info.ssi_signo == SIGINT) stop = true;
+        if (info.ssi_signo == SIGHUP && zap_) zap_->requestReload();
         // SIGCHLD needs nothing here: reap() below runs every turn.
       }
     }
@@ -170,7 +180,7 @@ void ServerImpl::onClientMessage(std::vector<zmq::message_t>& parts) {
   for (std::size_t i = first; i < parts.size(); ++i) frames.push_back(sendable(parts[i]));
   HandlerOutcome out;
   try {
-    out = handler_->handleFrames(frames);
+    out = handleClient(parts.back(), frames);
   } catch (const std::exception& e) {
     // A handler bug must not take the server down: answer internal and go on.
     out = HandlerOutcome{
@@ -193,7 +203,8 @@ void ServerImpl::applyEffects(const Effects& effects) {
       w.kill_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.cancel_grace_s * 1000));
       const std::string body = nlohmann::json{{"type", "cancel"}}.dump();
       try {
-        if (workers_.send(zmq::buffer(w.identity), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
+        if (!w.peer.empty() &&
+            workers_.send(zmq::buffer(w.peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
           workers_.send(zmq::buffer(kWorkerSignature), zmq::send_flags::sndmore);
           workers_.send(zmq::buffer(body), zmq::send_flags::none);
         }
@@ -264,6 +275,7 @@ void ServerImpl::shutdown() {
 Result<std::unique_ptr<Server>> Server::create(const ServerOptions& options) {
   store::JobStoreOptions so;
   so.max_attempts = options.max_attempts;
+  if (auto prepared = prepareDataDir(options); !prepared) return prepared.error();
   auto store = store::JobStore::open(options.data_dir, so);
   if (!store) return store.error();
   auto recovered = store->recoverAfterRestart();

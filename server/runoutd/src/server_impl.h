@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -15,6 +16,7 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "auth/zap_handler.h"
 #include "server/runoutd/handlers.h"
 #include "server/runoutd/options.h"
 #include "server/runoutd/worker_protocol.h"
@@ -27,6 +29,10 @@ using Clock = std::chrono::steady_clock;
 /// Blocks SIGTERM, SIGINT and SIGCHLD in the calling thread (and the threads it starts later) and opens
 /// the signalfd the poll loop reads them from. Call before the ZeroMQ context starts.
 Result<bool> blockServerSignals();
+
+/// Before the store opens: makes DATA_DIR private (mode 700) and refuses a missing or empty database
+/// where job folders exist, unless options.init (which moves the folders aside). data_dir.cpp.
+Result<bool> prepareDataDir(const ServerOptions& options);
 
 /// Wall clock [unix ms].
 inline std::int64_t unixMs() {
@@ -53,7 +59,9 @@ struct Worker {
   std::string user;
   std::int64_t attempt = 0;
   pid_t pid = -1;
-  std::string identity;         ///< its DEALER routing id
+  std::string identity;         ///< workerIdentity(job_id, attempt): the key of this attempt
+  std::string secret;           ///< the attempt's token (worker_auth.h), handed over in the environment
+  std::string peer;             ///< routing id of the connection that proved the token first
   std::int64_t started_ms = 0;  ///< [unix ms]
   bool finalized = false;       ///< its job reached a terminal state already
   bool cancel_requested = false;
@@ -95,6 +103,17 @@ class ServerImpl {
   void emitEvent(const store::JobRecord& job, proto::EventKind kind);
   bool sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply);
   void shutdown();
+  // Authentication (server_auth.cpp): the CURVE/ZAP set-up of the client socket before it binds, the
+  // user a client message is served as, and the worker-channel check of every worker message.
+  Result<bool> setUpClientAuth();
+  HandlerOutcome handleClient(const zmq::message_t& last_part, const proto::Frames& frames);
+  bool acceptWorkerPeer(Worker& w, const std::string& peer, const WorkerMessage& msg);
+  void dropWorkerMessage(const std::string& peer, const WorkerMessage& msg, const char* why);
+  // Store failures (settle.cpp): a job end the store could not record is retried, then failed.
+  void settleLater(const std::string& job_id, std::function<Result<store::JobRecord>()> record,
+                   std::string failure, const Error& error);
+  void retrySettlements();
+  bool diskHasRoom();  ///< false (and logged once) while the data directory has under 8 MiB free
   std::string runDir(const std::string& job_id) const {
     return (std::filesystem::path(options_.data_dir) / "runs" / job_id).string();
   }
@@ -104,6 +123,8 @@ class ServerImpl {
   JobBook book_;
   std::unique_ptr<RequestHandler> handler_;
   zmq::context_t ctx_{1};
+  // Before the sockets: destroyed after them, so the CURVE socket never outlives its ZAP handler.
+  std::unique_ptr<ZapHandler> zap_;
   zmq::socket_t clients_{ctx_, zmq::socket_type::router};
   zmq::socket_t workers_{ctx_, zmq::socket_type::router};
   std::string worker_endpoint_;
@@ -111,6 +132,18 @@ class ServerImpl {
   std::map<std::string, pid_t> pid_by_identity_;
   std::map<std::string, std::vector<Watcher>> watchers_;
   bool schedule_needed_ = true;
+  std::uint64_t worker_drops_ = 0;  ///< worker messages dropped (bad token, wrong peer)
+  /// Jobs whose end the store could not record yet (disk full): retried by retrySettlements().
+  struct Settlement {
+    std::string job_id;
+    std::string failure;  ///< the reason the job is failed with when it cannot be recorded otherwise
+    std::function<Result<store::JobRecord>()> record;  ///< the store call to retry
+    int tries = 0;
+    Clock::time_point next_try;
+  };
+  std::vector<Settlement> settlements_;
+  Clock::time_point next_periodic_ = Clock::now();
+  bool disk_had_room_ = true;
   std::string host_ = hostName();
 };
 

@@ -16,6 +16,7 @@
 
 #include "proto/column_config.h"
 #include "server/pipeline/column_job.h"
+#include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"
 
 namespace {
@@ -70,12 +71,19 @@ int main(int argc, char** argv) {
     std::cerr << "runout-worker: bad number in arguments\n";
     return 2;
   }
+  // The attempt's secret comes in the environment (not argv, which `ps` shows); without it the server
+  // would drop every message, so say why and stop.
+  const auto token = runout::runoutd::takeWorkerSecretFromEnv();
+  if (!token) {
+    std::cerr << "runout-worker: " << runout::runoutd::kWorkerSecretEnv << " is not set (runoutd sets it)\n";
+    return 2;
+  }
   zmq::context_t ctx(1);
   zmq::socket_t sock(ctx, zmq::socket_type::dealer);
-  sock.set(zmq::sockopt::routing_id, runout::runoutd::workerIdentity(a.job_id, a.attempt));
+  // No fixed routing id: a peer that connected first with "<job>/<attempt>" could otherwise take it.
   sock.set(zmq::sockopt::linger, 5000);  // the done message must get out before exit
   sock.connect(a.endpoint);
-  const json base = {{"job_id", a.job_id}, {"attempt", a.attempt}};
+  const json base = {{"job_id", a.job_id}, {"attempt", a.attempt}, {"token", *token}};
   auto message = [&](const char* type) {
     json m = base;
     m["type"] = type;

@@ -21,6 +21,9 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
   WorkerMessage m;
   m.job_id = job->get<std::string>();
   m.attempt = attempt->get<std::int64_t>();
+  if (const auto token = j.find("token"); token != j.end() && token->is_string()) {
+    m.token = token->get<std::string>();
+  }
   const std::string t = type->get<std::string>();
   auto number = [&](const char* key) {
     const auto it = j.find(key);

@@ -330,10 +330,12 @@ struct NewJob {
 Result<JobRecord> insertJob(sqlite3* db, const NewJob& n, std::int64_t now) {
   std::optional<JobRecord> hit;
   if (n.reuse_cached) {
+    // Per user (docs/server.md "The result cache"): another user's run is never reused, so a submit's
+    // reply cannot tell its caller that somebody else ran this config.
     auto h = oneJob(db,
                     selectJobs("WHERE state = 'COMPLETED' AND config_hash = ?1 AND engine_version = ?2"
-                               " AND config_json = ?3 ORDER BY finished_ms, seq LIMIT 1"),
-                    {n.config_hash, n.engine_version, n.config_json});
+                               " AND config_json = ?3 AND user = ?4 ORDER BY finished_ms, seq LIMIT 1"),
+                    {n.config_hash, n.engine_version, n.config_json, n.user});
     if (!h) return h.error();
     hit = std::move(*h);
   }
@@ -538,6 +540,13 @@ Result<JobStore> JobStore::open(const std::filesystem::path& data_dir, JobStoreO
   if (!fk) return fk.error();
   if (*fk != "1") return Error{ErrorCode::kInternal, "job store: SQLite refused foreign_keys=ON", {}};
 
+  // A damaged database is refused at the start rather than found out by a failing request later.
+  auto check = pragmaText(db, "PRAGMA quick_check");
+  if (!check) return check.error();
+  if (*check != "ok") {
+    return Error{
+        ErrorCode::kIo, "job store: PRAGMA quick_check of " + db_path.string() + " failed: " + *check, {}};
+  }
   if (auto m = migrate(db); !m) return m.error();
   return store;
 }

@@ -19,8 +19,15 @@ struct ServerOptions {
   std::string worker_exe;                                ///< runout-worker; empty: next to runoutd
   double progress_interval_s = 1.0;                      ///< how often a worker reports progress [s]
   double cancel_grace_s = 1.0;                           ///< SIGKILL a cancelled worker after this long [s]
-  int max_attempts = 3;  ///< attempts before an interrupted job FAILS instead of rerunning
+  int max_attempts = 3;    ///< attempts before an interrupted job FAILS instead of rerunning
+  std::string users_file;  ///< CURVE users file (docs/server.md "Authentication"); empty: no authentication
+  bool insecure = false;   ///< allow a non-loopback --bind without --users (trusting every request's user)
+  bool init = false;       ///< start a new store where job folders exist but the database is missing
 };
+
+/// True when `endpoint` can be reached from this machine only: tcp:// on 127.0.0.0/8, [::1] or
+/// localhost, and ipc:// and inproc://. Anything else (0.0.0.0, *, a host name, an interface) is not.
+bool isLocalOnlyEndpoint(const std::string& endpoint);
 
 /// $XDG_DATA_HOME/runout, else $HOME/.local/share/runout, else ./runout-data.
 std::string defaultDataDir();

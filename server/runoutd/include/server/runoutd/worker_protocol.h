@@ -1,8 +1,9 @@
 // The private protocol between runoutd and its runout-worker processes. A worker connects a DEALER
-// (routing id = workerIdentity(job, attempt)) to the server's worker ROUTER; every message is two frames:
-// kWorkerSignature, then one JSON object.
+// (its routing id left to ZeroMQ, so no other peer can take it first) to the server's worker ROUTER;
+// every message is two frames: kWorkerSignature, then one JSON object. Every worker message carries
+// "token", the attempt's secret (worker_auth.h); the server drops a message whose token is wrong.
 //
-//   worker -> server  {"type":"ready",    "job_id", "attempt", "pid", "host"}
+//   worker -> server  {"type":"ready",    "job_id", "attempt", "token", "pid", "host"}
 //                     {"type":"progress", "job_id", "attempt", "fraction", "time_s", "kinetic_energy_J",
 //                                         "eta_s" (null when unknown), "steps"}
 //                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or
@@ -26,8 +27,8 @@ namespace runout::runoutd {
 /// Frame 0 of every worker message.
 inline constexpr std::string_view kWorkerSignature = "RUNOUTW1";
 
-/// The worker's ZeroMQ routing id: "<job_id>/<attempt>", so a message from an older attempt of the same
-/// job is never taken for the current one.
+/// The key of one job attempt, "<job_id>/<attempt>", so a message from an older attempt of the same job
+/// is never taken for the current one.
 std::string workerIdentity(std::string_view job_id, std::int64_t attempt);
 
 /// A decoded worker message.
@@ -35,6 +36,7 @@ struct WorkerMessage {
   enum class Kind { kReady, kProgress, kDone } kind = Kind::kReady;
   std::string job_id;
   std::int64_t attempt = 0;
+  std::string token;                 ///< the attempt's secret as the sender gave it ("" when absent)
   proto::Progress progress;          ///< kProgress
   std::string status;                ///< kDone
   std::string message;               ///< kDone: the run's message or the error

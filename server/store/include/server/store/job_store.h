@@ -98,9 +98,10 @@ struct JobSubmission {
   std::string engine_version;                  ///< must not be empty
   std::optional<std::string> idempotency_key;  ///< a retried submit with the same key returns the first job
   std::optional<std::string> sweep_id;         ///< an existing sweep of the same user
-  /// When true and a COMPLETED job with the same hash, engine version and byte-identical config exists
-  /// (any user's), the new job is created COMPLETED at once, with that job's summary and result_dir
-  /// and cached_from set to the job that actually ran. One transaction, like any submit.
+  /// When true and a COMPLETED job of the same user with the same hash, engine version and
+  /// byte-identical config exists (never another user's: the cache is per user), the new job is created
+  /// COMPLETED at once, with that job's summary and result_dir and cached_from set to the job that actually
+  /// ran. One transaction, like any submit.
   bool reuse_cached = false;
 };
 
@@ -202,7 +203,8 @@ inline constexpr int kSchemaVersion = 1;
 /// is kIo, any other SQLite failure kInternal.
 class JobStore {
  public:
-  /// Opens (creating DATA_DIR and the database when absent) and migrates the schema. Sets journal_mode
+  /// Opens (creating DATA_DIR and the database when absent), runs PRAGMA quick_check (an error unless
+  /// "ok") and migrates the schema. Sets journal_mode
   /// WAL (an error when the file system refuses it), synchronous=FULL, foreign_keys=ON, busy_timeout.
   /// Fails when another JobStore holds DATA_DIR.
   static Result<JobStore> open(const std::filesystem::path& data_dir, JobStoreOptions options = {});

@@ -1,0 +1,87 @@
+// Store failures at a job's end (server_impl.h, docs/server.md "Store safety"): when the store cannot
+// record that a job ended (a full disk, an I/O error), the job would stay RUNNING with no worker behind
+// it. Instead the call is retried about once a second; after kSettleTries failures of the original
+// call the job is failed instead ("could not record ..."), and that is retried until it succeeds (a
+// FAILED record needs the disk too: nothing else is safe to do). The alternative of failing the job at
+// once was rejected: a short hiccup (a busy lock, a moment of a full disk) would throw away a finished
+// result.
+#include <sys/statvfs.h>
+
+#include <iostream>
+
+#include "server_impl.h"
+
+namespace runout::runoutd {
+
+namespace {
+
+// Tries of the original store call before the job is failed instead.
+constexpr int kSettleTries = 3;
+constexpr auto kSettleInterval = std::chrono::seconds(1);
+// Below this much free space in the data directory no job is started: a job started on a full disk
+// would only fail (its config, results and the store's records all need room), so the queue waits and
+// the once-a-second schedule() resumes it when space returns. 8 MiB covers the store's few pages and a
+// small job's files; it is a guard against burning the queue, not a promise that a job's output fits.
+constexpr std::uint64_t kMinFreeBytes = std::uint64_t{8} << 20;
+
+}  // namespace
+
+void ServerImpl::settleLater(const std::string& job_id, std::function<Result<store::JobRecord>()> record,
+                             std::string failure, const Error& error) {
+  std::cerr << "runoutd: cannot record the end of " << job_id << " (retrying): " << error.describe()
+            << std::endl;
+  settlements_.push_back({job_id, std::move(failure), std::move(record), 1, Clock::now() + kSettleInterval});
+}
+
+void ServerImpl::retrySettlements() {
+  const auto now = Clock::now();
+  for (std::size_t i = 0; i < settlements_.size();) {
+    Settlement& s = settlements_[i];
+    if (now < s.next_try) {
+      ++i;
+      continue;
+    }
+    auto done = s.record();
+    if (done) {
+      std::cerr << "runoutd: recorded the end of " << s.job_id << " after " << s.tries + 1
+                << " tries: " << store::jobStateName(done->state) << std::endl;
+      emitState(*done);
+      schedule_needed_ = true;
+      settlements_.erase(settlements_.begin() + static_cast<std::ptrdiff_t>(i));
+      continue;
+    }
+    // Already ended another way (a conflict: the job is terminal): nothing left to record.
+    if (done.error().code == ErrorCode::kConflict) {
+      settlements_.erase(settlements_.begin() + static_cast<std::ptrdiff_t>(i));
+      continue;
+    }
+    ++s.tries;
+    s.next_try = now + kSettleInterval;
+    if (s.tries == kSettleTries) {
+      const std::string reason = s.failure + ": " + done.error().message;
+      const std::string id = s.job_id;
+      s.record = [this, id, reason] { return store_.markFailed(id, reason); };
+      std::cerr << "runoutd: failing " << id << " instead: " << reason << std::endl;
+    } else if (s.tries % 30 == 0) {
+      std::cerr << "runoutd: still cannot record the end of " << s.job_id << " (" << s.tries
+                << " tries): " << done.error().describe() << std::endl;
+    }
+    ++i;
+  }
+}
+
+bool ServerImpl::diskHasRoom() {
+  struct statvfs vfs {};
+  if (::statvfs(options_.data_dir.c_str(), &vfs) != 0) return true;  // cannot tell: let the store decide
+  const std::uint64_t free_bytes = static_cast<std::uint64_t>(vfs.f_bavail) * vfs.f_frsize;
+  const bool room = free_bytes >= kMinFreeBytes;
+  if (room != disk_had_room_) {
+    disk_had_room_ = room;
+    std::cerr << "runoutd: " << options_.data_dir << (room ? " has room again" : " is nearly full") << " ("
+              << free_bytes / 1024 << " KiB free): " << (room ? "starting jobs again" : "not starting jobs")
+              << std::endl;
+  }
+  return room;
+}
+
+}  // namespace runout::runoutd
