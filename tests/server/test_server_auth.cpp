@@ -260,15 +260,19 @@ TEST(RunoutdWorkerChannel, ForgedDoneFromAnotherPeerChangesNothing) {
   ASSERT_EQ(workers.size(), 1u);
   const std::string endpoint = workerEndpointOf(workers[0]);
   ASSERT_FALSE(endpoint.empty());
-  // The secret is not in argv, and the worker blanked it in its environment block.
+  // The secret is not in argv.
   const std::string cmdline = readFile("/proc/" + std::to_string(workers[0]) + "/cmdline");
   EXPECT_EQ(cmdline.find("RUNOUT_WORKER_SECRET"), std::string::npos);
-  const std::string environ_text = readFile("/proc/" + std::to_string(workers[0]) + "/environ");
-  const auto at = environ_text.find("RUNOUT_WORKER_SECRET=");
-  if (at != std::string::npos) {
-    const std::string value = environ_text.substr(at + 21, 64);
-    EXPECT_EQ(value.find_first_not_of('x'), std::string::npos) << "secret still readable: " << value;
+  // The worker blanks it in its environment block as its first step (polled: it may not have got there).
+  std::string value;
+  for (int i = 0; i < 100; ++i) {
+    const std::string environ_text = readFile("/proc/" + std::to_string(workers[0]) + "/environ");
+    const auto at = environ_text.find("RUNOUT_WORKER_SECRET=");
+    value = at == std::string::npos ? "" : environ_text.substr(at + 21, 64);
+    if (value.find_first_not_of('x') == std::string::npos) break;
+    std::this_thread::sleep_for(50ms);
   }
+  EXPECT_EQ(value.find_first_not_of('x'), std::string::npos) << "secret still readable: " << value;
 
   // The forger: a DEALER with the worker's old identity, sending ready and done without the token, with
   // a wrong token, and with the worker's ids.

@@ -145,7 +145,8 @@ class HandleAs : public ::testing::Test {
 
 TEST_F(HandleAs, ServesTheKeysUserAndLetsAdminsActForOthers) {
   const runoutd::Caller alice{"alice", Role::kUser}, carol{"carol", Role::kAdmin};
-  json submit = call({{"type", "submit"}, {"user", "alice"}, {"config", tinySphere(1)}}, alice);
+  json submit = call(
+      {{"type", "submit"}, {"user", "alice"}, {"idempotency_key", "k"}, {"config", tinySphere(1)}}, alice);
   ASSERT_TRUE(submit["ok"]) << submit.dump();
   const std::string id = submit["job"]["job_id"];
   json as_bob = call({{"type", "status"}, {"user", "bob"}, {"job_id", id}}, alice);

@@ -212,8 +212,10 @@ TEST(RunoutdStore, DiskFullFailsJobsCleanlyAndTheQueueResumesByItself) {
   }
   const std::string filler = mnt + "/filler";
   ASSERT_GT(fillDisk(filler), 0u);
-  // The running job is stopped now; its end and the next claims meet a full disk.
-  ASSERT_TRUE(alice.request({{"type", "cancel"}, {"job_id", first}})["ok"]);
+  // The running job's worker dies now: its end meets a full disk (even a cancel could not be recorded).
+  const auto workers = server.workerPids();
+  ASSERT_EQ(workers.size(), 1u);
+  ::kill(workers[0], SIGKILL);
   std::this_thread::sleep_for(4s);
   // While full: nothing is RUNNING without a worker, and no queued job was started.
   json list = alice.request({{"type", "list"}, {"limit", 100}});
@@ -222,7 +224,9 @@ TEST(RunoutdStore, DiskFullFailsJobsCleanlyAndTheQueueResumesByItself) {
   for (const auto& j : list["jobs"]) running_now += j["state"] == "RUNNING" ? 1 : 0;
   EXPECT_LE(running_now, static_cast<int>(server.workerPids().size())) << list.dump();
   for (const auto& j : list["jobs"]) {
-    if (j["job_id"] != first) EXPECT_EQ(j["state"], "PENDING") << j.dump();
+    if (j["job_id"] != first) {
+      EXPECT_EQ(j["state"], "PENDING") << j.dump();
+    }
   }
 
   // Space returns; nothing else happens (no new request that would wake the queue): the queue resumes.
@@ -243,8 +247,10 @@ TEST(RunoutdStore, DiskFullFailsJobsCleanlyAndTheQueueResumesByItself) {
   }
   const std::string log = readFile(dir.path() + "/runoutd.log");
   ASSERT_EQ(end.size(), all.size()) << log;
-  // The stopped job ended CANCELLED, or FAILED with the reason when even that could not be recorded.
-  EXPECT_NE(end[first]["state"], "COMPLETED") << end[first].dump();
+  // The killed job is FAILED with its reason (recorded once the store could write again).
+  EXPECT_EQ(end[first]["state"], "FAILED") << end[first].dump();
+  EXPECT_NE(end[first].value("error", std::string()).find("signal 9"), std::string::npos)
+      << end[first].dump();
   // The queue was not burnt on the full disk: its jobs waited, then ran once space returned.
   for (const auto& id : queued) {
     EXPECT_EQ(end[id]["state"], "COMPLETED") << end[id].dump() << "\n" << log;

@@ -100,6 +100,7 @@ int ServerImpl::run() {
       // request came (a claim that failed on a full disk must resume by itself when space returns).
       next_periodic_ = Clock::now() + std::chrono::seconds(1);
       retrySettlements();
+      ensureReserve();
       schedule_needed_ = true;
     }
     if (schedule_needed_) schedule();

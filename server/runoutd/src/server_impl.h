@@ -113,7 +113,9 @@ class ServerImpl {
   void settleLater(const std::string& job_id, std::function<Result<store::JobRecord>()> record,
                    std::string failure, const Error& error);
   void retrySettlements();
-  bool diskHasRoom();  ///< false (and logged once) while the data directory has under 8 MiB free
+  bool diskHasRoom();     ///< false (and logged once) while the data directory has under 8 MiB free
+  bool releaseReserve();  ///< deletes DATA_DIR/store.reserve; false when there was none
+  void ensureReserve();   ///< (re)creates the 4 MiB reserve when there is room for it
   std::string runDir(const std::string& job_id) const {
     return (std::filesystem::path(options_.data_dir) / "runs" / job_id).string();
   }
