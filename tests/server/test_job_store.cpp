@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -462,6 +463,33 @@ TEST_F(JobStoreTest, CacheLookupByHashAndVersion) {
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->job.state, JobState::kPending);
   EXPECT_FALSE(f->job.cached_from.has_value());
+}
+
+TEST_F(JobStoreTest, DamagedDatabaseIsRefusedAtOpen) {
+  {
+    JobStore store = openStore();
+    // Enough rows for data pages beyond the schema, then everything into the main file.
+    const std::string big(2000, 'x');
+    for (int i = 0; i < 40; ++i)
+      submitOk(store, job("alice", "{\"pad\":\"" + big + "\",\"i\":" + std::to_string(i) + "}"));
+    ASSERT_TRUE(store.checkpoint().ok());
+  }
+  const fs::path db = dir_ / std::string(kDatabaseFileName);
+  const auto size = fs::file_size(db);
+  ASSERT_GT(size, 8u * 4096u);
+  // Garbage over the middle of the last page: the header page is intact, so only a check finds it.
+  {
+    std::FILE* f = std::fopen(db.c_str(), "r+b");
+    ASSERT_NE(f, nullptr);
+    std::fseek(f, static_cast<long>(size - 4096 + 100), SEEK_SET);
+    const std::string junk(3000, '\xa5');
+    std::fwrite(junk.data(), 1, junk.size(), f);
+    std::fclose(f);
+  }
+  auto s = JobStore::open(dir_);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.error().code, ErrorCode::kIo);
+  EXPECT_NE(s.error().message.find("quick_check"), std::string::npos) << s.error().message;
 }
 
 TEST_F(JobStoreTest, SweepCreationIsAtomic) {

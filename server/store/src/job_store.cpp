@@ -542,10 +542,12 @@ Result<JobStore> JobStore::open(const std::filesystem::path& data_dir, JobStoreO
 
   // A damaged database is refused at the start rather than found out by a failing request later.
   auto check = pragmaText(db, "PRAGMA quick_check");
-  if (!check) return check.error();
-  if (*check != "ok") {
-    return Error{
-        ErrorCode::kIo, "job store: PRAGMA quick_check of " + db_path.string() + " failed: " + *check, {}};
+  if (!check || *check != "ok") {
+    return Error{ErrorCode::kIo,
+                 "job store: PRAGMA quick_check of " + db_path.string() +
+                     " failed (a damaged database; restore it from a backup): " +
+                     (check ? *check : check.error().message),
+                 {}};
   }
   if (auto m = migrate(db); !m) return m.error();
   return store;
