@@ -5,6 +5,7 @@ add_executable(test_analysis
   ${CMAKE_CURRENT_LIST_DIR}/test_energy.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_force_network.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_scaling.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_study.cpp
 )
 target_link_libraries(test_analysis PRIVATE runout_analysis GTest::gtest_main)
 gtest_discover_tests(test_analysis TEST_PREFIX "test_analysis.")

@@ -15,8 +15,9 @@ struct Segments {
 };
 
 // Profile least squares for a fixed break u_c = log alpha_c: the model c + s1 min(u - u_c, 0) +
-// s2 max(u - u_c, 0) is linear in (c, s1, s2).
-Segments solveSegments(const std::vector<double>& u, const std::vector<double>& v, double u_c) {
+// s2 max(u - u_c, 0) is linear in (c, s1, s2). w: a weight per point (empty: all 1).
+Segments solveSegments(const std::vector<double>& u, const std::vector<double>& v,
+                       const std::vector<double>& w, double u_c) {
   // Normal equations in plain scalars, solved by Cramer's rule: the columns (1, min(du, 0), max(du, 0))
   // are O(1) in log space, so a 3x3 solve is well conditioned, and this runs a few hundred times per fit
   // (and per bootstrap resample), where a dynamic Eigen QR dominated the cost (seconds in debug builds).
@@ -24,14 +25,15 @@ Segments solveSegments(const std::vector<double>& u, const std::vector<double>& 
   for (std::size_t i = 0; i < u.size(); ++i) {
     const double du = u[i] - u_c;
     const double lo = std::min(du, 0.0), hi = std::max(du, 0.0);
-    m00 += 1.0;
-    m01 += lo;
-    m02 += hi;
-    m11 += lo * lo;
-    m22 += hi * hi;
-    r0 += v[i];
-    r1 += lo * v[i];
-    r2 += hi * v[i];
+    const double wi = w.empty() ? 1.0 : w[i];
+    m00 += wi;
+    m01 += wi * lo;
+    m02 += wi * hi;
+    m11 += wi * lo * lo;
+    m22 += wi * hi * hi;
+    r0 += wi * v[i];
+    r1 += wi * lo * v[i];
+    r2 += wi * hi * v[i];
   }
   Segments s;
   // det of [[m00 m01 m02] [m01 m11 0] [m02 0 m22]]
@@ -49,7 +51,7 @@ Segments solveSegments(const std::vector<double>& u, const std::vector<double>& 
   for (std::size_t i = 0; i < u.size(); ++i) {
     const double du = u[i] - u_c;
     const double r = p0 + p1 * std::min(du, 0.0) + p2 * std::max(du, 0.0) - v[i];
-    rss += r * r;
+    rss += (w.empty() ? 1.0 : w[i]) * r * r;
   }
   s.rss = rss;
   return s;
@@ -88,19 +90,26 @@ struct PowerLawFunctor {
 
 }  // namespace
 
-BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R) {
+BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R,
+                            const std::vector<double>& weights) {
   BreakPointFit fit;
-  if (alpha_eff.size() != R.size()) {
-    fit.message = "alpha_eff and R differ in size";
+  if (alpha_eff.size() != R.size() || (!weights.empty() && weights.size() != R.size())) {
+    fit.message = "alpha_eff, R and the weights differ in size";
     return fit;
   }
-  std::vector<double> u, v;
+  std::vector<double> u, v, w;
   for (std::size_t i = 0; i < R.size(); ++i) {
     if (alpha_eff[i] > 0.0 && R[i] > 0.0 && std::isfinite(alpha_eff[i]) && std::isfinite(R[i])) {
+      if (!weights.empty() && !(weights[i] > 0.0 && std::isfinite(weights[i]))) {
+        fit.message = "weights must be finite and > 0";
+        return fit;
+      }
       u.push_back(std::log(alpha_eff[i]));
       v.push_back(std::log(R[i]));
+      if (!weights.empty()) w.push_back(weights[i]);
     }
   }
+  fit.weighted = !w.empty();
   fit.n = static_cast<int>(u.size());
   if (fit.n < 4) {
     fit.message = "needs at least 4 points with alpha_eff > 0 and R > 0";
@@ -121,7 +130,7 @@ BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vec
   Segments best;
   for (int g = 0; g <= kGrid; ++g) {
     const double uc = lo + (hi - lo) * g / kGrid;
-    const Segments s = solveSegments(u, v, uc);
+    const Segments s = solveSegments(u, v, w, uc);
     if (s.rss < best.rss) {
       best = s;
       best_u = uc;
@@ -132,24 +141,24 @@ BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vec
   double a = std::max(lo, best_u - step), b = std::min(hi, best_u + step);
   const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
   double c = b - gr * (b - a), d = a + gr * (b - a);
-  double fc = solveSegments(u, v, c).rss, fd = solveSegments(u, v, d).rss;
+  double fc = solveSegments(u, v, w, c).rss, fd = solveSegments(u, v, w, d).rss;
   for (int it = 0; it < 60; ++it) {
     if (fc < fd) {
       b = d;
       d = c;
       fd = fc;
       c = b - gr * (b - a);
-      fc = solveSegments(u, v, c).rss;
+      fc = solveSegments(u, v, w, c).rss;
     } else {
       a = c;
       c = d;
       fc = fd;
       d = a + gr * (b - a);
-      fd = solveSegments(u, v, d).rss;
+      fd = solveSegments(u, v, w, d).rss;
     }
   }
   const double um = 0.5 * (a + b);
-  const Segments sm = solveSegments(u, v, um);
+  const Segments sm = solveSegments(u, v, w, um);
   if (sm.rss < best.rss) {
     best = sm;
     best_u = um;
@@ -168,20 +177,21 @@ BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vec
 }
 
 BreakPointBootstrap bootstrapBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R,
-                                        int n_boot, std::uint64_t seed) {
+                                        int n_boot, std::uint64_t seed, const std::vector<double>& weights) {
   BreakPointBootstrap out;
   const std::size_t n = std::min(alpha_eff.size(), R.size());
-  if (n == 0 || n_boot <= 0) return out;
+  if (n == 0 || n_boot <= 0 || (!weights.empty() && weights.size() != n)) return out;
   std::mt19937_64 rng(seed);
-  std::vector<double> ac, rc, xa(n), xr(n);
+  std::vector<double> ac, rc, xa(n), xr(n), xw(weights.empty() ? 0 : n);
   for (int k = 0; k < n_boot; ++k) {
     for (std::size_t i = 0; i < n; ++i) {
       const std::size_t j =
           std::min(n - 1, static_cast<std::size_t>(uniform01(rng) * static_cast<double>(n)));
       xa[i] = alpha_eff[j];
       xr[i] = R[j];
+      if (!xw.empty()) xw[i] = weights[j];
     }
-    const BreakPointFit f = fitBreakPoint(xa, xr);
+    const BreakPointFit f = fitBreakPoint(xa, xr, xw);
     if (!f.ok) continue;
     ac.push_back(f.alpha_c);
     rc.push_back(f.R_c);

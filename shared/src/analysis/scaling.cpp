@@ -268,44 +268,50 @@ void collapseCoordinates(const std::vector<double>& L, const std::vector<double>
   }
 }
 
-PowerLawFit fitPowerLaw(const std::vector<double>& x, const std::vector<double>& y) {
+PowerLawFit fitPowerLaw(const std::vector<double>& x, const std::vector<double>& y,
+                        const std::vector<double>& weights) {
   PowerLawFit fit;
-  if (x.size() != y.size()) return fit;
-  std::vector<double> u, v;
+  if (x.size() != y.size() || (!weights.empty() && weights.size() != x.size())) return fit;
+  std::vector<double> u, v, w;
   for (std::size_t i = 0; i < x.size(); ++i) {
     if (x[i] > 0.0 && y[i] > 0.0 && std::isfinite(x[i]) && std::isfinite(y[i])) {
+      if (!weights.empty() && !(weights[i] > 0.0 && std::isfinite(weights[i]))) return fit;
       u.push_back(std::log(x[i]));
       v.push_back(std::log(y[i]));
+      w.push_back(weights.empty() ? 1.0 : weights[i]);
     }
   }
   const int n = static_cast<int>(u.size());
   fit.n = n;
+  fit.weighted = !weights.empty();
   if (n < 3) return fit;
-  // Centred sums: the slope is Sxy / Sxx about the means, which stays accurate when ln x is far from 0.
-  double mu = 0.0, mv = 0.0;
+  // Centred sums: the slope is Sxy / Sxx about the (weighted) means, which stays accurate when ln x is far
+  // from 0.
+  double sw = 0.0, mu = 0.0, mv = 0.0;
   for (int i = 0; i < n; ++i) {
-    mu += u[i];
-    mv += v[i];
+    sw += w[i];
+    mu += w[i] * u[i];
+    mv += w[i] * v[i];
   }
-  mu /= n;
-  mv /= n;
+  mu /= sw;
+  mv /= sw;
   double sxx = 0.0, sxy = 0.0;
   for (int i = 0; i < n; ++i) {
-    sxx += (u[i] - mu) * (u[i] - mu);
-    sxy += (u[i] - mu) * (v[i] - mv);
+    sxx += w[i] * (u[i] - mu) * (u[i] - mu);
+    sxy += w[i] * (u[i] - mu) * (v[i] - mv);
   }
-  if (!(sxx > 1e-300)) return fit;
+  if (!(sxx > 1e-300 * sw)) return fit;
   const double p = sxy / sxx, lnA = mv - p * mu;
   double rss = 0.0;
   for (int i = 0; i < n; ++i) {
     const double r = v[i] - lnA - p * u[i];
-    rss += r * r;
+    rss += w[i] * r * r;
   }
   const double s2 = rss / (n - 2);
   fit.p = p;
   fit.A = std::exp(lnA);
   fit.p_std = std::sqrt(s2 / sxx);
-  fit.A_std = fit.A * std::sqrt(s2 * (1.0 / n + mu * mu / sxx));
+  fit.A_std = fit.A * std::sqrt(s2 * (1.0 / sw + mu * mu / sxx));
   fit.rss = rss;
   fit.ok = std::isfinite(p) && std::isfinite(lnA);
   return fit;

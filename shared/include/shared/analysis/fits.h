@@ -15,8 +15,9 @@ struct BreakPointFit {
   double R_c = 0.0;          ///< normalised run-out at the break [-]
   double slope_below = 0.0;  ///< s1, log-log slope below the break (paper: about 1) [-]
   double slope_above = 0.0;  ///< s2, log-log slope above the break (paper: about 0.5) [-]
-  double rss = 0.0;          ///< residual sum of squares of log R [-]
+  double rss = 0.0;          ///< residual sum of squares of log R (weighted when weights were given) [-]
   int n = 0;                 ///< points used (alpha_eff > 0 and R > 0)
+  bool weighted = false;     ///< the fit used per-point weights
   bool ok = false;           ///< false: too few points or a degenerate data set; see message
   std::string message;       ///< why the fit failed; empty when ok
 };
@@ -25,7 +26,11 @@ struct BreakPointFit {
 /// solved exactly (profile least squares); the break is searched on a grid over the data's log alpha_eff
 /// range (at least two distinct alpha_eff on each side) and refined by golden-section search. Points with
 /// alpha_eff <= 0 or R <= 0 are dropped; needs >= 4 remaining. Sizes must agree.
-BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R);
+/// weights: empty (ordinary least squares), or one per point, finite and > 0, multiplying each squared
+/// residual of log R: 1 / se(log R)^2 for points that are means of replicates (the replicates' standard error
+/// of ln R, se(R) / R by the delta method), so a well-measured point pulls harder.
+BreakPointFit fitBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R,
+                            const std::vector<double>& weights = {});
 
 /// Bootstrap of the break point: resampling of (alpha_eff, R) pairs with replacement.
 struct BreakPointBootstrap {
@@ -38,9 +43,11 @@ struct BreakPointBootstrap {
 };
 
 /// n_boot resamples drawn with a std::mt19937_64 seeded with seed (index = floor(u * n),
-/// u = (x >> 11) * 2^-53), so the result is the same on every platform.
+/// u = (x >> 11) * 2^-53), so the result is the same on every platform. weights (empty or one per point) go
+/// with their points into each resample's fitBreakPoint.
 BreakPointBootstrap bootstrapBreakPoint(const std::vector<double>& alpha_eff, const std::vector<double>& R,
-                                        int n_boot, std::uint64_t seed);
+                                        int n_boot, std::uint64_t seed,
+                                        const std::vector<double>& weights = {});
 
 /// y = c_inf + a x^b (PHYSICS.md 5, "Size laws": alpha_c = alpha_c_inf + a1 (R_i/d)^b1, same for R_c).
 struct PowerLawOffsetFit {

@@ -75,18 +75,23 @@ void collapseCoordinates(const std::vector<double>& L, const std::vector<double>
 
 /// y = A x^p.
 struct PowerLawFit {
-  double A = 0;      ///< amplitude [units of y / units of x^p]
-  double p = 0;      ///< exponent [-]
-  double A_std = 0;  ///< standard error of A (delta method: A times the standard error of ln A)
-  double p_std = 0;  ///< standard error of p [-]
-  double rss = 0;    ///< residual sum of squares of ln y [-]
-  int n = 0;         ///< points used (x > 0 and y > 0)
-  bool ok = false;   ///< false: fewer than 3 usable points or all x equal
+  double A = 0;           ///< amplitude [units of y / units of x^p]
+  double p = 0;           ///< exponent [-]
+  double A_std = 0;       ///< standard error of A (delta method: A times the standard error of ln A)
+  double p_std = 0;       ///< standard error of p [-]
+  double rss = 0;         ///< residual sum of squares of ln y (weighted when weights were given) [-]
+  int n = 0;              ///< points used (x > 0 and y > 0)
+  bool weighted = false;  ///< the fit used per-point weights
+  bool ok = false;        ///< false: fewer than 3 usable points or all x equal
 };
 
-/// Ordinary least squares of ln y = ln A + p ln x (points with x <= 0 or y <= 0 dropped); standard errors
-/// from the residual variance rss / (n - 2). For the correlation length, xi/H_t ~ (alpha_eff -
-/// alpha_c_inf)^(-zeta) (paper eq. 4, zeta = 0.89): zeta = -p.
-PowerLawFit fitPowerLaw(const std::vector<double>& x, const std::vector<double>& y);
+/// Least squares of ln y = ln A + p ln x (points with x <= 0 or y <= 0 dropped); standard errors from the
+/// residual variance rss / (n - 2). For the correlation length, xi/H_t ~ (alpha_eff - alpha_c_inf)^(-zeta)
+/// (paper eq. 4, zeta = 0.89): zeta = -p. weights: empty (ordinary least squares) or one per point, finite
+/// and > 0 (1 / se(ln y)^2 for means of replicates); weighted sums throughout, and the standard errors
+/// still scale with the weighted residual variance (so weights that are right only up to a factor give
+/// the right errors).
+PowerLawFit fitPowerLaw(const std::vector<double>& x, const std::vector<double>& y,
+                        const std::vector<double>& weights = {});
 
 }  // namespace runout::analysis
