@@ -144,10 +144,21 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
     if (!parsed) return report(o, serverFailure(parsed.error()));
     grid[parsed->first] = parsed->second;
   }
+  if (args.seeds > 0) {
+    if (grid.count("seed")) {
+      return report(o, localFailure(ExitCode::kUsage, "usage",
+                                    makeError(ErrorCode::kInvalidArgument,
+                                              "give --seeds N or a seed axis, not both", "/grid/seed")));
+    }
+    Result<std::vector<nlohmann::json>> seeds = proto::replicateSeeds(base, args.seeds);
+    if (!seeds) return report(o, serverFailure(seeds.error()));
+    grid["seed"] = *seeds;
+  }
   if (grid.empty()) {
-    return report(o, localFailure(ExitCode::kUsage, "usage",
-                                  makeError(ErrorCode::kInvalidArgument,
-                                            "a sweep needs --grid FILE or --axis NAME=v1,...", "/grid")));
+    return report(
+        o, localFailure(ExitCode::kUsage, "usage",
+                        makeError(ErrorCode::kInvalidArgument,
+                                  "a sweep needs --grid FILE, --axis NAME=v1,... or --seeds N", "/grid")));
   }
   // The same expansion the server does: an invalid point is reported before anything is sent.
   Result<std::vector<proto::SweepPoint>> points = proto::expandSweep(base, grid);
@@ -160,9 +171,17 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
     return report(o, *f);
   }
   const auto& reply = std::get<proto::SweepReply>(r.reply.body);
+  // Which point each job replicates: the grid point without its seed (what analyze groups by, there from
+  // the whole config without its seed).
+  const bool replicated = grid.count("seed") > 0;
   if (o.json) {
     nlohmann::json line = r.body;
     line["idempotency_key"] = key;
+    if (replicated && line.contains("jobs") && line["jobs"].is_array()) {
+      for (std::size_t i = 0; i < line["jobs"].size() && i < reply.jobs.size(); ++i) {
+        line["jobs"][i]["replicate_of"] = proto::replicateOf(reply.jobs[i].point);
+      }
+    }
     printJsonLine(line);
   } else if (o.quiet) {
     for (const auto& j : reply.jobs) std::cout << j.job_id << "\n";
@@ -170,7 +189,11 @@ int cmdSweep(const GlobalOptions& o, const SweepArgs& args) {
     std::cout << "sweep " << reply.sweep_id << ": " << reply.jobs.size() << " job"
               << (reply.jobs.size() == 1 ? "" : "s")
               << (reply.duplicate ? " (already submitted with this key)" : "") << "\n";
-    for (const auto& j : reply.jobs) std::cout << "  " << j.job_id << "  " << j.point.dump() << "\n";
+    for (const auto& j : reply.jobs) {
+      std::cout << "  " << j.job_id << "  " << j.point.dump();
+      if (replicated) std::cout << "  replicate of " << proto::replicateOf(j.point);
+      std::cout << "\n";
+    }
     std::cerr << "idempotency key " << key << "\n";
   }
   return toInt(ExitCode::kOk);

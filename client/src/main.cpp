@@ -71,6 +71,11 @@ int main(int argc, char** argv) {
   sweep->add_option("--axis", sweep_a.axes, "NAME=v1,v2,... (repeatable)");
   sweep->add_option("--idempotency-key", sweep_a.idempotency_key, "as for submit");
   sweep->add_option("--preset", sweep_a.preset, "fidelity preset of the base config")->check(presets);
+  sweep
+      ->add_option(
+          "--seeds", sweep_a.seeds,
+          "N replicates of every point: a seed axis base_seed + 0 .. N-1 (base_seed: the base's, else 1)")
+      ->check(CLI::Range(std::int64_t{1}, static_cast<std::int64_t>(runout::proto::kMaxSweepPoints)));
 
   std::string job_id;
   CLI::App* status = common(app.add_subcommand("status", "show one job"), "print the state only");
@@ -130,6 +135,7 @@ int main(int argc, char** argv) {
 
   // analyze and plot read the same runs and take the same analysis settings.
   rc::AnalyzeArgs analyze_a;
+  std::string weights = "pooled";
   auto analysisOptions = [&](CLI::App* sub) {
     sub->add_option("ids", analyze_a.ids, "sweep id (s-...) or job ids on the server");
     sub->add_option("--from", analyze_a.from_dirs,
@@ -139,10 +145,18 @@ int main(int argc, char** argv) {
     sub->add_option("--beta", analyze_a.settings.beta, "alpha_eff = alpha (mu_w + beta mu_p)^(-1/2)")
         ->capture_default_str()
         ->check(CLI::Range(0.0, 10.0));
-    sub->add_option("--boot", analyze_a.settings.n_boot, "bootstrap resamples")
+    sub->add_option("--boot", analyze_a.settings.n_boot, "point-resampling bootstrap resamples")
         ->capture_default_str()
         ->check(CLI::Range(0, 100000));
-    sub->add_option("--seed", analyze_a.settings.seed, "bootstrap seed")->capture_default_str();
+    sub->add_option("--bootstrap", analyze_a.settings.n_boot_replicates,
+                    "resamples of the bootstrap over replicates (0: none)")
+        ->capture_default_str()
+        ->check(CLI::Range(0, 100000));
+    sub->add_option("--seed", analyze_a.settings.seed, "seed of both bootstraps")->capture_default_str();
+    sub->add_option("--weights", weights,
+                    "weights of the break-point and xi fits: none, se (1/se^2 per point), pooled (n/s^2)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"none", "se", "pooled"}));
     sub->add_flag("--include-unfinished", analyze_a.settings.include_unfinished,
                   "also fit runs that reached t_max before coming to rest");
     return sub;
@@ -167,6 +181,9 @@ int main(int argc, char** argv) {
     const int code = app.exit(e);
     return code == 0 ? 0 : rc::toInt(ExitCode::kUsage);
   }
+  analyze_a.settings.weighting = weights == "none" ? runout::analysis::Weighting::kNone
+                                 : weights == "se" ? runout::analysis::Weighting::kStandardError
+                                                   : runout::analysis::Weighting::kPooled;
   o.server = rc::resolveServer(server_flag, std::getenv("RUNOUT_SERVER"));
   o.user = rc::resolveUser(user_flag);
   for (CLI::App* sub : app.get_subcommands()) o.command = sub->get_name();

@@ -5,6 +5,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -150,26 +151,50 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     return std::nullopt;
   };
 
-  // Figure 2b/2c: R against alpha_eff per size, log-log, with each size's break-point fit.
+  // Figure 2b/2c: R against alpha_eff per size, log-log, with each size's break-point fit. With replicates,
+  // each point is the mean of its runs with a standard-error bar (gnuplot yerrorbars); a point of one run
+  // has no bar (none is invented) and is drawn as a plain point of the same style.
   {
     Figure fig("runout_vs_alpha_eff", args.format);
     std::ostringstream plot;
     int k = 0;
     for (const SizeResult& s : rep.sizes) {
-      auto& b = fig.block(sizeLabel(s.R_i_over_d) + ": alpha_eff R alpha mu_p");
-      for (int i : s.runs) {
-        const RunPoint& p = rep.runs[i];
-        b << num(p.alpha_eff) << " " << num(p.runout) << " " << num(p.alpha) << " " << num(p.mu_p) << "\n";
+      const std::string style = " pt " + std::to_string(5 + 2 * (k % 4)) + " lc " + std::to_string(k + 1);
+      int replicated = 0, single = 0;
+      for (int pi : s.points) (rep.points[pi].mean.R.n >= 2 ? replicated : single) += 1;
+      bool titled = false;
+      auto title = [&]() {
+        const std::string t = titled ? "notitle" : "title '" + sizeLabel(s.R_i_over_d) + "'";
+        titled = true;
+        return t;
+      };
+      if (replicated > 0) {
+        auto& b = fig.block(sizeLabel(s.R_i_over_d) + ", means of replicates: alpha_eff R_mean R_se n R_sd");
+        for (int pi : s.points) {
+          const analysis::PointMean& m = rep.points[pi].mean;
+          if (m.R.n < 2) continue;
+          b << num(m.alpha_eff.mean) << " " << num(m.R.mean) << " " << num(m.R.se) << " " << m.R.n << " "
+            << num(m.R.sd) << "\n";
+        }
+        plot << (plot.tellp() == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index "
+             << fig.blocks() - 1 << " using 1:2:3 with yerrorbars" << style << " " << title();
       }
-      plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << fig.blocks() - 1
-           << " using 1:2 with points pt " << (5 + 2 * (k % 4)) << " lc " << (k + 1) << " title '"
-           << sizeLabel(s.R_i_over_d) << "'";
+      if (single > 0) {
+        auto& b = fig.block(sizeLabel(s.R_i_over_d) + ", single runs (no error bar): alpha_eff R");
+        for (int pi : s.points) {
+          const analysis::PointMean& m = rep.points[pi].mean;
+          if (m.R.n >= 2) continue;
+          b << num(m.alpha_eff.mean) << " " << num(m.R.mean) << "\n";
+        }
+        plot << (plot.tellp() == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index "
+             << fig.blocks() - 1 << " using 1:2 with points" << style << " " << title();
+      }
       if (s.fit.ok) {
         auto& f = fig.block(sizeLabel(s.R_i_over_d) + " break-point fit: alpha_eff R");
         double lo = 1e300, hi = 0;
-        for (int i : s.runs) {
-          lo = std::min(lo, rep.runs[i].alpha_eff);
-          hi = std::max(hi, rep.runs[i].alpha_eff);
+        for (int pi : s.points) {
+          lo = std::min(lo, rep.points[pi].mean.alpha_eff.mean);
+          hi = std::max(hi, rep.points[pi].mean.alpha_eff.mean);
         }
         auto model = [&](double a) {
           const double sl = a <= s.fit.alpha_c ? s.fit.slope_below : s.fit.slope_above;
@@ -187,27 +212,42 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     if (k > 0) {
       const std::string body =
           "set logscale xy\nset xlabel 'α_{eff} = α (μ_w + 2 μ_p)^{-1/2}'\n"
-          "set ylabel 'R = (R_∞ - R_i) / R_i'\nset title 'Run-out against effective aspect ratio'\n" +
-          plot.str() + "\n";
+          "set ylabel 'R = (R_∞ - R_i) / R_i'\nset title 'Run-out against effective aspect ratio" +
+          std::string(rep.replicate_boot.replicated_points > 0 ? " (mean ± standard error of the replicates)"
+                                                               : "") +
+          "'\n" + plot.str() + "\n";
       if (auto e = add(std::move(fig), body)) return report(o, localFailure(ExitCode::kIo, "io", *e));
     }
   }
 
-  // R against alpha per size and friction.
+  // R against alpha per size and friction: the point means, with standard-error bars where a point has
+  // replicates (the se column is NaN for one run, which gnuplot's yerrorbars skips).
   {
     Figure fig("runout_vs_alpha", args.format);
-    std::map<std::pair<double, double>, std::vector<const RunPoint*>> groups;
+    std::map<std::pair<double, double>, std::vector<int>> groups;
     for (const SizeResult& s : rep.sizes) {
-      for (int i : s.runs) groups[{s.R_i_over_d, rep.runs[i].mu_p}].push_back(&rep.runs[i]);
+      for (int pi : s.points)
+        groups[{s.R_i_over_d, rep.runs[rep.points[pi].runs.front()].mu_p}].push_back(pi);
     }
     std::ostringstream plot;
     int k = 0;
-    for (const auto& [key, pts] : groups) {
-      auto& b = fig.block(sizeLabel(key.first) + ", mu_p = " + num(key.second) + ": alpha R");
-      for (const RunPoint* p : pts) b << num(p->alpha) << " " << num(p->runout) << "\n";
+    for (auto& [key, pts] : groups) {
+      auto& b = fig.block(sizeLabel(key.first) + ", mu_p = " + num(key.second) + ": alpha R_mean R_se n");
+      std::sort(pts.begin(), pts.end(), [&](int x, int y) {
+        return rep.runs[rep.points[x].runs.front()].alpha < rep.runs[rep.points[y].runs.front()].alpha;
+      });
+      for (int pi : pts) {
+        const analysis::PointMean& m = rep.points[pi].mean;
+        b << num(rep.runs[rep.points[pi].runs.front()].alpha) << " " << num(m.R.mean) << " "
+          << (m.R.n >= 2 ? num(m.R.se) : std::string("NaN")) << " " << m.R.n << "\n";
+      }
       plot << (k == 0 ? "plot " : ", ") << "'" << fig.dataFile() << "' index " << k
-           << " using 1:2 with linespoints pt " << (5 + 2 * (k % 4)) << " title '" << sizeLabel(key.first)
-           << ", μ_p = " << num(key.second) << "'";
+           << " using 1:2 with linespoints pt " << (5 + 2 * (k % 4)) << " lc " << (k + 1) << " title '"
+           << sizeLabel(key.first) << ", μ_p = " << num(key.second) << "'";
+      if (rep.replicate_boot.replicated_points > 0) {
+        plot << ", '" << fig.dataFile() << "' index " << k << " using 1:2:3 with yerrorbars pt "
+             << (5 + 2 * (k % 4)) << " lc " << (k + 1) << " notitle";
+      }
       ++k;
     }
     if (k > 0) {
@@ -223,12 +263,18 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
   for (int which = 0; which < 2; ++which) {
     const bool alpha = which == 0;
     Figure fig(alpha ? "alpha_c_vs_size" : "R_c_vs_size", args.format);
-    auto& b = fig.block(alpha ? "R_i/d alpha_c alpha_c_std" : "R_i/d R_c R_c_std");
+    // The error bar: the bootstrap over replicates when the study has replicates, else the point
+    // resampling's (column 4 keeps the other for a restyle).
+    const bool rep_err = rep.replicate_boot.ok;
+    auto& b = fig.block(alpha ? "R_i/d alpha_c error(plotted) alpha_c_std_points alpha_c_std_replicates"
+                              : "R_i/d R_c error(plotted) R_c_std_points R_c_std_replicates");
     int n = 0;
     for (const SizeResult& s : rep.sizes) {
       if (!s.fit.ok) continue;
+      const double pts = alpha ? s.boot.alpha_c_std : s.boot.R_c_std;
+      const double reps = alpha ? s.replicate.alpha_c.sd : s.replicate.R_c.sd;
       b << num(s.R_i_over_d) << " " << num(alpha ? s.fit.alpha_c : s.fit.R_c) << " "
-        << num(alpha ? s.boot.alpha_c_std : s.boot.R_c_std) << "\n";
+        << num(rep_err && std::isfinite(reps) ? reps : pts) << " " << num(pts) << " " << num(reps) << "\n";
       ++n;
     }
     if (n == 0) continue;
@@ -237,7 +283,8 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     body << "set logscale x\nset xrange [1.5:40]\nset xlabel 'R_i / d'\nset ylabel '" << sym << "'\n"
          << "set title 'Transition point against column size'\n"
          << "plot '" << fig.dataFile()
-         << "' index 0 using 1:2:3 with yerrorbars pt 7 title 'this sweep (+- bootstrap)'"
+         << "' index 0 using 1:2:3 with yerrorbars pt 7 title 'this sweep (± bootstrap over "
+         << (rep_err ? "replicates" : "points") << ")'"
          << (alpha ? ", 0.2 + 16 * x**(-0.75)" : ", 0.732 + 5.4 * x**(-0.3)")
          << " dt 2 title 'paper: " << (alpha ? "0.2 + 16 (R_i/d)^{-0.75}" : "0.732 + 5.4 (R_i/d)^{-0.3}")
          << "'";
@@ -257,10 +304,10 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
     int k = 0;
     for (const SizeResult& s : rep.sizes) {
       std::vector<double> L, a, R, X, Y;
-      for (int i : s.runs) {
-        L.push_back(rep.runs[i].R_i_over_d);
-        a.push_back(rep.runs[i].alpha_eff);
-        R.push_back(rep.runs[i].runout);
+      for (int pi : s.points) {  // the point means, as the collapse was fitted
+        L.push_back(rep.points[pi].mean.L);
+        a.push_back(rep.points[pi].mean.alpha_eff.mean);
+        R.push_back(rep.points[pi].mean.R.mean);
       }
       analysis::collapseCoordinates(L, a, R, rep.alpha_c_inf, rep.collapse.nu, rep.collapse.beta1, &X, &Y);
       auto& b = fig.block(sizeLabel(s.R_i_over_d) + ": X Y");
@@ -282,20 +329,23 @@ int cmdPlot(const GlobalOptions& o, const AnalyzeArgs& args) {
   // Paper figure 3e: xi / H_t against alpha_eff - alpha_c_inf.
   if (rep.xi_points > 0) {
     Figure fig("xi_over_H_t", args.format);
-    auto& b = fig.block("alpha_eff-alpha_c_inf xi/H_t R_i/d");
+    auto& b = fig.block("alpha_eff-alpha_c_inf xi/H_t(mean) R_i/d xi_se(NaN: one run) n");
     for (const SizeResult& s : rep.sizes) {
-      for (int i : s.runs) {
-        const RunPoint& p = rep.runs[i];
-        if (p.xi_over_H_t && p.alpha_eff > rep.alpha_c_inf) {
-          b << num(p.alpha_eff - rep.alpha_c_inf) << " " << num(*p.xi_over_H_t) << " " << num(p.R_i_over_d)
-            << "\n";
+      for (int pi : s.points) {
+        const analysis::PointMean& m = rep.points[pi].mean;
+        if (m.xi.n >= 1 && m.alpha_eff.mean > rep.alpha_c_inf) {
+          b << num(m.alpha_eff.mean - rep.alpha_c_inf) << " " << num(m.xi.mean) << " " << num(m.L) << " "
+            << (m.xi.n >= 2 ? num(m.xi.se) : std::string("NaN")) << " " << m.xi.n << "\n";
         }
       }
     }
     std::ostringstream body;
     body << "set logscale xy\nset xlabel 'α_{eff} - α_{c∞}'\n"
          << "set ylabel 'ξ / H_t'\nset title 'Displacement correlation length'\n"
-         << "plot '" << fig.dataFile() << "' index 0 using 1:2 with points pt 7 title 'runs'";
+         << "plot '" << fig.dataFile() << "' index 0 using 1:2 with points pt 7 title 'points'";
+    if (rep.replicate_boot.replicated_points > 0) {
+      body << ", '" << fig.dataFile() << "' index 0 using 1:2:4 with yerrorbars pt 7 lc 1 notitle";
+    }
     if (rep.xi_law.ok) {
       body << ", " << rep.xi_law.A << " * x**(" << rep.xi_law.p << ") title sprintf('fit: ζ = %.2f', "
            << -rep.xi_law.p << ")";

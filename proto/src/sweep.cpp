@@ -1,6 +1,7 @@
 // Parameter sweeps: the cartesian product of a grid over a base config, every point validated by the
 // ColumnConfig decoder itself (rather than a second copy of its rules), with the error moved onto the
 // sweep request's path so the user sees which grid value, or which base value, is at fault.
+#include <limits>
 #include <utility>
 
 #include "json_fields.h"
@@ -134,6 +135,40 @@ Result<std::vector<SweepPoint>> expandSweep(const Json& base, const SweepGrid& g
     points.push_back(SweepPoint{index, std::move(point), std::move(*config)});
   }
   return points;
+}
+
+Result<std::vector<Json>> replicateSeeds(const Json& base, std::int64_t n) {
+  if (n < 1 || static_cast<std::uint64_t>(n) > kMaxSweepPoints) {
+    return makeError(ErrorCode::kOutOfRange, "/seeds",
+                     std::to_string(n) + " replicates; allowed [1, " + std::to_string(kMaxSweepPoints) + "]");
+  }
+  std::uint64_t first = ColumnConfig{}.seed;
+  if (base.is_object()) {
+    if (auto it = base.find("seed"); it != base.end()) {
+      if (!it->is_number_unsigned()) {
+        return makeError(
+            ErrorCode::kWrongType, "/base/seed",
+            "the base seed must be an unsigned integer for --seeds, not " + detail::dumpSafe(*it));
+      }
+      first = it->get<std::uint64_t>();
+    }
+  }
+  const auto count = static_cast<std::uint64_t>(n);
+  if (first > std::numeric_limits<std::uint64_t>::max() - (count - 1)) {
+    return makeError(ErrorCode::kOutOfRange, "/seeds",
+                     "base seed " + std::to_string(first) + " + " + std::to_string(count - 1) +
+                         " passes 2^64 - 1; lower the base seed");
+  }
+  std::vector<Json> seeds;
+  seeds.reserve(count);
+  for (std::uint64_t k = 0; k < count; ++k) seeds.emplace_back(first + k);
+  return seeds;
+}
+
+std::string replicateOf(const Json& point) {
+  Json p = point;
+  if (p.is_object()) p.erase("seed");
+  return detail::dumpSafe(p);
 }
 
 }  // namespace runout::proto

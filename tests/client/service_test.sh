@@ -7,7 +7,7 @@
 #     stdout line of --json must parse, errors as {"ok": false, "error": {code, message, path}});
 #   - a repeated idempotency key returns the first job (duplicate), and a submit retried while the server
 #     is stopped (SIGSTOP: the first attempts time out) makes exactly one job;
-#   - sweep with --axis, list --sweep, cancel --sweep;
+#   - sweep with --axis, list --sweep, cancel --sweep; sweep --seeds N names the point each job replicates;
 #   - `runout server` starts runoutd (found beside runout) and it answers a ping;
 #   - exit codes: 3 with no server on the port, 5 for an invalid config, 8 for an unknown job and for
 #     another user's job (status, watch, result, fetch).
@@ -161,6 +161,15 @@ expect_rc list_sweep 0 ro list --sweep "${sweep_id}" -q && {
   [[ "$(wc -l <"${work}/list_sweep.out")" == 2 ]] || fail "list --sweep: $(cat "${work}/list_sweep.out")"; }
 expect_rc cancel_sweep 0 ro cancel --sweep "${sweep_id}" --json
 expect_rc bad_axis 5 ro sweep "${work}/tiny.json" --axis mu_p=0.2,3
+expect_rc sweep_seeds 0 ro sweep "${work}/tiny.json" --axis mu_p=0.2,0.3 --seeds 2 --json && {
+  json_lines "${work}/sweep_seeds.out" '
+jobs = lines[0]["jobs"]
+assert len(jobs) == 4, jobs
+assert [j["point"]["seed"] for j in jobs] == [1, 2, 1, 2], jobs
+assert [j["replicate_of"] for j in jobs] == ["{\"mu_p\":0.2}"] * 2 + ["{\"mu_p\":0.3}"] * 2, jobs
+open(sys.argv[1] + ".id", "w").write(lines[0]["sweep_id"])' || fail "sweep --seeds --json"; }
+expect_rc cancel_sweep_seeds 0 ro cancel --sweep "$(cat "${work}/sweep_seeds.out.id" 2>/dev/null || echo none)"
+expect_rc seeds_and_axis 2 ro sweep "${work}/tiny.json" --axis seed=1,2 --seeds 2
 
 # --- exit codes -------------------------------------------------------------------------------------------
 printf '%s\n' '{"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 2.5, "alpha": 1, "mu_p": 3}' >"${work}/bad.json"

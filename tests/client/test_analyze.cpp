@@ -2,8 +2,10 @@
 // planted data with a known transition point per size.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <tuple>
 
 #include "client/analyze.h"
 
@@ -122,6 +124,152 @@ TEST(Analyze, FourSizesGiveSizeLawsAndAlphaCInfFromThem) {
   ASSERT_TRUE(rep.alpha_c_law.ok);
   EXPECT_NEAR(rep.alpha_c_law.b, -0.75, 0.25);
   EXPECT_EQ(rep.alpha_c_inf_source, rep.alpha_c_law.c_inf > 0 ? "size law" : "paper");
+}
+
+// ---- replicates --------------------------------------------------------------------------------------
+
+const nlohmann::json kConfig = nlohmann::json::parse(R"({
+  "schema": "runout.column/1", "grain_model": "sphere", "d_m": 0.002, "R_i_m": 0.01, "H_i_m": 0.02,
+  "mu_p": 0.4, "mu_w": 0.4, "restitution": 0.1, "k_n_N_per_m": 100000, "preset": "standard",
+  "correlation_t_s": 0.05, "seed": 7})");
+
+TEST(Replicates, TheKeyIgnoresTheSeedButNothingElse) {
+  const std::string key = replicateKeyFromConfig(kConfig);
+  nlohmann::json other = kConfig;
+  other["seed"] = 8;
+  EXPECT_EQ(replicateKeyFromConfig(other), key);
+  other.erase("seed");
+  EXPECT_EQ(replicateKeyFromConfig(other), key);
+  // Every other key, changed alone, makes another point.
+  for (const auto& [k, v] : kConfig.items()) {
+    if (k == "seed") continue;
+    nlohmann::json changed = kConfig;
+    changed[k] = v.is_number() ? nlohmann::json(v.get<double>() * 1.5 + 1.0) : nlohmann::json("other");
+    EXPECT_NE(replicateKeyFromConfig(changed), key) << k;
+    nlohmann::json dropped = kConfig;
+    dropped.erase(k);
+    EXPECT_NE(replicateKeyFromConfig(dropped), key) << k;
+  }
+  nlohmann::json extra = kConfig;
+  extra["floor"] = "rough";
+  EXPECT_NE(replicateKeyFromConfig(extra), key);
+  // The summary fallback: the seed and the outputs (R, timing, ...) are not in it, the parameters are.
+  nlohmann::json s = summary(5, 2.0, 0.4, 1.0);
+  s["seed"] = 1;
+  nlohmann::json t = summary(5, 2.0, 0.4, 1.3);
+  t["seed"] = 2;
+  t["halt_time_s"] = 0.5;
+  EXPECT_EQ(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
+  t["mu_p"] = 0.41;
+  EXPECT_NE(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
+}
+
+/// A replicate of the planted two-slope law: config with a seed, R with 5 % noise of its own.
+RunPoint replicate(double L, double a_eff, double ac, double Rc, std::uint64_t seed, std::mt19937_64& rng,
+                   double mu_w = 0.4) {
+  std::normal_distribution<double> noise(0.0, 0.05);
+  const double mu_p = 0.4;
+  const double R = (a_eff <= ac ? Rc * a_eff / ac : Rc * std::sqrt(a_eff / ac)) * (1.0 + noise(rng));
+  const double alpha = a_eff * std::sqrt(mu_w + 2 * mu_p);
+  nlohmann::json s = summary(L, alpha, mu_p, R);
+  s["mu_w"] = mu_w;
+  s["seed"] = seed;
+  auto p = runPointFromSummary(
+      "L" + std::to_string(L) + "-a" + std::to_string(a_eff) + "-s" + std::to_string(seed), s, 2.0);
+  EXPECT_TRUE(p.ok());
+  nlohmann::json c = kConfig;
+  c.erase("R_i_m");
+  c.erase("H_i_m");
+  c["R_i_over_d"] = L;
+  c["alpha"] = alpha;
+  c["mu_w"] = mu_w;
+  c["seed"] = seed;
+  p->point_key = replicateKeyFromConfig(c);
+  p->point_key_source = "config";
+  return *p;
+}
+
+TEST(Replicates, AnalyzeAveragesReplicatesAndBootstrapsEveryFit) {
+  std::mt19937_64 rng(5);
+  std::vector<RunPoint> runs;
+  for (auto [L, ac, Rc] : {std::tuple{2.5, 8.0, 2.0}, std::tuple{5.0, 4.0, 2.8}}) {
+    for (int k = 0; k < 10; ++k) {
+      const double a = 0.5 * std::pow(24.0, k / 9.0);
+      for (std::uint64_t seed = 1; seed <= 3; ++seed) runs.push_back(replicate(L, a, ac, Rc, seed, rng));
+    }
+  }
+  // A point that differs only in mu_w is not a replicate of its neighbour, and has one run.
+  runs.push_back(replicate(5.0, 1.0, 4.0, 2.8, 1, rng, 0.3));
+  AnalyzeSettings settings;
+  settings.n_boot = 0;
+  settings.n_boot_replicates = 200;
+  const AnalysisReport rep = analyzeRuns(runs, settings);
+  ASSERT_EQ(rep.points.size(), 21u);
+  int single = 0;
+  for (const PointResult& p : rep.points) {
+    if (p.mean.R.n == 1) {
+      ++single;
+      EXPECT_TRUE(std::isnan(p.mean.R.se));
+      continue;
+    }
+    EXPECT_EQ(p.mean.R.n, 3);
+    EXPECT_GT(p.mean.R.se, 0.0);
+    EXPECT_EQ(p.key_source, "config");
+    // The three runs of a point carry seeds 1, 2, 3 and the same alpha_eff.
+    std::vector<std::uint64_t> seeds;
+    for (int i : p.runs) seeds.push_back(*rep.runs[i].seed);
+    std::sort(seeds.begin(), seeds.end());
+    EXPECT_EQ(seeds, (std::vector<std::uint64_t>{1, 2, 3}));
+  }
+  EXPECT_EQ(single, 1);
+  ASSERT_TRUE(rep.replicate_boot.ok) << rep.replicate_boot.message;
+  EXPECT_EQ(rep.replicate_boot.replicated_points, 20);
+  ASSERT_EQ(rep.sizes.size(), 2u);
+  EXPECT_EQ(rep.sizes[0].points.size(), 10u);
+  EXPECT_EQ(rep.sizes[1].points.size(), 11u);
+  EXPECT_EQ(rep.sizes[1].runs.size(), 31u);
+  // Pooled weights (the default) weigh the single run too; per-point 1/se^2 weights cannot, and say so.
+  EXPECT_TRUE(rep.sizes[0].fit.weighted);
+  EXPECT_TRUE(rep.sizes[1].fit.weighted);
+  EXPECT_EQ(rep.sizes[1].weights, "n/s_pooled^2");
+  AnalyzeSettings se = settings;
+  se.weighting = analysis::Weighting::kStandardError;
+  se.n_boot_replicates = 10;
+  const AnalysisReport rse = analyzeRuns(runs, se);
+  EXPECT_TRUE(rse.sizes[0].fit.weighted);
+  EXPECT_EQ(rse.sizes[0].weights, "1/se^2");
+  EXPECT_FALSE(rse.sizes[1].fit.weighted);
+  EXPECT_NE(rse.sizes[1].weights.find("1 of 11"), std::string::npos) << rse.sizes[1].weights;
+  for (const SizeResult& s : rep.sizes) {
+    ASSERT_TRUE(s.fit.ok);
+    EXPECT_GT(s.replicate.alpha_c.sd, 0.0);
+    EXPECT_EQ(s.replicate.alpha_c.n_ok, 200);
+  }
+  EXPECT_NEAR(rep.sizes[0].fit.alpha_c, 8.0, 4.0 * rep.sizes[0].replicate.alpha_c.sd);
+  EXPECT_NEAR(rep.sizes[1].fit.alpha_c, 4.0, 4.0 * rep.sizes[1].replicate.alpha_c.sd);
+  EXPECT_NEAR(rep.sizes[1].fit.R_c, 2.8, 4.0 * rep.sizes[1].replicate.R_c.sd);
+  ASSERT_TRUE(rep.collapse.ok) << rep.collapse.message;
+  EXPECT_GT(rep.replicate_boot.nu.n_ok, 0);
+
+  const nlohmann::json j = reportJson(rep);
+  ASSERT_EQ(j["points"].size(), 21u);
+  int with_bar = 0;
+  for (const auto& p : j["points"]) {
+    if (p["error_bar"].get<bool>()) {
+      ++with_bar;
+      EXPECT_TRUE(p["R_se"].is_number());
+    } else {
+      EXPECT_TRUE(p["R_se"].is_null());
+    }
+  }
+  EXPECT_EQ(with_bar, 20);
+  EXPECT_TRUE(j["sizes"][0]["replicate_bootstrap"]["alpha_c"]["std"].is_number());
+  EXPECT_TRUE(j["collapse"]["replicate_bootstrap"]["nu"]["std"].is_number());
+  EXPECT_EQ(j["replicate_bootstrap"]["n_boot"], 200);
+  const std::string text = formatReport(rep);
+  EXPECT_NE(text.find("bootstrap over replicates (200 resamples"), std::string::npos) << text;
+  EXPECT_NE(text.find("1 of 21 points have one replicate: no error bar"), std::string::npos) << text;
+  EXPECT_NE(text.find("(n=1)"), std::string::npos);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <string>
@@ -646,6 +647,31 @@ TEST(Sweep, ExpansionIsDeterministic) {
   EXPECT_EQ((*a)[1].config.restitution, 0.1);
   EXPECT_EQ((*a)[3].config.seed, 1u);
   EXPECT_EQ((*a)[3].config.restitution, 0.5);
+}
+
+TEST(Sweep, ReplicateSeedsStartAtTheBaseSeedAndTheJobsNameTheirPoint) {
+  Result<std::vector<Json>> s = replicateSeeds(kSweepBase, 3);  // no seed in the base: the default, 1
+  ASSERT_TRUE(s.ok()) << s.error().describe();
+  EXPECT_EQ(*s, (std::vector<Json>{1, 2, 3}));
+  Json base = kSweepBase;
+  base["seed"] = 40;
+  s = replicateSeeds(base, 2);
+  ASSERT_TRUE(s.ok());
+  EXPECT_EQ(*s, (std::vector<Json>{40, 41}));
+  // With the seed axis, a point's replicates differ only in their seed.
+  Result<std::vector<SweepPoint>> points = expandSweep(base, {{"mu_p", {0.2, 0.4}}, {"seed", *s}});
+  ASSERT_TRUE(points.ok());
+  ASSERT_EQ(points->size(), 4u);
+  EXPECT_EQ((*points)[1].config.seed, 41u);
+  EXPECT_EQ(replicateOf((*points)[0].point), replicateOf((*points)[1].point));
+  EXPECT_NE(replicateOf((*points)[1].point), replicateOf((*points)[2].point));
+  EXPECT_EQ(replicateOf((*points)[2].point), R"({"mu_p":0.4})");
+  expectError(replicateSeeds(base, 0), ErrorCode::kOutOfRange, "/seeds");
+  base["seed"] = -1;
+  expectError(replicateSeeds(base, 2), ErrorCode::kWrongType, "/base/seed");
+  base["seed"] = std::numeric_limits<std::uint64_t>::max() - 1;
+  EXPECT_TRUE(replicateSeeds(base, 2).ok());
+  expectError(replicateSeeds(base, 3), ErrorCode::kOutOfRange, "/seeds");
 }
 
 TEST(Sweep, FailingGridPointIsNamed) {

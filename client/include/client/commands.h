@@ -29,6 +29,9 @@ struct SweepArgs {
   std::vector<std::string> axes;  ///< NAME=v1,v2,... (added to the grid file's axes)
   std::string idempotency_key;
   std::string preset;  ///< --preset: set in the base config
+  /// --seeds N: N replicates of every grid point, a "seed" axis of base_seed + k, k = 0 .. N - 1
+  /// (proto::replicateSeeds); 0: none (the grid alone)
+  std::int64_t seeds = 0;
 };
 
 /// `list [--state S]... [--sweep ID] [--owner U] [--limit N] [--cursor C]`.

@@ -130,6 +130,16 @@ struct SweepPoint {
 Result<std::vector<SweepPoint>> expandSweep(const Json& base, const SweepGrid& grid,
                                             std::size_t max_points = kMaxSweepPoints);
 
+/// The "seed" axis of n replicates per point (`runout sweep --seeds N`): base_seed + k for k = 0 .. n - 1,
+/// base_seed the base config's "seed" when it has one, else ColumnConfig's default (1). Errors:
+/// n < 1 or n > kMaxSweepPoints (out_of_range, "/seeds"); a base seed that is not an unsigned integer
+/// (wrong_type, "/base/seed"); base_seed + n - 1 past 2^64 - 1 (out_of_range, "/seeds").
+Result<std::vector<Json>> replicateSeeds(const Json& base, std::int64_t n);
+
+/// Which point a sweep job replicates: its grid point without "seed", as compact JSON with sorted keys
+/// (jobs with equal values are replicates of one point). A point that is not an object gives its dump.
+std::string replicateOf(const Json& point);
+
 // ---------------------------------------------------------------------------------------------------
 // Requests (client -> server). Every request has "type", "request_id" and "user".
 
