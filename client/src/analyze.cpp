@@ -298,7 +298,10 @@ Result<RunPoint> runPointFromSummary(const std::string& id, const nlohmann::json
   p.xi_over_H_t = optionalNumber(s, {"diagnostics", "correlation", "xi_over_H_t"});
   p.h_s_over_H_t = optionalNumber(s, {"diagnostics", "force_network", "h_s_over_H_t"});
   p.energy_closure = optionalNumber(s, {"diagnostics", "energy", "closure_rel"});
-  if (auto it = s.find("seed"); it != s.end() && it->is_number_unsigned()) p.seed = it->get<std::uint64_t>();
+  if (auto it = s.find("seed"); it != s.end() && it->is_number_integer() &&
+                                (it->is_number_unsigned() || it->get<std::int64_t>() >= 0)) {
+    p.seed = it->get<std::uint64_t>();
+  }
   p.point_key = replicateKeyFromSummary(s);
   p.point_key_source = "summary";
   p.summary = s;

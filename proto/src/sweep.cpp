@@ -145,7 +145,8 @@ Result<std::vector<Json>> replicateSeeds(const Json& base, std::int64_t n) {
   std::uint64_t first = ColumnConfig{}.seed;
   if (base.is_object()) {
     if (auto it = base.find("seed"); it != base.end()) {
-      if (!it->is_number_unsigned()) {
+      // A parsed 40 is unsigned, a 40 built in code is a signed integer: both are fine when >= 0.
+      if (!it->is_number_integer() || (!it->is_number_unsigned() && it->get<std::int64_t>() < 0)) {
         return makeError(
             ErrorCode::kWrongType, "/base/seed",
             "the base seed must be an unsigned integer for --seeds, not " + detail::dumpSafe(*it));
