@@ -18,6 +18,7 @@ packages=(
   libsqlite3-dev sqlite3 libcli11-dev
   libgtest-dev libgmock-dev clang-format
   python3 python3-zmq python3-h5py python3-numpy gnuplot-nox
+  python3-venv python3-setuptools python3-wheel python3-matplotlib
 )
 
 build=1
