@@ -65,10 +65,20 @@ JobState readState(Fields& f, std::string_view key) {
 }
 
 Json encodeProgress(const Progress& p) {
-  return Json{{"fraction", p.fraction},
-              {"time_s", p.time_s},
-              {"kinetic_energy_J", p.kinetic_energy_J},
-              {"eta_s", p.eta_s ? Json(*p.eta_s) : Json(nullptr)}};
+  Json j{{"fraction", p.fraction},
+         {"time_s", p.time_s},
+         {"kinetic_energy_J", p.kinetic_energy_J},
+         {"eta_s", p.eta_s ? Json(*p.eta_s) : Json(nullptr)}};
+  if (p.phase) {
+    // Additive fields (PROTOCOL.md 5.11): only with a phase, so records without one look as before.
+    auto opt = [](const std::optional<double>& v) { return v ? Json(*v) : Json(nullptr); };
+    j["phase"] = *p.phase;
+    j["phase_fraction"] = opt(p.phase_fraction);
+    j["phase_eta_s"] = opt(p.phase_eta_s);
+    j["phase_time_s"] = opt(p.phase_time_s);
+    j["phase_estimate"] = p.phase_estimate ? Json(*p.phase_estimate) : Json(nullptr);
+  }
+  return j;
 }
 
 Progress decodeProgress(Fields& parent, std::string_view key) {
@@ -80,6 +90,11 @@ Progress decodeProgress(Fields& parent, std::string_view key) {
   p.time_s = f.real("time_s", Presence::kRequired, 0.0, 0.0, kUnbounded);
   p.kinetic_energy_J = f.real("kinetic_energy_J", Presence::kRequired, 0.0, 0.0, kUnbounded);
   p.eta_s = f.optReal("eta_s", 0.0, kUnbounded);
+  p.phase = f.optText("phase", TextRule::kName);
+  p.phase_fraction = f.optReal("phase_fraction", 0.0, 1.0);
+  p.phase_eta_s = f.optReal("phase_eta_s", 0.0, kUnbounded);
+  p.phase_time_s = f.optReal("phase_time_s", 0.0, kUnbounded);
+  p.phase_estimate = f.optText("phase_estimate", TextRule::kName);
   if (!f.ok()) parent.fail(f.error());
   return p;
 }

@@ -1,6 +1,7 @@
 """What ``Client.watch`` yields: one Event per change of a job (PROTOCOL.md 5.6).
 
-The progress fields are those of the status record's ``progress`` (PROTOCOL.md 5.11). The phase fields
+The progress fields are those of the status record's ``progress`` (PROTOCOL.md 5.11; how they are
+estimated: 5.12). The phase fields
 (``phase``, ``phase_fraction``, ``phase_eta_s``, ``phase_estimate``, ``phase_time_s``) are additive fields
 of protocol 1: an older server does not send them and they are then None.
 """
@@ -71,7 +72,8 @@ class Event:
     @property
     def phase(self):
         """``building``, ``settling``, ``collapsing`` or ``analysing``; None before the worker's first
-        report, after the end, or from a server that does not send phases."""
+        report (PENDING) or from a server that does not send phases. A finished job keeps the last phase
+        reported (normally ``analysing`` at 1)."""
         return self.progress.get("phase")
 
     @property

@@ -108,6 +108,54 @@ TEST(ProgressBar, PlainLine) {
   EXPECT_NE(line.find("eta_s=48.5"), std::string::npos) << line;
 }
 
+TEST(ProgressBar, ShowsThePhaseWithItsOwnFraction) {
+  proto::JobStatus j = job();
+  j.progress.phase = "settling";
+  j.progress.phase_fraction = 0.5;
+  j.progress.phase_eta_s = 12.34;
+  j.progress.phase_time_s = 0.15;
+  j.progress.phase_estimate = "steps";
+  const std::string bar = renderProgressBar(j, 10);
+  EXPECT_EQ(bar.substr(0, 13), "[#####.....] ") << bar;  // the phase's 50 %, not the run's 31 %
+  EXPECT_NE(bar.find("RUNNING  settling 50.0 % eta 12.3 s (steps)"), std::string::npos) << bar;
+  EXPECT_NE(bar.find("| run 31.0 %"), std::string::npos) << bar;
+  const std::string line = renderProgressLine(j);
+  EXPECT_NE(
+      line.find(" phase=settling phase_fraction=0.500 phase_eta_s=12.3 phase_time_s=0.15 estimate=steps"),
+      std::string::npos)
+      << line;
+  j.progress.phase = "building";  // no measure: an empty bar, no percentage
+  j.progress.phase_fraction.reset();
+  j.progress.phase_eta_s.reset();
+  j.progress.phase_estimate = "none";
+  EXPECT_EQ(renderPhase(j.progress), "building");
+  EXPECT_EQ(renderProgressBar(j, 4).substr(0, 6), "[....]");
+}
+
+TEST(ProgressBar, PlainOutputFollowsThePhase) {
+  char* buf = nullptr;
+  std::size_t size = 0;
+  std::FILE* mem = open_memstream(&buf, &size);
+  ASSERT_NE(mem, nullptr);
+  {
+    ProgressBar bar(mem, /*tty=*/false);
+    proto::JobStatus j = job();
+    j.progress.fraction = 0.0;
+    j.progress.phase = "settling";
+    j.progress.phase_fraction = 0.2;
+    bar.update(j);
+    j.progress.phase_fraction = 0.6;  // same run percentage, the settle advanced: a new line
+    bar.update(j);
+    j.progress.phase = "collapsing";
+    j.progress.phase_fraction = 0.6;  // same percentages, new phase: a new line
+    bar.update(j);
+  }
+  std::fclose(mem);
+  const std::string out(buf, size);
+  std::free(buf);
+  EXPECT_EQ(std::count(out.begin(), out.end(), '\n'), 3) << out;
+}
+
 TEST(ProgressBar, PlainOutputSkipsRepeats) {
   char* buf = nullptr;
   std::size_t size = 0;

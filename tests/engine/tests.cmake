@@ -8,6 +8,7 @@ add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/test_rotation.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_contacts_geometry.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_column.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_column_progress.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_record.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_sleep.cpp)
 target_link_libraries(test_engine PRIVATE runout_engine GTest::gtest_main)

@@ -474,6 +474,42 @@ TEST(Replies, JobStatusFieldsSurvive) {
   EXPECT_EQ(encodeJobStatus(job)["created_at"], "2026-12-13T16:43:55.123Z");
 }
 
+TEST(Replies, ProgressPhaseFieldsAreAdditive) {
+  // Without a phase the progress object has exactly the four fields of before (old clients unchanged).
+  Progress plain;
+  plain.fraction = 0.5;
+  JobStatus job = std::get<StatusReply>(exampleReplies()[3].body).job;
+  job.progress = plain;
+  EXPECT_EQ(keysOf(encodeJobStatus(job)["progress"]),
+            (std::set<std::string>{"eta_s", "fraction", "kinetic_energy_J", "time_s"}));
+  // With one, all five phase fields travel and come back.
+  Progress p = plain;
+  p.phase = "settling";
+  p.phase_fraction = 0.35;
+  p.phase_eta_s = 12.5;
+  p.phase_time_s = 0.105;
+  p.phase_estimate = "steps";
+  job.progress = p;
+  const Json body = encodeJobStatus(job);
+  EXPECT_EQ(body["progress"]["phase"], "settling");
+  Result<JobStatus> back = decodeJobStatus(body, "/job");
+  ASSERT_TRUE(back.ok()) << back.error().describe();
+  EXPECT_EQ(back->progress.phase, "settling");
+  EXPECT_EQ(back->progress.phase_fraction, 0.35);
+  EXPECT_EQ(back->progress.phase_eta_s, 12.5);
+  EXPECT_EQ(back->progress.phase_time_s, 0.105);
+  EXPECT_EQ(back->progress.phase_estimate, "steps");
+  // An unknown phase fraction is null, not absent; a fraction past 1 is out_of_range at its path.
+  job.progress.phase_fraction.reset();
+  EXPECT_TRUE(encodeJobStatus(job)["progress"]["phase_fraction"].is_null());
+  Json bad = body;
+  bad["progress"]["phase_fraction"] = 1.5;
+  Result<JobStatus> r = decodeJobStatus(bad, "/job");
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kOutOfRange);
+  EXPECT_EQ(r.error().path, "/job/progress/phase_fraction");
+}
+
 TEST(Replies, FetchChunkTravelsInTheBinaryFrame) {
   const Reply reply = exampleReplies()[8];
   const Frames frames = encodeReplyFrames(reply);

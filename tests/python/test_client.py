@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Tests of the runout Python package (python/runout) against a real runoutd (tests/python/harness.py).
 
-    test_client.py RUNOUTD [unittest args]
+    [RUNOUT_CLI=path/to/runout] test_client.py RUNOUTD [unittest args]
 
 What can fail here: the client's framing and retries against the real server, the phase progress the
 engine, worker and server send (at least two distinct settling fractions before the first collapsing
@@ -15,6 +15,7 @@ import json
 import os
 import re
 import stat
+import subprocess
 import sys
 import tempfile
 import time
@@ -30,6 +31,7 @@ import runout  # noqa: E402
 import zmq  # noqa: E402
 
 RUNOUTD = None
+RUNOUT_CLI = os.environ.get("RUNOUT_CLI")  # the runout CLI, to check `runout watch` too (ctest sets it)
 SERVER = None
 # Small and quick: 3 d wide, 1.5 R_i high sphere column; t_max bounds a slow machine's run.
 SMALL = dict(R_i_over_d=3, alpha=1.5, t_max_s=0.6)
@@ -106,12 +108,26 @@ class SubmitWatchResultFetch(unittest.TestCase):
 
 class Progress(unittest.TestCase):
     def test_settle_phase_advances_then_collapse(self):
-        # settle_s 0.05: some thousand steps of settling, reported every 0.2 s of wall time.
+        # settle_s 0.3 (the acceptance value): about 115,000 steps of settling, some seconds of wall time,
+        # reported every 0.2 s by the worker and at most twice a second as events by the server.
         with client("py-progress") as c:
-            job = c.submit(harness.sphere_config(settle_s=0.05, **SMALL))
+            job = c.submit(harness.sphere_config(settle_s=0.3, **SMALL))
+            cli = None
+            if RUNOUT_CLI:  # `runout watch` on the same job, plain lines (stdout is a pipe)
+                cli = subprocess.Popen([RUNOUT_CLI, "--server", SERVER.endpoint, "--user", "py-progress", "watch",
+                                        job["job_id"]], stdout=subprocess.PIPE, text=True)
             seen = []
             final = c.watch(job["job_id"], callback=seen.append, timeout_s=300)
         self.assertEqual(final["state"], "COMPLETED")
+        if cli is not None:
+            out, _ = cli.communicate(timeout=120)
+            self.assertEqual(cli.returncode, 0, out)
+            phases = re.findall(r" phase=(\w+)(?: phase_fraction=([0-9.]+))?", out)
+            first = next(i for i, (p, _) in enumerate(phases) if p == "collapsing")
+            cli_settling = [float(f) for p, f in phases[:first] if p == "settling"]
+            self.assertGreaterEqual(len(set(cli_settling)), 2, out)
+            self.assertIn("phase=analysing", out)
+            self.assertTrue(out.rstrip().endswith("COMPLETED"), out)
         phased = [(e.phase, e.phase_fraction) for e in seen if e.phase]
         first_collapse = next(i for i, (p, _) in enumerate(phased) if p == "collapsing")
         settling = [f for p, f in phased[:first_collapse] if p == "settling"]

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include "engine/shape/polyhedron_ops.h"
 #include "engine/shape/voronoi_column.h"
@@ -86,6 +87,68 @@ void buildSpheres(const ColumnDef& def, ColumnScene& scene) {
 
 }  // namespace
 
+namespace {
+
+/// The collapse's remaining simulated time, estimated from the stop rule (PROTOCOL.md 5.12): the run ends
+/// once KE has stayed below `threshold` for `stop_hold_s` (after t_arm), or at t_max. After the kinetic
+/// energy has peaked (fallen to half its largest value), its decay since the peak is taken as exponential,
+/// ln KE falling at the mean rate lambda = ln(KE_max / KE) / (t - t_max_KE), so the threshold is reached
+/// after ln(KE / threshold) / lambda more, plus the hold. Before the peak there is no decay to extrapolate
+/// and the measured collapse time of such columns stands in. Rejected: the old t / (3 sqrt(H/g) + ...) alone,
+/// which sat at 99 % on any run slower than the formula; a fit of KE(t) over a window, which is noisier for
+/// no better end point (granular arrest is faster than exponential at the end, so both err long).
+struct CollapseEstimate {
+  double threshold_J = 0.0;
+  double stop_hold_s = 0.0;
+  double t_arm_s = 0.0;
+  double t_max_s = 0.0;
+  double t_free_s = 0.0;  ///< the collapse time expected from the column height alone [s]
+  double ke_max_J = 0.0;
+  double t_ke_max_s = 0.0;
+
+  void observe(double t_s, double ke_J) {
+    if (ke_J > ke_max_J) {
+      ke_max_J = ke_J;
+      t_ke_max_s = t_s;
+    }
+  }
+
+  /// Estimated total collapse time [s] (>= t_s, <= t_max) and the name of the estimate used.
+  std::pair<double, const char*> total(double t_s, double ke_J, double below_since_s) const {
+    double remaining = 0.0;
+    const char* how = "free_fall";
+    if (below_since_s >= 0.0) {
+      remaining = std::max({stop_hold_s - (t_s - below_since_s), t_arm_s - t_s, 0.0});
+      how = "stop_hold";
+    } else if (ke_max_J > 0.0 && ke_J > 0.0 && ke_J < 0.5 * ke_max_J && t_s > t_ke_max_s) {
+      const double lambda = std::log(ke_max_J / ke_J) / (t_s - t_ke_max_s);
+      remaining = std::log(std::max(1.0, ke_J / threshold_J)) / lambda + stop_hold_s;
+      remaining = std::max(remaining, t_arm_s - t_s);
+      how = "ke_decay";
+    } else {
+      remaining = std::max({t_free_s - t_s, t_arm_s - t_s + stop_hold_s, stop_hold_s});
+    }
+    if (!std::isfinite(remaining) || t_s + remaining >= t_max_s) return {t_max_s, "time_limit"};
+    return {t_s + remaining, how};
+  }
+};
+
+}  // namespace
+
+const char* runPhaseName(RunPhase p) {
+  switch (p) {
+    case RunPhase::kBuilding:
+      return "building";
+    case RunPhase::kSettling:
+      return "settling";
+    case RunPhase::kCollapsing:
+      return "collapsing";
+    case RunPhase::kAnalysing:
+      return "analysing";
+  }
+  return "collapsing";
+}
+
 const char* runStatusName(RunStatus s) {
   switch (s) {
     case RunStatus::kAtRest:
@@ -137,6 +200,12 @@ ColumnScene buildColumn(const ColumnDef& def) {
 
 ColumnRun runColumn(const ColumnDef& def, const ColumnProgressFn& progress, double progress_interval_s,
                     const RecordDef& record) {
+  if (progress) {
+    // The build has no step to count; one report says it started (a cancel takes effect at the next).
+    ColumnProgress pr;
+    pr.phase = RunPhase::kBuilding;
+    (void)progress(pr);
+  }
   return runScene(buildColumn(def), def, progress, progress_interval_s, record);
 }
 
@@ -164,26 +233,76 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   std::int64_t steps = 0;
   bool cancelled = false;
 
-  auto report = [&](double t_rel, double fraction, bool force) {
-    if (!progress) return;
-    if ((steps & 63) != 0 && !force) return;
+  // Settling and collapse estimates (PROTOCOL.md 5.12). The whole run's fraction and ETA count simulated
+  // time (settle + estimated collapse) at the wall time per simulated second seen so far.
+  const std::int64_t settle_steps = static_cast<std::int64_t>(std::ceil(def.settle_s / dt));
+  const double settle_total_s = static_cast<double>(settle_steps) * dt;
+  CollapseEstimate est;
+  est.stop_hold_s = def.stop_hold_s;
+  est.t_arm_s = std::sqrt(2.0 * def.H_i_m / kGravity);
+  // Halt times measured on this engine's sphere and Voronoi columns (R_i/d 4-5, alpha 1-3, PROTOCOL.md
+  // 5.12) are 9-10 sqrt(H_i / g); the old 3 sqrt(H_i / g) + t_arm was half of that.
+  est.t_free_s = 9.5 * std::sqrt(def.H_i_m / kGravity) + def.stop_hold_s;
+  est.t_max_s = def.t_max_s;
+  auto phase0 = wall0;  // wall clock when the current phase started
+
+  auto due = [&](bool force) {
+    if (!progress) return false;
+    if ((steps & 63) != 0 && !force) return false;
     const auto now = Clock::now();
-    if (!force && std::chrono::duration<double>(now - lastReport).count() < progress_interval_s) return;
+    if (!force && std::chrono::duration<double>(now - lastReport).count() < progress_interval_s) return false;
     lastReport = now;
-    ColumnProgress pr;
-    pr.fraction = fraction;
-    pr.time_s = t_rel;
+    return true;
+  };
+  auto send = [&](ColumnProgress pr, double sim_done_s, double sim_total_s) {
+    const auto now = Clock::now();
+    const double wall_phase = std::chrono::duration<double>(now - phase0).count();
+    const double wall_all = std::chrono::duration<double>(now - wall0).count();
     pr.kinetic_energy_J = kineticEnergy(w).total();
     pr.steps = steps;
+    pr.fraction = sim_total_s > 0.0 ? std::clamp(sim_done_s / sim_total_s, 0.0, 1.0) : 0.0;
+    if (sim_done_s > 0.0) pr.eta_s = wall_all / sim_done_s * std::max(0.0, sim_total_s - sim_done_s);
+    if (pr.phase_fraction && *pr.phase_fraction > 0.0 && pr.phase_time_s > 0.0 && !pr.phase_eta_s)
+      pr.phase_eta_s = wall_phase * (1.0 - *pr.phase_fraction) / *pr.phase_fraction;
     if (!progress(pr)) cancelled = true;
+  };
+  auto settleReport = [&](std::int64_t k, bool force) {
+    if (!due(force)) return;
+    ColumnProgress pr;
+    pr.phase = RunPhase::kSettling;
+    pr.phase_time_s = static_cast<double>(k) * dt;
+    pr.phase_fraction = settle_steps > 0 ? static_cast<double>(k) / static_cast<double>(settle_steps) : 1.0;
+    pr.estimate = "steps";
+    send(pr, pr.phase_time_s, settle_total_s + std::min(def.t_max_s, est.t_free_s));
+  };
+  double below_since = -1.0;
+  auto collapseReport = [&](double t_rel, bool force, bool ended) {
+    if (!due(force)) return;
+    ColumnProgress pr;
+    pr.phase = RunPhase::kCollapsing;
+    pr.time_s = t_rel;
+    pr.phase_time_s = t_rel;
+    double total = t_rel;
+    if (ended) {
+      pr.estimate = "none";
+      pr.phase_eta_s = 0.0;
+    } else {
+      const auto [t_total, how] = est.total(t_rel, kineticEnergy(w).total(), below_since);
+      total = t_total;
+      pr.estimate = how;
+      const double wall_phase = std::chrono::duration<double>(Clock::now() - phase0).count();
+      if (t_rel > 0.0) pr.phase_eta_s = wall_phase / t_rel * (t_total - t_rel);
+    }
+    pr.phase_fraction = total > 0.0 ? std::clamp(t_rel / total, 0.0, 1.0) : 0.0;
+    send(pr, settle_total_s + t_rel, settle_total_s + total);
   };
 
   // Settling inside the tube (optional), then instantaneous release.
-  const std::int64_t settle_steps = static_cast<std::int64_t>(std::ceil(def.settle_s / dt));
+  if (settle_steps > 0) settleReport(0, true);
   for (std::int64_t k = 0; k < settle_steps && !cancelled; ++k) {
     if (!solver.step()) break;
     ++steps;
-    report(0.0, 0.0, false);
+    settleReport(k + 1, k + 1 == settle_steps);  // the settle's last step is always reported
   }
   if (!solver.failure().failed && !cancelled) {
     solver.removeTube();
@@ -198,12 +317,15 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   const bool released = !solver.failure().failed && !cancelled;
   if (released) recorder.atRelease(solver, w);
   const double threshold = def.stop_ke_fraction * run.released_potential_J;
+  est.threshold_J = threshold;
   // The rule is armed after the free-fall time of the column top, so a column that barely moves at
   // first is not declared at rest before it had the chance to collapse.
-  const double t_arm = std::sqrt(2.0 * def.H_i_m / kGravity);
-  const double t_estimate = 3.0 * std::sqrt(def.H_i_m / kGravity) + def.stop_hold_s + t_arm;
+  const double t_arm = est.t_arm_s;
   const std::int64_t check_every = std::max<std::int64_t>(1, std::llround(1e-3 / dt));
-  double below_since = -1.0;
+  if (released) {
+    phase0 = Clock::now();
+    collapseReport(0.0, true, false);
+  }
   RunStatus status = RunStatus::kTimeLimit;
   double t_rel = 0.0;
   while (!solver.failure().failed && !cancelled) {
@@ -213,6 +335,7 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
     recorder.afterStep(solver, w, t_rel);
     if (steps % check_every == 0) {
       const double ke = kineticEnergy(w).total();
+      est.observe(t_rel, ke);
       if (ke < threshold) {
         if (below_since < 0.0) below_since = t_rel;
       } else {
@@ -235,7 +358,7 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
       run.halt_time_s = t_rel;
       break;
     }
-    report(t_rel, std::min(0.99, t_rel / std::min(def.t_max_s, t_estimate)), false);
+    collapseReport(t_rel, false, false);
   }
   if (solver.failure().failed) {
     status = RunStatus::kFailed;
@@ -253,7 +376,7 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   run.stats = solver.stats();
   if (released) recorder.atEnd(solver, w, t_rel, status != RunStatus::kFailed);
   run.record = recorder.take();
-  if (progress && status != RunStatus::kFailed) report(t_rel, 1.0, true);
+  if (progress && status != RunStatus::kFailed && released) collapseReport(t_rel, true, true);
   run.wall_s = std::chrono::duration<double>(Clock::now() - wall0).count();
   run.scene = std::move(scene);
   return run;

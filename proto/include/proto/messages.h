@@ -80,6 +80,14 @@ struct Progress {
   double time_s = 0.0;            ///< simulated time reached [s], >= 0
   double kinetic_energy_J = 0.0;  ///< kinetic energy of all grains [J], >= 0
   std::optional<double> eta_s;    ///< estimated wall time to completion [s], >= 0; null when unknown
+  /// The phase the worker last reported: "building", "settling", "collapsing", "analysing"; nullopt when
+  /// none was reported (PENDING, finished, an older worker). The phase_* fields below are written only with
+  /// a phase: they are additive fields of protocol 1 (PROTOCOL.md 5.11), so older clients never see them.
+  std::optional<std::string> phase;
+  std::optional<double> phase_fraction;       ///< share of the phase done, [0, 1]; null when unknown
+  std::optional<double> phase_eta_s;          ///< estimated wall time to the phase's end [s]; null: unknown
+  std::optional<double> phase_time_s;         ///< simulated time spent in the phase [s], >= 0
+  std::optional<std::string> phase_estimate;  ///< how phase_fraction was estimated (PROTOCOL.md 5.11)
 };
 
 /// One job as the server knows it. JSON object (the "job" of status, submit, watch replies).

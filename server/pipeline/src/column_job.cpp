@@ -212,8 +212,26 @@ Result<nlohmann::json> runColumnJob(const proto::ColumnConfig& config, const std
   if (ec) return Error{ErrorCode::kIo, "cannot create " + out_dir + ": " + ec.message(), ""};
   const engine::ColumnRun run =
       engine::runColumn(toColumnDef(config), progress, progress_interval_s, toRecordDef(config));
+  // The analysing phase (PROTOCOL.md 5.12): its fraction counts the output steps done (analysis, the text
+  // files, results.h5, results.xdmf, summary.json), not their time, which the pipeline cannot predict;
+  // results.h5 usually dominates. No ETA. A cancel is not honoured here: the outputs are nearly written.
+  const int output_steps = config.results_h5 ? 5 : 3;
+  auto analysing = [&](int done) {
+    if (!progress) return;
+    engine::ColumnProgress p;
+    p.phase = engine::RunPhase::kAnalysing;
+    p.fraction = 1.0;
+    p.time_s = run.end_time_s;
+    p.kinetic_energy_J = run.final_kinetic_J;
+    p.steps = run.steps;
+    p.phase_fraction = static_cast<double>(done) / output_steps;
+    p.estimate = "outputs";
+    (void)progress(p);
+  };
+  analysing(0);
   const JobAnalysis analysis = analyzeRun(config, run);
   nlohmann::json summary = summarize(config, run, analysis);
+  analysing(1);
   auto r = writeFileAtomic((fs::path(out_dir) / "config.json").string(), proto::encodeColumnConfig(config));
   if (!r) return r.error();
   std::ostringstream csv;
@@ -228,15 +246,19 @@ Result<nlohmann::json> runColumnJob(const proto::ColumnConfig& config, const std
   }
   r = writeFileAtomic((fs::path(out_dir) / "grains.csv").string(), csv.str());
   if (!r) return r.error();
+  analysing(2);
   if (config.results_h5) {
     const h5io::ResultsFile results = toResultsFile(config, run, analysis, summary.dump());
     r = h5io::writeResults((fs::path(out_dir) / "results.h5").string(), results);
     if (!r) return r.error();
+    analysing(3);
     r = h5io::writeXdmf((fs::path(out_dir) / "results.xdmf").string(), results, "results.h5");
     if (!r) return r.error();
+    analysing(4);
   }
   r = writeFileAtomic((fs::path(out_dir) / "summary.json").string(), summary.dump(2) + "\n");
   if (!r) return r.error();
+  analysing(output_steps);
   return summary;
 }
 

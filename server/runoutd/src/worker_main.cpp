@@ -101,8 +101,8 @@ int main(int argc, char** argv) {
   auto config = runout::proto::decodeColumnConfig(text.str());
   if (!config) return fail("config: " + config.error().describe());
 
-  const auto start = Clock::now();
   std::optional<Clock::time_point> last_sent;
+  runout::engine::RunPhase last_phase = runout::engine::RunPhase::kBuilding;
   bool cancelled = false;
   auto progress = [&](const runout::engine::ColumnProgress& p) {
     // A cancel from the server: stop at this check.
@@ -113,15 +113,24 @@ int main(int argc, char** argv) {
     }
     if (cancelled) return false;
     const auto now = Clock::now();
-    if (!last_sent || now - *last_sent >= std::chrono::duration<double>(a.progress_interval_s)) {
+    // A new phase is reported at once, so a watcher sees settling start even with a long interval; the
+    // analysing phase's few reports (one per output step) all go, so the record ends at its last one.
+    if (!last_sent || p.phase != last_phase || p.phase == runout::engine::RunPhase::kAnalysing ||
+        now - *last_sent >= std::chrono::duration<double>(a.progress_interval_s)) {
       last_sent = now;
-      const double elapsed = std::chrono::duration<double>(now - start).count();
+      last_phase = p.phase;
+      auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
       json m = message("progress");
       m["fraction"] = p.fraction;
       m["time_s"] = p.time_s;
       m["kinetic_energy_J"] = p.kinetic_energy_J;
       m["steps"] = p.steps;
-      m["eta_s"] = p.fraction > 0.01 ? json(elapsed * (1.0 - p.fraction) / p.fraction) : json(nullptr);
+      m["eta_s"] = opt(p.eta_s);
+      m["phase"] = runout::engine::runPhaseName(p.phase);
+      m["phase_fraction"] = opt(p.phase_fraction);
+      m["phase_eta_s"] = opt(p.phase_eta_s);
+      m["phase_time_s"] = p.phase_time_s;
+      m["phase_estimate"] = p.estimate;
       send(sock, m);
     }
     return true;

@@ -1,6 +1,7 @@
 #include "server/runoutd/worker_protocol.h"
 
 #include <algorithm>
+#include <limits>
 
 namespace runout::runoutd {
 
@@ -35,6 +36,29 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
     m.progress.kinetic_energy_J = std::max(0.0, number("kinetic_energy_J"));
     if (const auto eta = j.find("eta_s"); eta != j.end() && eta->is_number()) {
       m.progress.eta_s = std::max(0.0, eta->get<double>());
+    }
+    // The phase fields (PROTOCOL.md 5.11) are optional: an older worker sends none.
+    auto optNumber = [&](const char* key, double hi) -> std::optional<double> {
+      const auto it = j.find(key);
+      if (it == j.end() || !it->is_number()) return std::nullopt;
+      return std::clamp(it->get<double>(), 0.0, hi);
+    };
+    auto knownName = [&](const char* key, std::initializer_list<std::string_view> allowed) {
+      const auto it = j.find(key);
+      std::optional<std::string> out;
+      if (it == j.end() || !it->is_string()) return out;
+      const std::string v = it->get<std::string>();
+      if (std::find(allowed.begin(), allowed.end(), v) != allowed.end()) out = v;
+      return out;
+    };
+    m.progress.phase = knownName("phase", {"building", "settling", "collapsing", "analysing"});
+    if (m.progress.phase) {
+      constexpr double kInf = std::numeric_limits<double>::infinity();
+      m.progress.phase_fraction = optNumber("phase_fraction", 1.0);
+      m.progress.phase_eta_s = optNumber("phase_eta_s", kInf);
+      m.progress.phase_time_s = optNumber("phase_time_s", kInf).value_or(0.0);
+      m.progress.phase_estimate = knownName(
+          "phase_estimate", {"none", "steps", "free_fall", "ke_decay", "stop_hold", "time_limit", "outputs"});
     }
   } else if (t == "done") {
     m.kind = WorkerMessage::Kind::kDone;

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 
 #include "engine/scene/record.h"
@@ -64,12 +65,30 @@ struct ColumnScene {
 /// Build the packed column inside its tube (grains at rest). Deterministic for a given def and seed.
 ColumnScene buildColumn(const ColumnDef& def);
 
-/// Progress of a run, about once per `progress_interval_s` of wall time.
+/// The part of a run a progress report is about. The engine reports building, settling and collapsing;
+/// kAnalysing is reported by the caller (server/pipeline) after runColumn returns.
+enum class RunPhase { kBuilding, kSettling, kCollapsing, kAnalysing };
+
+/// Lower-case name: "building", "settling", "collapsing", "analysing" (PROTOCOL.md 5.12).
+const char* runPhaseName(RunPhase p);
+
+/// Progress of a run, about once per `progress_interval_s` of wall time, and once when a phase starts.
+/// The estimates are stated in PROTOCOL.md 5.12 ("How progress is estimated"): settling counts steps;
+/// the collapse extrapolates the kinetic energy's decay since its peak to the stop threshold (on a log
+/// scale), before the peak it uses the column's free-fall time, and it never runs past t_max.
 struct ColumnProgress {
-  double fraction = 0.0;  ///< rough completion estimate in [0, 1]
-  double time_s = 0.0;    ///< simulated time since release [s]
+  double fraction = 0.0;  ///< whole simulation: simulated time done over its current estimate, [0, 1]
+  double time_s = 0.0;    ///< simulated time since release [s] (0 while building and settling)
   double kinetic_energy_J = 0.0;
   std::int64_t steps = 0;
+  RunPhase phase = RunPhase::kCollapsing;
+  std::optional<double> phase_fraction;  ///< share of this phase done, [0, 1]; nullopt when unknown
+  std::optional<double> phase_eta_s;     ///< wall time to the end of this phase [s]; nullopt when unknown
+  std::optional<double> eta_s;           ///< wall time to the end of the simulation [s]; nullopt: unknown
+  double phase_time_s = 0.0;             ///< simulated time spent in this phase [s]
+  /// how phase_fraction was estimated: "none", "steps", "free_fall", "ke_decay", "stop_hold",
+  /// "time_limit", "outputs" (PROTOCOL.md 5.12)
+  const char* estimate = "none";
 };
 /// Return false to cancel the run.
 using ColumnProgressFn = std::function<bool(const ColumnProgress&)>;

@@ -31,7 +31,8 @@ nlohmann::json summarize(const proto::ColumnConfig& config, const engine::Column
 /// The same, analysing the run first.
 nlohmann::json summarize(const proto::ColumnConfig& config, const engine::ColumnRun& run);
 
-/// Progress line for callers (fraction, simulated time, kinetic energy); return false to cancel.
+/// Progress for callers (phase, fractions, simulated time, kinetic energy); return false to cancel. After
+/// the engine's building, settling and collapsing, runColumnJob reports the analysing phase itself.
 using ProgressFn = engine::ColumnProgressFn;
 
 /// Run one column and write DIR/config.json (canonical), DIR/grains.csv (final state, full precision),

@@ -4,7 +4,9 @@
 //
 //   worker -> server  {"type":"ready",    "job_id", "attempt", "pid", "host"}
 //                     {"type":"progress", "job_id", "attempt", "fraction", "time_s", "kinetic_energy_J",
-//                                         "eta_s" (null when unknown), "steps"}
+//                                         "eta_s" (null when unknown), "steps", and optionally "phase",
+//                                         "phase_fraction", "phase_eta_s", "phase_time_s", "phase_estimate"
+//                                         (PROTOCOL.md 5.11; names outside its lists are dropped)}
 //                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or
 //                     null)}
 //   server -> worker  {"type":"cancel"}
