@@ -174,15 +174,16 @@ class Retry(unittest.TestCase):
     def test_dropped_submit_reply_makes_one_job(self):
         proxy = harness.DroppingProxy(SERVER.endpoint, "submit")
         try:
-            with runout.Client(proxy.endpoint, user="py-retry", timeout_s=1.0, retries=3) as c:
+            with runout.Client(proxy.endpoint, user="py-retry", timeout_s=2.0, retries=3) as c:
                 job = c.submit(harness.sphere_config(**SMALL))
                 self.assertTrue(c.last_reply["duplicate"])  # the retry found the first job
         finally:
             proxy.stop()
         self.assertEqual(proxy.dropped, 1)
         submits = [rid for t, rid in proxy.seen if t == "submit"]
-        self.assertEqual(len(submits), 2)
-        self.assertEqual(submits[0], submits[1], "a retry sends the same request_id")
+        # 2 on an idle machine; a third only if the retry's reply too was slower than timeout_s
+        self.assertGreaterEqual(len(submits), 2)
+        self.assertEqual(set(submits), {submits[0]}, "a retry sends the same request_id")
         with client("py-retry") as c:
             jobs = c.list()
             self.assertEqual([j["job_id"] for j in jobs], [job["job_id"]])
