@@ -49,6 +49,16 @@ ColumnConfig exampleConfig() {
   return c.ok() ? *c : ColumnConfig{};
 }
 
+/// A Progress without a phase (the fields every record has).
+Progress progressOf(double fraction, double time_s, double kinetic_energy_J, double eta_s) {
+  Progress p;
+  p.fraction = fraction;
+  p.time_s = time_s;
+  p.kinetic_energy_J = kinetic_energy_J;
+  p.eta_s = eta_s;
+  return p;
+}
+
 JobStatus exampleJob() {
   JobStatus j;
   j.job_id = "j-000042";
@@ -60,7 +70,7 @@ JobStatus exampleJob() {
   j.started_at_ms = 1797180236000;
   j.attempts = 1;
   j.seq = 12;
-  j.progress = Progress{.fraction = 0.25, .time_s = 0.125, .kinetic_energy_J = 3.5e-4, .eta_s = 42.0};
+  j.progress = progressOf(0.25, 0.125, 3.5e-4, 42.0);
   return j;
 }
 
@@ -99,11 +109,10 @@ std::vector<Reply> exampleReplies() {
   done.sweep_id.reset();
   done.sweep_point = nullptr;
   done.progress.eta_s.reset();
-  ProgressEvent event{
-      "j-000042",         13,
-      1797180237500,      EventKind::kProgress,
-      JobState::kRunning, Progress{.fraction = 0.3, .time_s = 0.15, .kinetic_energy_J = 2e-4, .eta_s = 30.0},
-      std::nullopt};
+  ProgressEvent event{"j-000042",         13,
+                      1797180237500,      EventKind::kProgress,
+                      JobState::kRunning, progressOf(0.3, 0.15, 2e-4, 30.0),
+                      std::nullopt};
   return {
       Reply{"r-1", HelloReply{1, "runoutd 0.1.0", "alice", ServerLimits{}}},
       Reply{"r-2", SubmitReply{exampleJob(), true}},
