@@ -28,12 +28,13 @@ def sphere_config(**overrides):
 class Runoutd:
     """runoutd on tcp://127.0.0.1:<free port> with a temporary data folder; stop() ends it (SIGTERM)."""
 
-    def __init__(self, runoutd, jobs=2, progress_interval_s=0.2):
+    def __init__(self, runoutd, jobs=2, progress_interval_s=0.2, extra=()):
         self.dir = tempfile.mkdtemp(prefix="runout-pytest-")
+        self.data = os.path.join(self.dir, "data")
         self.log = open(os.path.join(self.dir, "stderr"), "wb")
         self.proc = subprocess.Popen(
-            [runoutd, "--bind", "tcp://127.0.0.1:0", "--data-dir", os.path.join(self.dir, "data"),
-             "--jobs", str(jobs), "--progress-interval-s", str(progress_interval_s)],
+            [runoutd, "--bind", "tcp://127.0.0.1:0", "--data-dir", self.data,
+             "--jobs", str(jobs), "--progress-interval-s", str(progress_interval_s)] + list(extra),
             stdout=subprocess.PIPE, stderr=self.log)
         ready, _, _ = select.select([self.proc.stdout], [], [], 30)
         line = self.proc.stdout.readline().decode().strip() if ready else ""

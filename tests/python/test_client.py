@@ -6,9 +6,9 @@
 What can fail here: the client's framing and retries against the real server, the phase progress the
 engine, worker and server send (at least two distinct settling fractions before the first collapsing
 event), the sweep table, exactly one job after a retried submit whose reply was dropped, the mapping of
-every error code of proto/PROTOCOL.md 6 to its class, and key loading. CURVE against a server cannot be
-tested with today's runoutd (it has no CURVE yet): the key files are tested, and that a CURVE client gets no
-answer from a plain server (so the keys are really put on the socket).
+every error code of proto/PROTOCOL.md 6 to its class, and key loading. CURVE against a server: the class
+Curve runs when the runoutd has ``--users`` (issue 13) and is skipped otherwise; without it, the key files
+are tested, and that a CURVE client gets no answer from a plain server (the keys are put on the socket).
 """
 
 import json
@@ -352,6 +352,39 @@ class Keys(unittest.TestCase):
         s.close(0)
         self.assertRaises(runout.UnavailableError, c.ping)
         c.close()
+
+
+class Curve(unittest.TestCase):
+    """CURVE against a runoutd that has it (``--users``, issue 13); skipped by a runoutd without it."""
+
+    def test_keys_authenticate_and_name_the_user(self):
+        help_text = subprocess.run([RUNOUTD, "--help"], capture_output=True, text=True).stdout
+        if "--users" not in help_text:
+            self.skipTest("this runoutd has no CURVE (--users)")
+        d = tempfile.mkdtemp(prefix="runout-pytest-curve-")
+        pub, sec = (k.decode() for k in zmq.curve_keypair())
+        users = os.path.join(d, "users.json")
+        with open(users, "w") as f:
+            json.dump({"schema": "runout.users/1", "users": [{"name": "alice", "public_key": pub}]}, f)
+        key = os.path.join(d, "key.json")
+        fd = os.open(key, os.O_WRONLY | os.O_CREAT, 0o600)
+        os.write(fd, json.dumps({"schema": "runout.key/1", "public_key": pub, "secret_key": sec}).encode())
+        os.close(fd)
+        server = harness.Runoutd(RUNOUTD, jobs=1, extra=["--users", users])
+        try:
+            server_pub = os.path.join(server.data, "server.pub")
+            with runout.Client(server.endpoint, user="alice", key=key, server_key=server_pub, timeout_s=5) as c:
+                self.assertTrue(c.curve)
+                self.assertEqual(c.hello()["user"], "alice")
+                self.assertEqual(c.list(), [])
+            with runout.Client(server.endpoint, user="bob", key=key, server_key=server_pub, timeout_s=5) as c:
+                with self.assertRaises(runout.ForbiddenError) as cm:
+                    c.list()
+                self.assertEqual(cm.exception.path, "/user")
+            with runout.Client(server.endpoint, user="alice", server_key=False, timeout_s=0.5, retries=0) as c:
+                self.assertRaises(runout.UnavailableError, c.ping)  # plain mode gets no handshake
+        finally:
+            server.stop()
 
 
 if __name__ == "__main__":
