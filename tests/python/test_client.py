@@ -14,6 +14,7 @@ are tested, and that a CURVE client gets no answer from a plain server (the keys
 import json
 import os
 import re
+import shutil
 import stat
 import subprocess
 import sys
@@ -48,6 +49,7 @@ def setUpModule():
 
 def tearDownModule():
     SERVER.stop()
+    shutil.rmtree(os.environ["XDG_CONFIG_HOME"], ignore_errors=True)
 
 
 def client(user, **kw):
@@ -289,6 +291,7 @@ class Keys(unittest.TestCase):
         self.env = {"XDG_CONFIG_HOME": self.dir}
         self.pub, self.sec = (k.decode() for k in zmq.curve_keypair())
         self.spub, _ = (k.decode() for k in zmq.curve_keypair())
+        self.addCleanup(shutil.rmtree, self.dir, True)
 
     def write(self, name, doc, mode):
         os.makedirs(os.path.join(self.dir, "runout"), exist_ok=True)
@@ -362,6 +365,7 @@ class Curve(unittest.TestCase):
         if "--users" not in help_text:
             self.skipTest("this runoutd has no CURVE (--users)")
         d = tempfile.mkdtemp(prefix="runout-pytest-curve-")
+        self.addCleanup(shutil.rmtree, d, True)
         pub, sec = (k.decode() for k in zmq.curve_keypair())
         users = os.path.join(d, "users.json")
         with open(users, "w") as f:
