@@ -20,7 +20,9 @@
 # (`rm -rf DIR` when done). `status` prints sinfo and squeue.
 #
 # Environment: RUNOUT_SLURM_DIR is the default for --dir; RUNOUT_SLURM_SLURMD_TIMEOUT (default 10 s) is
-# SlurmdTimeout, low so that a killed slurmd is seen DOWN within a test's patience.
+# SlurmdTimeout, low so that a killed slurmd is seen DOWN within a test's patience;
+# RUNOUT_SLURM_SCHEDULER_PARAMETERS, when set, becomes SchedulerParameters (e.g. batch_sched_delay=0 for
+# faster turnover of short jobs; unset, Slurm's defaults hold, as on a typical production cluster).
 
 set -u
 set -o pipefail
@@ -150,6 +152,7 @@ JobCompType=jobcomp/none
 SchedulerType=sched/backfill
 SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
+${RUNOUT_SLURM_SCHEDULER_PARAMETERS:+SchedulerParameters=$RUNOUT_SLURM_SCHEDULER_PARAMETERS}
 # Low so that a killed slurmd is noticed within seconds; ReturnToService=2 lets a restarted slurmd rejoin.
 SlurmdTimeout=$slurmd_timeout
 SlurmctldTimeout=30

@@ -150,8 +150,10 @@ while ((SECONDS - t0 < 60)); do
 done
 echo "     node=$ns after $((SECONDS - t0)) s"
 check "restarted slurmd: node usable again" test "$ns" = idle -o "$ns" = mixed -o "$ns" = allocated
-dt=$(wait_state "$rq" 60 RUNNING)
+# A requeued batch job is held until its EligibleTime (Slurm sets it about 2 min ahead, past the lifetime
+# of the old job credential); we do not wait for it to run again.
 show "$rq"
+echo "     requeued job EligibleTime=$(field "$rq" EligibleTime), now $(date +%FT%T)"
 scancel "$rq"
 wait_state "$rq" 30 CANCELLED >/dev/null
 
