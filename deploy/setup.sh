@@ -17,6 +17,7 @@ packages=(
   libzmq3-dev cppzmq-dev libsodium-dev
   libsqlite3-dev sqlite3 libcli11-dev
   libgtest-dev libgmock-dev clang-format
+  clang libclang-rt-14-dev  # libFuzzer (-fsanitize=fuzzer) for bench/fuzz.sh and ctest fuzz_smoke
   python3 python3-zmq python3-h5py python3-numpy gnuplot-nox
 )
 
