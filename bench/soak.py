@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """Soak benchmark of runoutd: a real server on loopback, many small jobs, pollers and watchers for a long
 time, and the server's resident memory (RSS, /proc/PID/status VmRSS) sampled every few seconds. Passes when
-the RSS after warm-up stays within a tolerance of its smallest value (default 10 %: a leak of a few bytes per
-request or job would grow it without bound), every request got an answer, no reply was an error and every
-job that ended COMPLETED.
+the RSS after warm-up (half the run, at most 5 minutes) stays within a tolerance of its smallest value
+(default 10 %: a leak per request or per job would grow it without bound), every request got an answer, no
+reply was an error and every job COMPLETED (the load phase is followed by a drain of up to --drain-s).
 
     bench/soak.py [--minutes 30] [--jobs 1000] [--pollers 50] [--watchers 20] [--sample-s 10]
                   [--warmup-s S] [--tolerance 0.10] [--runoutd build/ci/server/runoutd] [--workers 2]
@@ -171,7 +171,9 @@ class Soak:
         c.close()
 
     def watcher(self, k):
-        """Watches the newest unfinished job until its terminal event, then the next."""
+        """Watches a RUNNING job (one of the newest jobs when none runs) until its terminal event, then the
+        next. A running job sends progress events; a queued one would keep a watcher silent for as long as
+        the queue is, which tests nothing."""
         c = Client(self.ctx, self.endpoint, "soak", "watch%d" % k, self.stats, self.args.timeout_s)
         rng = random.Random(1000 + k)
         while not self.stop.is_set():
@@ -179,13 +181,17 @@ class Soak:
             if not jobs:
                 self.stop.wait(0.5)
                 continue
-            job_id = rng.choice(jobs[-10:])
+            running = c.request({"type": "list", "states": ["RUNNING"], "limit": 10})
+            if running and running["jobs"]:
+                job_id = rng.choice(running["jobs"])["job_id"]
+            else:
+                job_id = rng.choice(jobs[-10:])
             reply = c.request({"type": "watch", "job_id": job_id})
             if reply is None or reply["job"]["state"] in TERMINAL:
                 self.stop.wait(0.2)
                 continue
             rid = "%s-%d" % (c.name, c.n)
-            deadline = time.monotonic() + 60.0
+            deadline = time.monotonic() + 30.0
             while not self.stop.is_set() and time.monotonic() < deadline:
                 msg = c.recv(1.0)
                 if msg is None or msg.get("type") != "event" or msg.get("request_id") != rid:
@@ -242,7 +248,7 @@ def main():
     ap.add_argument("--poll-interval-s", type=float, default=0.1, help="pause between a poller's requests")
     ap.add_argument("--sample-s", type=float, default=10.0, help="RSS sampling period")
     ap.add_argument("--warmup-s", type=float, default=None, help="samples before this are warm-up "
-                    "(default: a fifth of the run, at least 2 samples)")
+                    "(default: half the run, at most 5 minutes, at least 2 samples)")
     ap.add_argument("--tolerance", type=float, default=0.10, help="allowed max/min - 1 of RSS after warm-up")
     ap.add_argument("--drain-s", type=float, default=180.0, help="after the load phase, wait this long at "
                     "most for the queued jobs to finish")
@@ -257,7 +263,9 @@ def main():
     if args.minutes <= 0 or args.sample_s <= 0 or args.jobs < 1 or args.pollers < 0 or args.watchers < 0:
         ap.error("--minutes, --sample-s and --jobs must be positive, --pollers and --watchers not negative")
     if args.warmup_s is None:
-        args.warmup_s = max(2 * args.sample_s, args.minutes * 60.0 / 5.0)
+        # The first minute is start-up (the clients' connections and their buffers, SQLite's page cache
+        # filling): half the run, at most 5 minutes, leaves the growth that does not stop to judge.
+        args.warmup_s = max(2 * args.sample_s, min(300.0, args.minutes * 60.0 / 2.0))
     if not os.access(args.runoutd, os.X_OK):
         print("soak: no runoutd at %s (build it: cmake --build --preset ci --target runoutd)" % args.runoutd,
               file=sys.stderr)
