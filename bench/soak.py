@@ -8,7 +8,7 @@ reply was an error and every job COMPLETED (the load phase is followed by a drai
     bench/soak.py [--minutes 30] [--jobs 1000] [--pollers 50] [--watchers 20] [--sample-s 10]
                   [--warmup-s S] [--tolerance 0.10] [--runoutd build/ci/server/runoutd] [--workers 2]
 
-The full soak of issue 13 is `--minutes 30` (1,000 jobs); CTest runs a 2-minute one (soak_short, 40 jobs).
+The full soak of issue 13 is `--minutes 30` (1,000 jobs); CTest runs a 2-minute one (soak_short, 20 jobs).
 The jobs are submitted at an even pace over the first 90 % of the run, so the server holds queued, running
 and finished jobs throughout; unique seeds, so no job is a cache hit. The server gets a temporary data dir
 (removed afterwards unless --keep). Prints a table of the samples and a PASS or FAIL line; exit 0 on pass,
