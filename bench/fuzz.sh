@@ -107,7 +107,11 @@ main() {
     execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "${log}" | tail -1)"
     [[ -n "${execs}" ]] || execs="$(sed -n 's/^Done \([0-9]*\) runs.*/\1/p' "${log}" | tail -1)"
     found=("${artifacts}"/*)
-    if ((rc != 0)) || [[ -e "${found[0]}" ]]; then
+    if ((rc == 72)) && [[ ! -e "${found[0]}" ]]; then
+      # libFuzzer's exit status after SIGINT: stopped early, nothing found.
+      status=1
+      result="interrupted (no crash)"
+    elif ((rc != 0)) || [[ -e "${found[0]}" ]]; then
       status=1
       result="FAILED (exit ${rc})"
       for f in "${found[@]}"; do
