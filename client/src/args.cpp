@@ -57,6 +57,7 @@ ExitCode exitCodeFor(ErrorCode code, std::string_view path) {
     case ErrorCode::kForbidden:
       return ExitCode::kNotFound;
     case ErrorCode::kConflict:
+    case ErrorCode::kQuotaExceeded:  // like a conflict: not now, for this user; retry once jobs finish
       return ExitCode::kConflict;
     case ErrorCode::kUnavailable:
       return ExitCode::kUnreachable;

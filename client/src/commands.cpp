@@ -199,17 +199,29 @@ int cmdList(const GlobalOptions& o, const ListArgs& args) {
   if (!args.cursor.empty()) req.cursor = args.cursor;
   req.limit = args.limit;
   Connection c(o);
-  Received r;
-  if (auto f = callServer(c, req, r)) return report(o, *f);
-  const auto& reply = std::get<proto::ListReply>(r.reply.body);
-  if (o.json) {
-    printJsonLine(r.body);
-  } else if (o.quiet) {
-    for (const auto& j : reply.jobs) std::cout << j.job_id << "\n";
-  } else {
-    std::cout << jobTableHeader() << "\n";
-    for (const auto& j : reply.jobs) std::cout << formatJobRow(j) << "\n";
-    if (reply.next_cursor) std::cerr << "more: runout list --cursor " << *reply.next_cursor << "\n";
+  // One request per page; with --all the next page is asked for with the previous reply's cursor
+  // (keyset paging on the server: every page costs the same however long the history).
+  bool header = false;
+  for (;;) {
+    Received r;
+    if (auto f = callServer(c, req, r)) return report(o, *f);
+    const auto& reply = std::get<proto::ListReply>(r.reply.body);
+    if (o.json) {
+      printJsonLine(r.body);
+    } else if (o.quiet) {
+      for (const auto& j : reply.jobs) std::cout << j.job_id << "\n";
+    } else {
+      if (!header) std::cout << jobTableHeader() << "\n";
+      header = true;
+      for (const auto& j : reply.jobs) std::cout << formatJobRow(j) << "\n";
+    }
+    if (!reply.next_cursor) break;
+    if (!args.all) {
+      if (!o.json && !o.quiet)
+        std::cerr << "more: runout list --cursor " << *reply.next_cursor << " (or --all)\n";
+      break;
+    }
+    req.cursor = *reply.next_cursor;
   }
   return toInt(ExitCode::kOk);
 }

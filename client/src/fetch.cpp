@@ -1,9 +1,15 @@
-// `runout fetch`: copies files of a COMPLETED job into a folder, chunk by chunk (PROTOCOL.md 5.9): one
-// chunk in flight at a time (ask, receive, write, ask for the next at offset + size), so neither side holds
-// more than one chunk. Each chunk is its own request and is retried as Lazy Pirate (fetch changes nothing).
+// `runout fetch`: copies files of a COMPLETED job into a folder, chunk by chunk (PROTOCOL.md 5.9), with
+// credit-based flow control (zguide ch.7, "Transferring Files"): at most `credit` chunk requests are in
+// flight, chunk k is asked for only once the chunks below k - credit have arrived, so the server never
+// holds more than credit x chunk bytes for us and a slow disk here slows the server's sending, not its
+// memory. The first chunk (which tells the file's size) and any chunk after a hitch (a timeout, an error
+// reply, an unexpected reply) go one at a time as Lazy Pirate requests (fetch changes nothing).
 // A file is written to ".NAME.part" in the folder and renamed to NAME once complete, so a NAME that exists
 // is whole.
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <deque>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -23,6 +29,53 @@ Error ioError(std::string message) {
   return e;
 }
 
+/// Bytes of chunks a fetch keeps in flight: half of runoutd's default reply credit per connection
+/// (--max-peer-queued-bytes, 16 MiB), so other replies still fit.
+constexpr std::uint64_t kCreditBytes = std::uint64_t{8} << 20;
+
+/// Pipelined chunks from `offset` to `total` with the credit above; returns the offset reached (the
+/// caller goes on one chunk at a time from there after a hitch). False in `write_ok` when writing failed.
+std::uint64_t fetchPipelined(Connection& c, const FetchArgs& args, const std::string& name,
+                             std::uint64_t offset, std::uint64_t total, std::ofstream& out, bool& write_ok) {
+  const std::uint64_t chunk = std::max<std::uint64_t>(1, args.chunk_bytes);
+  const std::size_t credit = static_cast<std::size_t>(std::clamp<std::uint64_t>(kCreditBytes / chunk, 1, 8));
+  const auto timeout = std::chrono::milliseconds(std::max<std::int64_t>(1, c.options().timeout_ms));
+  std::deque<std::pair<std::string, std::uint64_t>> in_flight;  // request id, offset
+  std::uint64_t requested = offset;
+  write_ok = true;
+  while (offset < total) {
+    while (in_flight.size() < credit && requested < total) {
+      proto::Request req = c.makeRequest(proto::FetchRequest{args.job_id, name, requested, chunk});
+      c.send(req);
+      in_flight.emplace_back(req.request_id, requested);
+      requested += std::min(chunk, total - requested);
+    }
+    std::optional<Result<Received>> got = c.receive(timeout);
+    if (!got || !*got) break;
+    const Received& r = **got;
+    if (r.reply.request_id != in_flight.front().first) {
+      // A late reply to an earlier request, or one of ours out of order: order is all this loop trusts.
+      bool ours = false;
+      for (const auto& f : in_flight) ours = ours || f.first == r.reply.request_id;
+      if (ours) break;
+      continue;
+    }
+    const auto* reply = std::get_if<proto::FetchReply>(&r.reply.body);
+    if (reply == nullptr || reply->offset != offset || reply->file != name || reply->total_bytes != total ||
+        reply->chunk.empty() || offset + reply->chunk.size() > total) {
+      break;  // an error reply or an odd chunk: the one-at-a-time path reports or retries it
+    }
+    out.write(reply->chunk.data(), static_cast<std::streamsize>(reply->chunk.size()));
+    if (!out) {
+      write_ok = false;
+      return offset;
+    }
+    offset += reply->chunk.size();
+    in_flight.pop_front();
+  }
+  return offset;
+}
+
 }  // namespace
 
 /// Fetches one file into dir/name; the byte count in `bytes`.
@@ -36,6 +89,12 @@ std::optional<Failure> fetchFile(Connection& c, const GlobalOptions& o, const Fe
   std::uint64_t offset = 0;
   std::optional<std::uint64_t> total;
   while (true) {
+    if (total && offset < *total) {
+      bool write_ok = true;
+      offset = fetchPipelined(c, args, name, offset, *total, out, write_ok);
+      if (!write_ok) return localFailure(ExitCode::kIo, "io", ioError("cannot write " + part.string()));
+      if (offset == *total) break;
+    }
     Received r;
     if (auto f = callServer(c, proto::FetchRequest{args.job_id, name, offset, args.chunk_bytes}, r)) {
       out.close();

@@ -85,6 +85,8 @@ int main(int argc, char** argv) {
       ->capture_default_str()
       ->check(CLI::Range(std::int64_t{1}, runout::proto::kMaxListLimit));
   list->add_option("--cursor", list_a.cursor, "continue a previous listing");
+  list->add_flag("--all", list_a.all,
+                 "list every page (follows the server's cursors, --limit jobs per request)");
 
   rc::WatchArgs watch_a;
   CLI::App* watch =

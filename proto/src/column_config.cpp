@@ -99,10 +99,11 @@ constexpr std::int64_t kMaxGrainsHi = 10'000'000;
 constexpr Interval kSeriesIntervalRange = closedInterval(0.0, 10.0);  // series_interval_s [s]
 constexpr double kMaxSeriesSamples = 1e6;                             // t_max_s / series_interval_s
 constexpr std::size_t kMaxSnapshots = 1000;                           // snapshot_times_s entries
-constexpr double kNoTime = -1.0;                                      // contact_snapshot_s, correlation_t_s
-constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);             // runout_bin_rel
-constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);    // runout_threshold
-constexpr Interval kBetaRange = closedInterval(0.0, 10.0);            // alpha_eff_beta
+constexpr double kMaxGrainSnapshots = 2e8;  // grains x snapshots in results.h5: max_grains' default x 1000
+constexpr double kNoTime = -1.0;            // contact_snapshot_s, correlation_t_s
+constexpr Interval kRunoutBinRange = openLeft(0.0, 10.0);           // runout_bin_rel
+constexpr Interval kRunoutThresholdRange = openInterval(0.0, 1.0);  // runout_threshold
+constexpr Interval kBetaRange = closedInterval(0.0, 10.0);          // alpha_eff_beta
 
 // The preset's values of the speed knobs (docs/config.md, "Presets"; measured in docs/speed-accuracy.md).
 void applyPreset(ColumnConfig& c) {
@@ -650,13 +651,7 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                                 formatNumber(min_height) + " m)");
   }
 
-  // Grain-count estimate from the column volume: a Voronoi lattice has one cell per d^3, of which
-  // kept_fraction survive; spheres fill about 0.6 of the volume, each pi d^3 / 6.
-  const double volume = std::numbers::pi * config.R_i_m * config.R_i_m * config.H_i_m;
-  const double d3 = config.d_m * config.d_m * config.d_m;
-  const double estimate = config.grain_model == GrainModel::kVoronoi
-                              ? config.kept_fraction * volume / d3
-                              : kSpherePacking * volume / (std::numbers::pi * d3 / 6.0);
+  const double estimate = estimatedGrains(config);
   if (estimate > static_cast<double>(config.max_grains)) {
     const std::string count =
         estimate < 1e15 ? std::to_string(std::llround(estimate)) : formatNumber(estimate);
@@ -676,7 +671,31 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                            "; raise /series_interval_s or lower /t_max_s");
     }
   }
+  // Output size: every snapshot holds every grain, so grains x snapshots bounds results.h5 (a 10^7-grain
+  // scene with 1000 snapshots was accepted before and would have filled the disk).
+  if (config.results_h5) {
+    const double snapshots = static_cast<double>(config.snapshot_times_s.size()) +
+                             (config.final_snapshot ? 1.0 : 0.0) +
+                             (config.contact_snapshot_s >= 0.0 ? 1.0 : 0.0);
+    const double grain_snapshots = estimate * snapshots;
+    if (grain_snapshots > kMaxGrainSnapshots) {
+      return makeError(ErrorCode::kLimitExceeded, "/snapshot_times_s",
+                       "about " + formatNumber(std::round(estimate)) + " grains x " +
+                           formatNumber(snapshots) + " snapshots = " + formatNumber(grain_snapshots) +
+                           " grain-snapshots, above the limit of " + formatNumber(kMaxGrainSnapshots) +
+                           "; ask for fewer /snapshot_times_s, a smaller scene, or /results_h5 false");
+    }
+  }
   return config;
+}
+
+double estimatedGrains(const ColumnConfig& config) {
+  // Grain-count estimate from the column volume: a Voronoi lattice has one cell per d^3, of which
+  // kept_fraction survive; spheres fill about 0.6 of the volume, each pi d^3 / 6.
+  const double volume = std::numbers::pi * config.R_i_m * config.R_i_m * config.H_i_m;
+  const double d3 = config.d_m * config.d_m * config.d_m;
+  return config.grain_model == GrainModel::kVoronoi ? config.kept_fraction * volume / d3
+                                                    : kSpherePacking * volume / (std::numbers::pi * d3 / 6.0);
 }
 
 const char* presetName(Preset preset) {

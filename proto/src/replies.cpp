@@ -20,7 +20,7 @@ constexpr std::uint64_t kAnyU64 = std::numeric_limits<std::uint64_t>::max();
 constexpr std::int64_t kAnyI64 = std::numeric_limits<std::int64_t>::max();
 
 // Every code, in enum order; tests check that this list is complete.
-constexpr std::array<ErrorCode, 19> kAllErrorCodes = {
+constexpr std::array<ErrorCode, 20> kAllErrorCodes = {
     ErrorCode::kOk,
     ErrorCode::kParseError,
     ErrorCode::kWrongType,
@@ -40,6 +40,7 @@ constexpr std::array<ErrorCode, 19> kAllErrorCodes = {
     ErrorCode::kConflict,
     ErrorCode::kUnavailable,
     ErrorCode::kVersionMismatch,
+    ErrorCode::kQuotaExceeded,
 };
 
 constexpr std::string_view kEventType = "event";

@@ -3,11 +3,17 @@
 find_package(cppzmq REQUIRED)
 
 add_library(runout_runoutd STATIC
+  ${CMAKE_CURRENT_LIST_DIR}/src/fair_queue.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/inbound.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/outbound.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/peers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/process.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/quotas.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/scheduler.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/server.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/watchers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_protocol.cpp
 )
 target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include)

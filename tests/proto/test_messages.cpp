@@ -542,18 +542,19 @@ TEST(ErrorCodes, NamesAreStableUniqueAndComplete) {
       {ErrorCode::kConflict, "conflict"},
       {ErrorCode::kUnavailable, "unavailable"},
       {ErrorCode::kVersionMismatch, "version_mismatch"},
+      {ErrorCode::kQuotaExceeded, "quota_exceeded"},
   };
   for (const auto& [code, name] : service) EXPECT_EQ(errorCodeName(code), name);
   EXPECT_EQ(static_cast<int>(ErrorCode::kInternal), 11);  // the numbering before them is unchanged
   std::set<std::string> names;
-  const int count = static_cast<int>(ErrorCode::kVersionMismatch) + 1;
+  const int count = static_cast<int>(ErrorCode::kQuotaExceeded) + 1;
   for (int i = 0; i < count; ++i) {
     const auto code = static_cast<ErrorCode>(i);
     const std::string name(errorCodeName(code));
     EXPECT_TRUE(names.insert(name).second) << "duplicate name " << name;
     EXPECT_EQ(errorCodeFromName(name), code) << name;
   }
-  // A code added after kVersionMismatch must be added to errorCodeFromName's list (and PROTOCOL.md).
+  // A code added after kQuotaExceeded must be added to errorCodeFromName's list (and PROTOCOL.md).
   EXPECT_EQ(errorCodeName(static_cast<ErrorCode>(count)), "internal");
   EXPECT_FALSE(errorCodeFromName("no_such_code"));
   EXPECT_TRUE(isRetryable(ErrorCode::kUnavailable));

@@ -7,6 +7,7 @@ add_executable(test_server
   ${CMAKE_CURRENT_LIST_DIR}/test_server_jobs.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_crash.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_errors.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_server_limits.cpp
 )
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")

@@ -526,4 +526,66 @@ TEST_F(JobStoreTest, ListFiltersAndPages) {
 }
 
 }  // namespace
+// Fair share and paging (docs/server.md, "Quotas and fair share").
+
+TEST_F(JobStoreTest, RoundRobinPrimitivesAndQueuedQuota) {
+  JobStore store = openStore();
+  for (int i = 0; i < 3; ++i) submitOk(store, job("hog", "{\"seed\":" + std::to_string(i) + "}"));
+  const JobRecord bob = submitOk(store, job("bob", "{\"seed\":9}"));
+  auto first = store.nextPendingUser("");
+  ASSERT_TRUE(first.ok() && first->has_value());
+  EXPECT_EQ(**first, "bob");
+  auto after_bob = store.nextPendingUser("bob");
+  ASSERT_TRUE(after_bob.ok() && after_bob->has_value());
+  EXPECT_EQ(**after_bob, "hog");
+  auto after_hog = store.nextPendingUser("hog");
+  ASSERT_TRUE(after_hog.ok());
+  EXPECT_FALSE(after_hog->has_value());
+  auto claimed = store.claimNextOf("bob", "w1");
+  ASSERT_TRUE(claimed.ok() && claimed->has_value());
+  EXPECT_EQ((*claimed)->id, bob.id);
+  EXPECT_EQ((*claimed)->state, JobState::kRunning);
+  auto none = store.claimNextOf("bob", "w1");
+  ASSERT_TRUE(none.ok());
+  EXPECT_FALSE(none->has_value());
+  // The queued quota counts PENDING jobs only and never refuses a seen idempotency key.
+  JobSubmission over = job("hog", "{\"seed\":7}", "k7");
+  over.max_pending = 3;
+  auto refused = store.submit(over);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code, ErrorCode::kQuotaExceeded);
+  over.max_pending = 4;
+  ASSERT_TRUE(store.submit(over).ok());
+  over.max_pending = 1;
+  auto retried = store.submit(over);
+  ASSERT_TRUE(retried.ok()) << retried.error().describe();
+  EXPECT_FALSE(retried->created_new);
+}
+
+TEST_F(JobStoreTest, ListNewestPagesByKey) {
+  JobStore store = openStore();
+  std::vector<std::string> ids;
+  for (int i = 0; i < 7; ++i)
+    ids.push_back(submitOk(store, job("alice", "{\"seed\":" + std::to_string(i) + "}")).id);
+  submitOk(store, job("bob", "{\"seed\":1}"));
+  ASSERT_EQ(claimOk(store).id, ids[0]);
+  auto page = store.listNewest("alice", {}, std::nullopt, std::nullopt, 3);
+  ASSERT_TRUE(page.ok());
+  ASSERT_EQ(page->size(), 3u);
+  EXPECT_EQ((*page)[0].id, ids[6]);
+  EXPECT_EQ((*page)[2].id, ids[4]);
+  auto next = store.listNewest("alice", {}, std::nullopt, std::stoll(ids[4].substr(2)), 10);
+  ASSERT_TRUE(next.ok());
+  ASSERT_EQ(next->size(), 4u);
+  EXPECT_EQ(next->back().id, ids[0]);
+  auto running =
+      store.listNewest("alice", {JobState::kRunning, JobState::kCompleted}, std::nullopt, std::nullopt, 10);
+  ASSERT_TRUE(running.ok());
+  ASSERT_EQ(running->size(), 1u);
+  EXPECT_EQ(running->front().id, ids[0]);
+  auto used = store.usedWallMs("alice");
+  ASSERT_TRUE(used.ok());
+  EXPECT_GE(*used, 0);
+}
+
 }  // namespace runout::store

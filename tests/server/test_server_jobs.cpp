@@ -36,7 +36,7 @@ TEST(RunoutdJobs, SubmitWatchResultFetchVoronoi) {
   json hello = client.request({{"type", "hello"}, {"protocol_version", 1}});
   ASSERT_TRUE(hello["ok"]) << hello.dump();
   EXPECT_EQ(hello["user"], "alice");
-  EXPECT_EQ(hello["limits"]["max_message_bytes"], 8388608);
+  EXPECT_EQ(hello["limits"]["max_message_bytes"], 2097152);  // runoutd's default (docs/server.md)
 
   json submit = client.request({{"type", "submit"}, {"idempotency_key", "k1"}, {"config", smallVoronoi(7)}});
   ASSERT_TRUE(submit["ok"]) << submit.dump();

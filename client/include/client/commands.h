@@ -36,8 +36,9 @@ struct ListArgs {
   std::vector<std::string> states;
   std::string sweep_id;
   std::string owner;
-  std::int64_t limit = proto::kDefaultListLimit;
+  std::int64_t limit = proto::kDefaultListLimit;  ///< jobs per page (per request)
   std::string cursor;
+  bool all = false;  ///< follow next_cursor until the last page (each page one request)
 };
 
 /// `watch JOB [--exit-status] [--wait-timeout-s T]`.

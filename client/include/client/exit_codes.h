@@ -19,7 +19,8 @@ enum class ExitCode {
   kIo = 7,            ///< a file could not be read or written
   kNotFound = 8,      ///< no such job, sweep or file, or it belongs to another user (forbidden)
   kWatchTimeout = 9,  ///< `watch --timeout-s` ran out before the job reached a terminal state
-  kConflict = 10,     ///< not possible in the job's state (result of an unfinished job), or a reused key
+  kConflict =
+      10,  ///< not possible in the job's state (result of an unfinished job), a reused key, or a quota
 };
 
 /// The process exit status of a code.

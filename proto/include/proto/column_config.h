@@ -88,6 +88,10 @@ struct ColumnConfig {
 /// first error found is returned, in a fixed order (see docs/config.md, "Errors").
 Result<ColumnConfig> decodeColumnConfig(const std::string& json_text);
 
+/// The number of grains the scene of a valid config is estimated at, from the column volume (the estimate
+/// max_grains and the output bound are checked against; the built scene differs by some per cent).
+double estimatedGrains(const ColumnConfig& config);
+
 /// The canonical JSON form (every field, sorted keys, R_i_m and H_i_m, no alternatives).
 std::string encodeColumnConfig(const ColumnConfig& config);
 

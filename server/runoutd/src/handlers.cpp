@@ -127,7 +127,7 @@ proto::Reply storeErrorReply(const std::string& request_id, Error error, const s
 RequestHandler::RequestHandler(store::JobStore& store, JobBook& book, HandlerConfig config)
     : store_(store), book_(book), config_(std::move(config)) {}
 
-HandlerOutcome RequestHandler::handleFrames(const proto::Frames& frames) {
+HandlerOutcome RequestHandler::handleFrames(const proto::Frames& frames, std::size_t reply_room_bytes) {
   auto request = proto::decodeRequestFrames(frames, config_.limits.max_message_bytes);
   if (!request) {
     // The request id is worth finding for the error reply when the body itself parsed.
@@ -137,10 +137,10 @@ HandlerOutcome RequestHandler::handleFrames(const proto::Frames& frames) {
     }
     return HandlerOutcome{proto::errorReply(request_id, request.error()), {}};
   }
-  return handle(*request);
+  return handle(*request, reply_room_bytes);
 }
 
-HandlerOutcome RequestHandler::handle(const proto::Request& r) {
+HandlerOutcome RequestHandler::handle(const proto::Request& r, std::size_t reply_room_bytes) {
   return std::visit(
       [&](const auto& body) -> HandlerOutcome {
         using T = std::decay_t<decltype(body)>;
@@ -152,7 +152,7 @@ HandlerOutcome RequestHandler::handle(const proto::Request& r) {
         if constexpr (std::is_same_v<T, proto::WatchRequest>) return watch(r, body);
         if constexpr (std::is_same_v<T, proto::CancelRequest>) return cancel(r, body);
         if constexpr (std::is_same_v<T, proto::ResultRequest>) return result(r, body);
-        if constexpr (std::is_same_v<T, proto::FetchRequest>) return fetch(r, body);
+        if constexpr (std::is_same_v<T, proto::FetchRequest>) return fetch(r, body, reply_room_bytes);
         if constexpr (std::is_same_v<T, proto::PingRequest>) return ok(r, proto::PingReply{nowMs()});
       },
       r.body);
@@ -182,6 +182,9 @@ HandlerOutcome RequestHandler::submit(const proto::Request& r, const proto::Subm
   s.engine_version = config_.engine_version;
   s.idempotency_key = b.idempotency_key;
   s.reuse_cached = true;
+  s.max_pending = config_.quotas.maxPending(r.user);
+  if (auto q = config_.quotas.checkCoreHours(store_, r.user); !q)
+    return failStore(r.request_id, q.error(), "");
   auto outcome = store_.submit(s);
   if (!outcome) return failStore(r.request_id, outcome.error(), "");
   proto::SubmitReply reply;
@@ -203,6 +206,9 @@ HandlerOutcome RequestHandler::sweep(const proto::Request& r, const proto::Sweep
   s.grid_json = grid.dump();
   s.idempotency_key = b.idempotency_key;
   s.reuse_cached = true;
+  s.max_pending = config_.quotas.maxPending(r.user);
+  if (auto q = config_.quotas.checkCoreHours(store_, r.user); !q)
+    return failStore(r.request_id, q.error(), "");
   for (const auto& point : *points) {
     s.configs.push_back({proto::encodeColumnConfig(point.config), "", config_.engine_version});
   }
@@ -227,7 +233,8 @@ HandlerOutcome RequestHandler::status(const proto::Request& r, const proto::Stat
 }
 
 HandlerOutcome RequestHandler::list(const proto::Request& r, const proto::ListRequest& b) {
-  if (b.owner && *b.owner != r.user) {
+  const std::string owner = b.owner.value_or(r.user);
+  if (owner != r.user && config_.quotas.admins.count(r.user) == 0) {
     return fail(r.request_id, ErrorCode::kForbidden, "only an admin may list another user's jobs", "/owner");
   }
   if (b.limit > config_.limits.max_list_limit) {
@@ -236,37 +243,31 @@ HandlerOutcome RequestHandler::list(const proto::Request& r, const proto::ListRe
                     std::to_string(config_.limits.max_list_limit) + "]",
                 "/limit");
   }
-  std::size_t offset = 0;
+  // Keyset paging (docs/server.md): the cursor is "c" + the seq of the last job of the previous page,
+  // and the next page is the jobs below it, newest first, read from the (user, seq) index. So a page
+  // costs its own rows whatever the history, and jobs submitted meanwhile never shift a page.
+  std::optional<std::int64_t> before;
   if (b.cursor) {
     const std::string& c = *b.cursor;
-    if (c.size() < 2 || c[0] != 'o' || !std::all_of(c.begin() + 1, c.end(), ::isdigit) || c.size() > 12) {
+    if (c.size() < 2 || c.size() > 19 || c[0] != 'c' || !std::all_of(c.begin() + 1, c.end(), ::isdigit)) {
       return fail(r.request_id, ErrorCode::kInvalidArgument, "not a cursor of this server: " + c, "/cursor");
     }
-    offset = std::stoull(c.substr(1));
+    before = std::stoll(c.substr(1));
   }
-  store::JobFilter filter;
-  filter.sweep_id = b.sweep_id;
-  if (b.states.size() == 1) filter.state = store::parseJobState(proto::jobStateName(b.states[0]));
-  // The store lists in submission order; the protocol wants newest first, so read all and reverse.
-  std::vector<store::JobRecord> all;
-  for (int page_offset = 0;; page_offset += store::kMaxListLimit) {
-    auto page = store_.list(r.user, filter, store::kMaxListLimit, page_offset);
-    if (!page) return failStore(r.request_id, page.error(), "");
-    all.insert(all.end(), page->begin(), page->end());
-    if (static_cast<int>(page->size()) < store::kMaxListLimit) break;
+  std::vector<store::JobState> states;
+  for (proto::JobState st : b.states) {
+    if (auto parsed = store::parseJobState(proto::jobStateName(st))) states.push_back(*parsed);
   }
-  std::vector<store::JobRecord> matching;
-  for (auto it = all.rbegin(); it != all.rend(); ++it) {
-    const bool state_ok =
-        b.states.empty() || std::any_of(b.states.begin(), b.states.end(), [&](proto::JobState s) {
-          return proto::jobStateName(s) == store::jobStateName(it->state);
-        });
-    if (state_ok) matching.push_back(*it);
-  }
+  // One row more than the page tells whether there is a next page without a count.
+  auto page = store_.listNewest(owner, states, b.sweep_id, before, static_cast<int>(b.limit) + 1);
+  if (!page) return failStore(r.request_id, page.error(), "");
   proto::ListReply reply;
-  const std::size_t end = std::min(matching.size(), offset + static_cast<std::size_t>(b.limit));
-  for (std::size_t i = offset; i < end; ++i) reply.jobs.push_back(toJobStatus(matching[i], book_));
-  if (end < matching.size()) reply.next_cursor = "o" + std::to_string(end);
+  const std::size_t n = std::min(page->size(), static_cast<std::size_t>(b.limit));
+  for (std::size_t i = 0; i < n; ++i) reply.jobs.push_back(toJobStatus((*page)[i], book_));
+  if (page->size() > n) {
+    const std::string& last = (*page)[n - 1].id;  // "j-" + seq
+    reply.next_cursor = "c" + std::to_string(std::stoll(last.substr(2)));
+  }
   return ok(r, reply);
 }
 
@@ -274,7 +275,10 @@ HandlerOutcome RequestHandler::watch(const proto::Request& r, const proto::Watch
   auto job = ownJob(b.job_id, r.user);
   if (!job) return failStore(r.request_id, job.error(), "/job_id");
   HandlerOutcome out = ok(r, proto::WatchReply{toJobStatus(*job, book_)});
-  if (!store::isTerminal(job->state)) out.effects.watch_job = job->id;
+  if (!store::isTerminal(job->state)) {
+    out.effects.watch_job = job->id;
+    out.effects.watch_user = r.user;
+  }
   return out;
 }
 
@@ -335,7 +339,8 @@ HandlerOutcome RequestHandler::result(const proto::Request& r, const proto::Resu
   return ok(r, reply);
 }
 
-HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::FetchRequest& b) {
+HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::FetchRequest& b,
+                                     std::size_t reply_room_bytes) {
   auto job = ownJob(b.job_id, r.user);
   if (!job) return failStore(r.request_id, job.error(), "/job_id");
   if (job->state != store::JobState::kCompleted || !job->result_dir) {
@@ -362,12 +367,21 @@ HandlerOutcome RequestHandler::fetch(const proto::Request& r, const proto::Fetch
         std::to_string(b.offset) + " is past the end of " + b.file + " (" + std::to_string(total) + " bytes)",
         "/offset");
   }
+  const std::uint64_t size = std::min<std::uint64_t>(b.max_bytes, total - b.offset);
+  // Credit-based flow (PROTOCOL.md 5.9): a client that has not read the chunks it asked for gets no more
+  // until it does; the file is not even read. 4 KiB covers the JSON frame of the reply.
+  if (size + 4096 > reply_room_bytes) {
+    return fail(r.request_id, ErrorCode::kUnavailable,
+                "this connection has " + std::to_string(reply_room_bytes) +
+                    " bytes of reply credit left (--max-peer-queued-bytes) and this chunk needs " +
+                    std::to_string(size) + ": read the replies already sent before asking for more",
+                "");
+  }
   proto::FetchReply reply;
   reply.job_id = job->id;
   reply.file = b.file;
   reply.offset = b.offset;
   reply.total_bytes = total;
-  const std::uint64_t size = std::min<std::uint64_t>(b.max_bytes, total - b.offset);
   reply.chunk.resize(size);
   std::ifstream in(path, std::ios::binary);
   in.seekg(static_cast<std::streamoff>(b.offset));

@@ -1,6 +1,9 @@
 #include "server/runoutd/options.h"
 
 #include <cstdlib>
+#include <functional>
+#include <optional>
+#include <sstream>
 #include <thread>
 
 namespace runout::runoutd {
@@ -16,11 +19,28 @@ constexpr const char* kHelp =
     "  --data-dir           job store and runs/<id>/ (default $XDG_DATA_HOME/runout or "
     "~/.local/share/runout)\n"
     "  --jobs               concurrent jobs, one worker process each (default: core count; 0: queue only)\n"
-    "  --max-message-bytes  largest client message, all frames (default 8388608)\n"
+    "  --max-message-bytes  largest client message, all frames (default 2097152)\n"
     "  --worker-exe         the runout-worker executable (default: next to runoutd)\n"
     "  --progress-interval-s  worker progress report period (default 1)\n"
     "  --cancel-grace-s     SIGKILL a cancelled worker that has not stopped after S seconds (default 1)\n"
-    "  --max-attempts       attempts before a job interrupted by a server crash is failed (default 3)\n";
+    "  --max-attempts       attempts before a job interrupted by a server crash is failed (default 3)\n"
+    "limits (docs/server.md, \"Limits\"; 0 = no limit where marked *):\n"
+    "  --max-clients N            client connections (routing ids) served at once (default 1000)\n"
+    "  --client-idle-s S          forget a client silent for S seconds that holds no watch (default 600)\n"
+    "  --max-watchers N           watches in total (default 10000)\n"
+    "  --max-watchers-per-user N  (default 1000)\n"
+    "  --max-watchers-per-job N   (default 100)\n"
+    "  --max-peer-queued-bytes N  reply bytes queued for one client (default 16777216)\n"
+    "  --max-queued-bytes N       reply bytes queued for all clients (default 134217728)\n"
+    "  --client-sndhwm N          ZMQ_SNDHWM of the client socket, messages per client (default 1000)\n"
+    "  --max-job-memory-bytes N   * address-space limit of a worker (default 8589934592)\n"
+    "  --max-job-wall-s S         * wall-time limit of a worker (default 86400)\n"
+    "quotas per user (admins exempt):\n"
+    "  --quota-queued-jobs N      * PENDING jobs (default 1000)\n"
+    "  --quota-running-jobs N     * RUNNING jobs (default 0: only --jobs limits)\n"
+    "  --quota-core-hours H       * core-hours used, all time (default 0)\n"
+    "  --cores-per-job N          cores a job counts for in core-hours (default 1)\n"
+    "  --admin USER               exempt USER from quotas (repeatable)\n";
 
 Error bad(const std::string& message) { return Error{ErrorCode::kInvalidArgument, message, ""}; }
 
@@ -28,6 +48,52 @@ bool parseNumber(const std::string& text, double& out) {
   char* end = nullptr;
   out = std::strtod(text.c_str(), &end);
   return !text.empty() && end == text.c_str() + text.size();
+}
+
+/// The limit and quota flags: nullopt when `flag` is not one of them, else true or the error.
+std::optional<Result<bool>> parseLimitOption(const std::string& flag, const std::string& value, bool numeric,
+                                             double number, ServerOptions& o) {
+  struct Rule {
+    const char* flag;
+    double lo, hi;
+    bool integer;
+    std::function<void(double)> set;
+  };
+  const Rule rules[] = {
+      {"--max-clients", 1, 1e6, true, [&](double v) { o.max_clients = static_cast<std::size_t>(v); }},
+      {"--client-idle-s", 1, 1e7, false, [&](double v) { o.client_idle_s = v; }},
+      {"--max-watchers", 1, 1e7, true, [&](double v) { o.max_watchers = static_cast<std::size_t>(v); }},
+      {"--max-watchers-per-user", 1, 1e7, true,
+       [&](double v) { o.max_watchers_per_user = static_cast<std::size_t>(v); }},
+      {"--max-watchers-per-job", 1, 1e7, true,
+       [&](double v) { o.max_watchers_per_job = static_cast<std::size_t>(v); }},
+      {"--max-peer-queued-bytes", double(std::size_t{1} << 20), double(std::size_t{1} << 36), true,
+       [&](double v) { o.max_peer_queued_bytes = static_cast<std::size_t>(v); }},
+      {"--max-queued-bytes", double(std::size_t{1} << 20), double(std::size_t{1} << 40), true,
+       [&](double v) { o.max_queued_bytes = static_cast<std::size_t>(v); }},
+      {"--client-sndhwm", 10, 1e6, true, [&](double v) { o.client_sndhwm = static_cast<int>(v); }},
+      {"--max-job-memory-bytes", 0, 1e15, true,
+       [&](double v) { o.max_job_memory_bytes = static_cast<std::uint64_t>(v); }},
+      {"--max-job-wall-s", 0, 1e8, false, [&](double v) { o.max_job_wall_s = v; }},
+      {"--quota-queued-jobs", 0, 1e9, true,
+       [&](double v) { o.quota_queued_jobs = static_cast<std::int64_t>(v); }},
+      {"--quota-running-jobs", 0, 1e6, true, [&](double v) { o.quota_running_jobs = static_cast<int>(v); }},
+      {"--quota-core-hours", 0, 1e9, false, [&](double v) { o.quota_core_hours = v; }},
+      {"--cores-per-job", 1, 1024, true, [&](double v) { o.cores_per_job = static_cast<int>(v); }},
+  };
+  for (const Rule& r : rules) {
+    if (flag != r.flag) continue;
+    const bool whole = !r.integer || number == static_cast<double>(static_cast<std::int64_t>(number));
+    if (!numeric || !(number >= r.lo && number <= r.hi) || !whole) {
+      std::ostringstream msg;
+      msg << flag << " must be " << (r.integer ? "an integer " : "") << "in [" << r.lo << ", " << r.hi
+          << "], not " << value;
+      return Result<bool>(bad(msg.str()));
+    }
+    r.set(number);
+    return Result<bool>(true);
+  }
+  return std::nullopt;
 }
 
 }  // namespace
@@ -87,6 +153,10 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
         return bad("--max-attempts must be an integer in [1, 100]");
       }
       o.max_attempts = static_cast<int>(number);
+    } else if (flag == "--admin") {
+      o.admins.push_back(value);
+    } else if (auto limited = parseLimitOption(flag, value, numeric, number, o)) {
+      if (!*limited) return limited->error();
     } else {
       return bad("unknown option " + flag + " (see --help)");
     }

@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,7 +15,7 @@
 namespace runout::runoutd {
 
 Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string>& args,
-                           const std::string& log_path) {
+                           const std::string& log_path, std::uint64_t address_space_bytes) {
   // Everything the child needs is prepared before fork: after it, only async-signal-safe calls.
   std::vector<std::string> storage;
   storage.reserve(args.size() + 1);
@@ -48,6 +49,10 @@ Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string
     ::dup2(log_fd, 2);
     // Close the server's sockets, the store and its lock file: a worker must not hold the data-dir lock.
     ::syscall(SYS_close_range, 3U, ~0U, 0U);
+    if (address_space_bytes > 0) {
+      const rlimit as{static_cast<rlim_t>(address_space_bytes), static_cast<rlim_t>(address_space_bytes)};
+      ::setrlimit(RLIMIT_AS, &as);  // async-signal-safe; failure leaves the worker unlimited, as before
+    }
     ::execv(argv[0], argv.data());
     ::_exit(127);
   }

@@ -26,13 +26,9 @@ void ServerImpl::schedule() {
     return n;
   };
   while (active() < options_.jobs) {
-    auto claimed = store_.claimNext("local@" + host_);
-    if (!claimed) {
-      std::cerr << "runoutd: claim failed: " << claimed.error().describe() << std::endl;
-      return;
-    }
-    if (!*claimed) return;
-    launch(**claimed);
+    auto claimed = claimFair();  // fair_queue.cpp: round-robin over users, running quota
+    if (!claimed) return;
+    launch(*claimed);
   }
 }
 
@@ -60,11 +56,16 @@ void ServerImpl::launch(const store::JobRecord& job) {
   }
   std::ostringstream interval;
   interval << options_.progress_interval_s;
+  w.memory_limit_bytes = workerMemoryLimit(job.config_json, options_.max_job_memory_bytes);
+  if (options_.max_job_wall_s > 0) {
+    w.wall_deadline =
+        Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(options_.max_job_wall_s * 1000));
+  }
   auto pid = spawnProcess(
       options_.worker_exe,
       {"--endpoint", worker_endpoint_, "--job-id", job.id, "--attempt", std::to_string(job.attempts),
        "--config", config_path, "--out-dir", dir, "--progress-interval-s", interval.str()},
-      dir + "/worker.log");
+      dir + "/worker.log", w.memory_limit_bytes);
   if (!pid) {
     fail("cannot start worker: " + pid.error().message);
     return;
@@ -121,6 +122,10 @@ void ServerImpl::finishFromExit(Worker& w, int wait_status) {
     cancelJob(w);
     return;
   }
+  if (!w.limit_reason.empty()) {
+    failJob(w, w.limit_reason);
+    return;
+  }
   // Exit 0 without a done message seen (it may have been lost with the connection): the summary on
   // disk, written last by the pipeline, is the proof of a finished run.
   if (WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0) {
@@ -135,7 +140,12 @@ void ServerImpl::finishFromExit(Worker& w, int wait_status) {
       return;
     }
   }
-  failJob(w, describeExit(wait_status));
+  std::string reason = describeExit(wait_status);
+  if (w.memory_limit_bytes > 0 && WIFSIGNALED(wait_status)) {
+    reason += " (its memory limit was " + std::to_string(w.memory_limit_bytes >> 20) +
+              " MiB, --max-job-memory-bytes; a run past it ends so)";
+  }
+  failJob(w, reason);
 }
 
 void ServerImpl::complete(Worker& w, const nlohmann::json& summary) {
@@ -232,6 +242,15 @@ void ServerImpl::reap() {
 void ServerImpl::killOverdue() {
   const auto now = Clock::now();
   for (auto& [pid, w] : workers_by_pid_) {
+    if (w.wall_deadline && now >= *w.wall_deadline && !w.finalized) {
+      std::ostringstream reason;
+      reason << "the job ran longer than the wall-time limit of " << options_.max_job_wall_s
+             << " s (--max-job-wall-s) and was stopped";
+      w.limit_reason = reason.str();
+      w.wall_deadline.reset();
+      ::kill(pid, SIGKILL);
+      continue;
+    }
     if (w.kill_at && now >= *w.kill_at) {
       ::kill(pid, SIGKILL);
       w.kill_at.reset();

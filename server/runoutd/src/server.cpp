@@ -56,6 +56,11 @@ Result<bool> ServerImpl::start() {
   hc.engine_version = std::string("runout-engine ") + RUNOUT_VERSION;
   hc.data_dir = options_.data_dir;
   hc.limits.max_message_bytes = options_.max_message_bytes;
+  hc.quotas.queued_jobs = options_.quota_queued_jobs;
+  hc.quotas.running_jobs = options_.quota_running_jobs;
+  hc.quotas.core_hours = options_.quota_core_hours;
+  hc.quotas.cores_per_job = options_.cores_per_job;
+  hc.quotas.admins = {options_.admins.begin(), options_.admins.end()};
   handler_ = std::make_unique<RequestHandler>(store_, book_, hc);
   if (options_.worker_exe.empty()) options_.worker_exe = selfDir() + "/runout-worker";
 
@@ -65,7 +70,12 @@ Result<bool> ServerImpl::start() {
     // Far larger messages drop the connection instead of filling memory; up to the limit plus some
     // slack they arrive and get a limit_exceeded reply (PROTOCOL.md, "Transport").
     clients_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(options_.max_message_bytes + (64u << 10)));
-    clients_.set(zmq::sockopt::sndhwm, 10000);
+    // Per peer: at most this many replies and events queued (the OutboundLedger bounds their bytes).
+    clients_.set(zmq::sockopt::sndhwm, options_.client_sndhwm);
+    // ZMTP heartbeats: a peer that stops answering for 30 s has its connection closed by libzmq, so
+    // its watches end at the next event (EHOSTUNREACH) instead of lingering.
+    clients_.set(zmq::sockopt::heartbeat_ivl, 10000);
+    clients_.set(zmq::sockopt::heartbeat_timeout, 30000);
     clients_.bind(options_.bind);
     endpoint_ = clients_.get(zmq::sockopt::last_endpoint);
     workers_.set(zmq::sockopt::router_mandatory, 1);
@@ -96,10 +106,11 @@ int ServerImpl::run() {
     if (schedule_needed_) schedule();
     long timeout_ms = 500;
     for (const auto& [pid, w] : workers_by_pid_) {
-      if (!w.kill_at) continue;
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(*w.kill_at - Clock::now()).count();
-      timeout_ms = std::max(0L, std::min<long>(timeout_ms, left + 1));
+      for (const auto& at : {w.kill_at, w.wall_deadline}) {
+        if (!at) continue;
+        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(*at - Clock::now()).count();
+        timeout_ms = std::max(0L, std::min<long>(timeout_ms, left + 1));
+      }
     }
     zmq::pollitem_t items[] = {{clients_.handle(), 0, ZMQ_POLLIN, 0},
                                {workers_.handle(), 0, ZMQ_POLLIN, 0},
@@ -127,10 +138,11 @@ int ServerImpl::run() {
       reap();
       killOverdue();
       for (int budget = 0; budget < 1000; ++budget) {
-        std::vector<zmq::message_t> parts;
-        if (!zmq::recv_multipart(clients_, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-        onClientMessage(parts);
+        auto in = recvBounded(clients_, options_.max_message_bytes);
+        if (!in) break;
+        onClientMessage(*in);
       }
+      expireIdlePeers();
     } catch (const zmq::error_t& e) {
       // Not expected (signals are blocked, sends are DONTWAIT); one bad turn must not end the server.
       std::cerr << "runoutd: ZeroMQ error in the poll loop (going on): " << e.what() << std::endl;
@@ -140,24 +152,44 @@ int ServerImpl::run() {
   return 0;
 }
 
-bool ServerImpl::sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply) {
+SendResult ServerImpl::sendToClient(const std::string& routing_id, bool delimiter,
+                                    const proto::Reply& reply) {
   proto::Frames frames = proto::encodeReplyFrames(reply);
+  std::size_t bytes = 0;
+  for (const auto& f : frames) bytes += f.size();
+  // Reply credit (outbound.h): what this peer has not read yet, and all peers together, stay bounded.
+  if (!outbound_.admits(routing_id, bytes)) return SendResult::kFull;
   try {
     if (!clients_.send(zmq::buffer(routing_id), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
-      return false;  // the client's pipe is full: drop (it re-asks with status)
+      return SendResult::kFull;  // the client's pipe is full: drop (it re-asks with status)
     }
     if (delimiter) clients_.send(zmq::message_t(), zmq::send_flags::sndmore);
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      clients_.send(zmq::buffer(frames[i]),
+      clients_.send(outbound_.frame(routing_id, std::move(frames[i])),
                     i + 1 < frames.size() ? zmq::send_flags::sndmore : zmq::send_flags::none);
     }
-    return true;
+    return SendResult::kSent;
   } catch (const zmq::error_t&) {
-    return false;  // EHOSTUNREACH: the client is gone
+    return SendResult::kGone;  // EHOSTUNREACH: the client is gone
   }
 }
 
-void ServerImpl::onClientMessage(std::vector<zmq::message_t>& parts) {
+void ServerImpl::forgetPeer(const std::string& routing_id) {
+  watchers_.removePeer(routing_id);
+  peers_.remove(routing_id);
+  outbound_.forget(routing_id);
+}
+
+void ServerImpl::expireIdlePeers() {
+  const auto now = Clock::now();
+  if (now < next_expiry_) return;
+  next_expiry_ = now + std::chrono::seconds(1);
+  const auto gone = peers_.expire(now, [&](const std::string& id) { return watchers_.hasPeer(id); });
+  for (const auto& id : gone) outbound_.forget(id);
+}
+
+void ServerImpl::onClientMessage(InboundMessage& in) {
+  auto& parts = in.parts;
   if (parts.empty()) return;
   const std::string routing_id = sendable(parts[0]);
   std::size_t first = 1;
@@ -168,19 +200,49 @@ void ServerImpl::onClientMessage(std::vector<zmq::message_t>& parts) {
   }
   proto::Frames frames;
   for (std::size_t i = first; i < parts.size(); ++i) frames.push_back(sendable(parts[i]));
+  auto peekId = [&]() -> std::string {
+    if (frames.size() < 2) return "";
+    return proto::peekRequestId(nlohmann::json::parse(frames[1], nullptr, false));
+  };
+  if (!peers_.touch(routing_id, Clock::now())) {
+    sendToClient(routing_id, delimiter,
+                 proto::errorReply(peekId(), Error{ErrorCode::kUnavailable,
+                                                   "the server serves " + std::to_string(peers_.capacity()) +
+                                                       " connections already (--max-clients); retry later",
+                                                   ""}));
+    outbound_.forget(routing_id);
+    return;
+  }
+  if (in.over_limit) {
+    sendToClient(routing_id, delimiter,
+                 proto::errorReply(peekId(),
+                                   Error{ErrorCode::kLimitExceeded,
+                                         "message of " + std::to_string(in.frames) + " frames and " +
+                                             std::to_string(in.total_bytes) + " bytes is over the limit of " +
+                                             std::to_string(options_.max_message_bytes) +
+                                             " bytes, all frames (--max-message-bytes)",
+                                         ""}));
+    return;
+  }
   HandlerOutcome out;
   try {
-    out = handler_->handleFrames(frames);
+    out = handler_->handleFrames(frames, outbound_.room(routing_id));
   } catch (const std::exception& e) {
     // A handler bug must not take the server down: answer internal and go on.
     out = HandlerOutcome{
         proto::errorReply("", Error{ErrorCode::kInternal, std::string("internal error: ") + e.what(), ""}),
         {}};
   }
-  sendToClient(routing_id, delimiter, out.reply);
   if (out.effects.watch_job) {
-    watchers_[*out.effects.watch_job].push_back({routing_id, delimiter, out.reply.request_id});
+    // Registered before the reply is sent, so a refused watch is answered with the limit instead.
+    auto added = watchers_.add(
+        Watcher{routing_id, delimiter, out.reply.request_id, *out.effects.watch_job, out.effects.watch_user});
+    if (!added) {
+      out.reply = proto::errorReply(out.reply.request_id, added.error());
+      out.effects.watch_job.reset();
+    }
   }
+  if (sendToClient(routing_id, delimiter, out.reply) == SendResult::kGone) forgetPeer(routing_id);
   applyEffects(out.effects);
 }
 
@@ -206,8 +268,8 @@ void ServerImpl::applyEffects(const Effects& effects) {
 }
 
 void ServerImpl::emitEvent(const store::JobRecord& job, proto::EventKind kind) {
-  auto it = watchers_.find(job.id);
-  if (it == watchers_.end()) return;
+  const std::vector<std::uint64_t> ids = watchers_.ofJob(job.id);
+  if (ids.empty()) return;
   proto::ProgressEvent ev;
   ev.job_id = job.id;
   ev.seq = book_.seq(job);
@@ -216,17 +278,19 @@ void ServerImpl::emitEvent(const store::JobRecord& job, proto::EventKind kind) {
   ev.state = proto::jobStateFromName(store::jobStateName(job.state)).value_or(proto::JobState::kFailed);
   ev.progress = book_.progress(job);
   ev.error = job.error;
-  auto& list = it->second;
-  for (std::size_t i = 0; i < list.size();) {
-    if (sendToClient(list[i].routing_id, list[i].delimiter, proto::Reply{list[i].request_id, ev})) {
-      ++i;
-    } else if (kind == proto::EventKind::kProgress) {
-      ++i;  // a full pipe drops a progress event; the client sees the seq gap
-    } else {
-      list.erase(list.begin() + static_cast<std::ptrdiff_t>(i));
+  for (std::uint64_t id : ids) {
+    const Watcher* w = watchers_.find(id);
+    if (w == nullptr) continue;  // removed with its peer while this loop ran
+    const SendResult sent = sendToClient(w->routing_id, w->delimiter, proto::Reply{w->request_id, ev});
+    if (sent == SendResult::kGone) {
+      const std::string peer = w->routing_id;  // a copy: forgetPeer removes *w
+      forgetPeer(peer);                        // O(its watches), each removal O(1)
+    } else if (sent == SendResult::kFull && kind == proto::EventKind::kState) {
+      watchers_.remove(id);  // a lost state change cannot be made good by later events: end the watch
     }
+    // A full pipe drops a progress event; the client sees the seq gap.
   }
-  if (store::isTerminal(job.state) || list.empty()) watchers_.erase(it);
+  if (store::isTerminal(job.state)) watchers_.removeJob(job.id);
 }
 
 void ServerImpl::emitState(const store::JobRecord& job) {

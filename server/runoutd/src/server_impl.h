@@ -15,10 +15,14 @@
 #include <vector>
 #include <zmq.hpp>
 
+#include "inbound.h"
+#include "outbound.h"
+#include "peers.h"
 #include "server/runoutd/handlers.h"
 #include "server/runoutd/options.h"
 #include "server/runoutd/worker_protocol.h"
 #include "server/store/job_store.h"
+#include "watchers.h"
 
 namespace runout::runoutd {
 
@@ -57,29 +61,45 @@ struct Worker {
   std::int64_t started_ms = 0;  ///< [unix ms]
   bool finalized = false;       ///< its job reached a terminal state already
   bool cancel_requested = false;
-  std::optional<Clock::time_point> kill_at;     ///< SIGKILL it then if still alive
-  std::optional<Clock::time_point> last_event;  ///< last progress event sent to watchers
+  std::optional<Clock::time_point> kill_at;        ///< SIGKILL it then if still alive
+  std::optional<Clock::time_point> last_event;     ///< last progress event sent to watchers
+  std::optional<Clock::time_point> wall_deadline;  ///< --max-job-wall-s: SIGKILL it then
+  std::string limit_reason;                        ///< set when a limit killed it: the job's error
+  std::uint64_t memory_limit_bytes = 0;            ///< its RLIMIT_AS (0: none)
 };
 
-/// A client that watches a job: its events go to this routing id with the watch's request_id.
-struct Watcher {
-  std::string routing_id;
-  bool delimiter = false;  ///< a REQ client: echo the empty frame
-  std::string request_id;
+/// How a send to a client went.
+enum class SendResult {
+  kSent,
+  kFull,  ///< its pipe (ZMQ_SNDHWM) or its reply credit (OutboundLedger) is full: dropped
+  kGone,  ///< the peer is not connected (EHOSTUNREACH with ZMQ_ROUTER_MANDATORY)
 };
+
+/// The RLIMIT_AS of a worker for a job [bytes]: 4 GiB (thread stacks, malloc arenas, libraries are
+/// address space, not memory) plus 32 KiB per grain the config is estimated at, at most `cap` (0: none).
+std::uint64_t workerMemoryLimit(const std::string& config_json, std::uint64_t cap);
 
 /// Everything one runoutd holds; used from the poll-loop thread only.
 class ServerImpl {
  public:
   ServerImpl(ServerOptions options, store::JobStore store)
-      : options_(std::move(options)), store_(std::move(store)) {}
+      : options_(std::move(options)),
+        store_(std::move(store)),
+        watchers_(WatcherLimits{options_.max_watchers, options_.max_watchers_per_user,
+                                options_.max_watchers_per_job}),
+        peers_(options_.max_clients,
+               std::chrono::milliseconds(static_cast<std::int64_t>(options_.client_idle_s * 1000))),
+        outbound_(options_.max_peer_queued_bytes, options_.max_queued_bytes) {}
 
   Result<bool> start();
   int run();
   std::string endpoint_;
 
  private:
-  void onClientMessage(std::vector<zmq::message_t>& parts);
+  void onClientMessage(InboundMessage& in);
+  void forgetPeer(const std::string& routing_id);
+  void expireIdlePeers();
+  std::optional<store::JobRecord> claimFair();
   void onWorkerMessage(std::vector<zmq::message_t>& parts);
   void applyEffects(const Effects& effects);
   void schedule();
@@ -93,7 +113,7 @@ class ServerImpl {
   void cancelJob(Worker& w);
   void emitState(const store::JobRecord& job);
   void emitEvent(const store::JobRecord& job, proto::EventKind kind);
-  bool sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply);
+  SendResult sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply);
   void shutdown();
   std::string runDir(const std::string& job_id) const {
     return (std::filesystem::path(options_.data_dir) / "runs" / job_id).string();
@@ -109,7 +129,11 @@ class ServerImpl {
   std::string worker_endpoint_;
   std::map<pid_t, Worker> workers_by_pid_;
   std::map<std::string, pid_t> pid_by_identity_;
-  std::map<std::string, std::vector<Watcher>> watchers_;
+  WatcherRegistry watchers_;
+  PeerTable peers_;
+  OutboundLedger outbound_;
+  std::string last_claimed_user_;  ///< round-robin position of the fair scheduler (fair_queue.cpp)
+  Clock::time_point next_expiry_ = Clock::now();
   bool schedule_needed_ = true;
   std::string host_ = hostName();
 };

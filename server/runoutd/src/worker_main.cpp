@@ -3,11 +3,13 @@
 // every --progress-interval-s, stops when told to cancel (its progress callback returns false), and
 // sends the final summary. The same binary could run on another host: it needs only the endpoint and a
 // folder. Protocol: server/runoutd/worker_protocol.h.
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <chrono>
 #include <fstream>
 #include <iostream>
+#include <new>
 #include <optional>
 #include <sstream>
 #include <string>
@@ -128,7 +130,26 @@ int main(int argc, char** argv) {
   };
   // Checks run more often than reports, so a cancel takes effect well within a second.
   const double check_interval_s = std::min(0.2, a.progress_interval_s);
-  auto summary = runout::pipeline::runColumnJob(*config, a.out_dir, progress, check_interval_s);
+  // Past RLIMIT_AS (runoutd sets it from --max-job-memory-bytes and the job's grain estimate) an
+  // allocation throws: that is the job's readable error, not a crash.
+  auto memoryLimit = [] {
+    rlimit as{};
+    ::getrlimit(RLIMIT_AS, &as);
+    return as.rlim_cur == RLIM_INFINITY
+               ? std::string("none")
+               : std::to_string(static_cast<unsigned long long>(as.rlim_cur >> 20)) + " MiB";
+  };
+  auto outOfMemory = [&] {
+    return fail("out of memory: the run needed more than the worker's memory limit (" + memoryLimit() +
+                " of address space; runoutd --max-job-memory-bytes)");
+  };
+  runout::Result<nlohmann::json> summary = nlohmann::json(nullptr);
+  try {
+    summary = runout::pipeline::runColumnJob(*config, a.out_dir, progress, check_interval_s);
+  } catch (const std::bad_alloc&) {
+    return outOfMemory();
+  }
+  if (!summary && summary.error().message.find("bad_alloc") != std::string::npos) return outOfMemory();
   if (!summary) return fail(summary.error().describe());
   json done = message("done");
   done["status"] = summary->value("status", "failed");

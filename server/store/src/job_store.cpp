@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <system_error>
 #include <utility>
 #include <variant>
@@ -372,6 +373,26 @@ Result<JobRecord> loadJob(sqlite3* db, std::string_view id, std::optional<std::s
   return std::move(**j);
 }
 
+// The queued-jobs quota, checked inside the submit transaction after the idempotency lookup (a retried
+// submit of a job that exists is never refused by it): the user's PENDING jobs plus `adding` must stay
+// within `max_pending`.
+Result<bool> checkPendingQuota(sqlite3* db, const std::string& user, std::optional<std::int64_t> max_pending,
+                               std::int64_t adding) {
+  if (!max_pending) return true;
+  auto n = rows<std::int64_t>(db, "SELECT count(*) FROM jobs WHERE user = ?1 AND state = 'PENDING'", {user},
+                              [](const Stmt& st) { return st.i64(0).value_or(0); });
+  if (!n) return n.error();
+  const std::int64_t queued = n->empty() ? 0 : n->front();
+  if (queued + adding > *max_pending) {
+    return Error{ErrorCode::kQuotaExceeded,
+                 "quota exceeded: user " + user + " has " + std::to_string(queued) + " queued job(s); " +
+                     std::to_string(adding) + " more would pass the limit of " +
+                     std::to_string(*max_pending) + " queued jobs per user (--quota-queued-jobs)",
+                 ""};
+  }
+  return true;
+}
+
 Error conflict(std::string message, std::string path) {
   return Error{kConflictCode, std::move(message), std::move(path)};
 }
@@ -539,6 +560,16 @@ Result<JobStore> JobStore::open(const std::filesystem::path& data_dir, JobStoreO
   if (*fk != "1") return Error{ErrorCode::kInternal, "job store: SQLite refused foreign_keys=ON", {}};
 
   if (auto m = migrate(db); !m) return m.error();
+  // Indexes are derived data: created here when missing instead of in a numbered migration, so a store
+  // written by an older build gains them without a schema version. jobs_user_seq serves list pages
+  // newest first (keyset on seq); jobs_pending_user the round-robin claim over users (claimNextOf,
+  // nextPendingUser): both are O(log n) per call.
+  if (auto i = exec(db, "CREATE INDEX IF NOT EXISTS jobs_user_seq ON jobs(user, seq)"); !i) return i.error();
+  if (auto i =
+          exec(db, "CREATE INDEX IF NOT EXISTS jobs_pending_user ON jobs(user, seq) WHERE state = 'PENDING'");
+      !i) {
+    return i.error();
+  }
   return store;
 }
 
@@ -569,6 +600,7 @@ Result<SubmitOutcome> JobStore::submit(const JobSubmission& sub) {
         return SubmitOutcome{std::move(**seen), false};
       }
     }
+    if (auto q = checkPendingQuota(db_, sub.user, sub.max_pending, 1); !q) return q.error();
     if (sub.sweep_id) {
       auto owner = rows<std::string>(db_, "SELECT user FROM sweeps WHERE id = ?1", {*sub.sweep_id},
                                      [](const Stmt& s) { return s.str(0); });
@@ -613,6 +645,11 @@ Result<SweepOutcome> JobStore::createSweep(const SweepSubmission& sub) {
         if (!jobs) return jobs.error();
         return SweepOutcome{std::move(sweep), std::move(*jobs), false};
       }
+    }
+    if (auto q =
+            checkPendingQuota(db_, sub.user, sub.max_pending, static_cast<std::int64_t>(sub.configs.size()));
+        !q) {
+      return q.error();
     }
     auto seq = nextCounter(db_, "sweep");
     if (!seq) return seq.error();
@@ -813,6 +850,70 @@ Result<WalCheckpoint> JobStore::checkpoint() {
   const int rc = sqlite3_wal_checkpoint_v2(db_, nullptr, SQLITE_CHECKPOINT_TRUNCATE, &log, &done);
   if (rc != SQLITE_OK) return sqliteError(db_, rc, "wal checkpoint");
   return WalCheckpoint{log, done};
+}
+
+}  // namespace runout::store
+
+// ---------------------------------------------------------------------------------------------------
+// Fair share and paging (docs/server.md, "Quotas and fair share")
+
+namespace runout::store {
+
+Result<std::optional<std::string>> JobStore::nextPendingUser(std::string_view after) {
+  auto r = rows<std::string>(
+      db_, "SELECT user FROM jobs WHERE state = 'PENDING' AND user > ?1 ORDER BY user LIMIT 1", {after},
+      [](const Stmt& s) { return s.str(0); });
+  if (!r) return r.error();
+  if (r->empty()) return std::optional<std::string>{};
+  return std::optional<std::string>(r->front());
+}
+
+Result<std::optional<JobRecord>> JobStore::claimNextOf(std::string_view user, std::string_view worker) {
+  const std::int64_t now = nowMs();
+  const Arg w = worker.empty() ? Arg(nullptr) : Arg(worker);
+  return transaction(db_, [&]() -> Result<std::optional<JobRecord>> {
+    return oneJob(
+        db_,
+        "UPDATE jobs SET state = 'RUNNING', attempts = attempts + 1, started_ms = ?1, worker = ?2"
+        " WHERE seq = (SELECT seq FROM jobs WHERE state = 'PENDING' AND user = ?3 ORDER BY seq LIMIT 1)"
+        " RETURNING " +
+            std::string(kJobColumns),
+        {now, w, user});
+  });
+}
+
+Result<std::vector<JobRecord>> JobStore::listNewest(std::string_view user,
+                                                    const std::vector<JobState>& states,
+                                                    const std::optional<std::string>& sweep_id,
+                                                    std::optional<std::int64_t> before_seq, int limit) {
+  if (limit < 1 || limit > kMaxListLimit) {
+    return Error{ErrorCode::kOutOfRange, "limit must be in [1, " + std::to_string(kMaxListLimit) + "]",
+                 "/limit"};
+  }
+  // One state: the (user, state, seq) index; a sweep: (sweep_id, seq); otherwise (user, seq) scanned
+  // backwards, filtering: a page costs its rows plus the rows it skips, never the whole history.
+  std::string in = "''";
+  if (!states.empty()) {
+    in.clear();
+    for (JobState st : states) in += (in.empty() ? "'" : ",'") + std::string(jobStateName(st)) + "'";
+  }
+  const std::string sql = selectJobs("WHERE user = ?1 AND seq < ?2 AND (?3 IS NULL OR sweep_id = ?3)" +
+                                     std::string(states.empty() ? "" : " AND state IN (" + in + ")") +
+                                     " ORDER BY seq DESC LIMIT ?4");
+  return jobRows(db_, sql,
+                 {user, before_seq.value_or(std::numeric_limits<std::int64_t>::max()), opt(sweep_id),
+                  static_cast<std::int64_t>(limit)});
+}
+
+Result<std::int64_t> JobStore::usedWallMs(std::string_view user) {
+  const std::int64_t now = nowMs();
+  auto r = rows<std::int64_t>(
+      db_,
+      "SELECT coalesce(sum(max(0, coalesce(finished_ms, ?2) - started_ms)), 0) FROM jobs"
+      " WHERE user = ?1 AND started_ms IS NOT NULL AND cached_from IS NULL AND state <> 'PENDING'",
+      {user, now}, [](const Stmt& s) { return s.i64(0).value_or(0); });
+  if (!r) return r.error();
+  return r->empty() ? 0 : r->front();
 }
 
 }  // namespace runout::store

@@ -42,6 +42,8 @@ std::string_view errorCodeName(ErrorCode code) {
       return "unavailable";
     case ErrorCode::kVersionMismatch:
       return "version_mismatch";
+    case ErrorCode::kQuotaExceeded:
+      return "quota_exceeded";
   }
   return "internal";
 }

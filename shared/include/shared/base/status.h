@@ -31,6 +31,7 @@ enum class ErrorCode {
   kConflict,         ///< not possible in the job's current state, or an idempotency key reused differently
   kUnavailable,      ///< the server cannot take the request now (shutting down, queue full): retry later
   kVersionMismatch,  ///< the peer speaks another protocol version
+  kQuotaExceeded,    ///< a per-user quota (queued jobs, core-hours) is used up; the message names the limit
 };
 
 /// Lower-case, stable name of a code, e.g. "out_of_range".

@@ -4,6 +4,7 @@
 // proto/ owns the serialisation.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "proto/messages.h"
+#include "server/runoutd/quotas.h"
 #include "server/store/job_store.h"
 
 namespace runout::runoutd {
@@ -44,11 +46,13 @@ struct HandlerConfig {
   std::string engine_version;              ///< second cache key of every job
   std::string data_dir;                    ///< results live in data_dir/runs/<id>/
   proto::ServerLimits limits;              ///< what hello announces and the handlers enforce
+  QuotaPolicy quotas;                      ///< per-user quotas checked at submit; admins (also for list)
 };
 
 /// What the transport must do after sending the reply.
 struct Effects {
   std::optional<std::string> watch_job;   ///< register the requester as a watcher of this job
+  std::string watch_user;                 ///< the requester of watch_job (watch limits are per user)
   std::vector<std::string> stop_jobs;     ///< RUNNING jobs whose cancel was recorded: stop their workers
   std::vector<store::JobRecord> changed;  ///< jobs whose state this request changed (send state events)
   bool schedule = false;                  ///< new PENDING jobs exist
@@ -67,10 +71,12 @@ class RequestHandler {
 
   /// A raw message (routing-id and delimiter frames already stripped): decodes it and handles it, or
   /// answers the decode error (request_id "" when it could not be read).
-  HandlerOutcome handleFrames(const proto::Frames& frames);
+  /// `reply_room_bytes` is what the transport may still queue for this client (OutboundLedger): a fetch
+  /// chunk that does not fit is answered `unavailable` without reading the file.
+  HandlerOutcome handleFrames(const proto::Frames& frames, std::size_t reply_room_bytes = SIZE_MAX);
 
   /// A decoded request.
-  HandlerOutcome handle(const proto::Request& request);
+  HandlerOutcome handle(const proto::Request& request, std::size_t reply_room_bytes = SIZE_MAX);
 
   const HandlerConfig& config() const { return config_; }
 
@@ -83,7 +89,7 @@ class RequestHandler {
   HandlerOutcome watch(const proto::Request& r, const proto::WatchRequest& b);
   HandlerOutcome cancel(const proto::Request& r, const proto::CancelRequest& b);
   HandlerOutcome result(const proto::Request& r, const proto::ResultRequest& b);
-  HandlerOutcome fetch(const proto::Request& r, const proto::FetchRequest& b);
+  HandlerOutcome fetch(const proto::Request& r, const proto::FetchRequest& b, std::size_t reply_room_bytes);
 
   /// A job of the requester, or the protocol error (not_found at /job_id for unknown and foreign ids).
   Result<store::JobRecord> ownJob(const std::string& job_id, const std::string& user);

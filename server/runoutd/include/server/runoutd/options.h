@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -15,11 +16,31 @@ struct ServerOptions {
   std::string endpoint_file;                  ///< when set: the bound endpoint is written here (atomically)
   std::string data_dir;                       ///< job store and runs/; empty: defaultDataDir()
   int jobs = 0;  ///< concurrent jobs (worker processes); < 0: core count; 0: queue only
-  std::size_t max_message_bytes = std::size_t{8} << 20;  ///< largest client message, all frames [bytes]
+  std::size_t max_message_bytes = std::size_t{2} << 20;  ///< largest client message, all frames [bytes]
   std::string worker_exe;                                ///< runout-worker; empty: next to runoutd
   double progress_interval_s = 1.0;                      ///< how often a worker reports progress [s]
   double cancel_grace_s = 1.0;                           ///< SIGKILL a cancelled worker after this long [s]
   int max_attempts = 3;  ///< attempts before an interrupted job FAILS instead of rerunning
+
+  // Bounds on what clients can make the server hold (docs/server.md, "Limits"). 0 means no limit where
+  // a comment says so.
+  std::size_t max_clients = 1000;    ///< client peers (routing ids) served at once; more get `unavailable`
+  double client_idle_s = 600;        ///< a peer silent this long is forgotten (its watches end) [s]
+  std::size_t max_watchers = 10000;  ///< watches held in total
+  std::size_t max_watchers_per_user = 1000;                   ///< watches one user holds
+  std::size_t max_watchers_per_job = 100;                     ///< watches of one job
+  std::size_t max_peer_queued_bytes = std::size_t{16} << 20;  ///< replies queued for one peer [bytes]
+  std::size_t max_queued_bytes = std::size_t{128} << 20;      ///< replies queued for all peers [bytes]
+  int client_sndhwm = 1000;  ///< ZMQ_SNDHWM of the client socket [messages per peer]
+  std::uint64_t max_job_memory_bytes = std::uint64_t{8} << 30;  ///< RLIMIT_AS cap of a worker; 0: none
+  double max_job_wall_s = 86400;  ///< a worker running longer is killed; 0: none
+
+  // Quotas and fair share (docs/server.md, "Quotas and fair share"); admins are exempt.
+  std::int64_t quota_queued_jobs = 1000;  ///< PENDING jobs per user; 0: no limit
+  int quota_running_jobs = 0;             ///< RUNNING jobs per user; 0: only --jobs limits
+  double quota_core_hours = 0;            ///< core-hours per user (all time); 0: no limit
+  int cores_per_job = 1;                  ///< cores one job counts for in core-hours
+  std::vector<std::string> admins;        ///< users exempt from quotas (until roles come from the users file)
 };
 
 /// $XDG_DATA_HOME/runout, else $HOME/.local/share/runout, else ./runout-data.

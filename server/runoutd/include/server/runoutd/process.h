@@ -3,6 +3,7 @@
 
 #include <sys/types.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -14,8 +15,10 @@ namespace runout::runoutd {
 /// every other inherited descriptor is closed, and the child gets SIGKILL when runoutd dies
 /// (PR_SET_PDEATHSIG), so a crashed server leaves no worker writing into a job folder that the
 /// restarted server will rerun. Returns the pid.
+/// `address_space_bytes` > 0 sets the child's RLIMIT_AS (soft and hard) before exec: an allocation past
+/// it fails in the worker (std::bad_alloc), which reports it as the job's error.
 Result<pid_t> spawnProcess(const std::string& exe, const std::vector<std::string>& args,
-                           const std::string& log_path);
+                           const std::string& log_path, std::uint64_t address_space_bytes = 0);
 
 /// A waitpid status as a job's error: "worker exited with code 3", "worker killed by signal 9 (SIGKILL)".
 std::string describeExit(int wait_status);

@@ -102,6 +102,9 @@ struct JobSubmission {
   /// (any user's), the new job is created COMPLETED at once, with that job's summary and result_dir
   /// and cached_from set to the job that actually ran. One transaction, like any submit.
   bool reuse_cached = false;
+  /// When set: refuse with kQuotaExceeded when the user already has this many PENDING jobs (checked
+  /// after the idempotency lookup, in the same transaction).
+  std::optional<std::int64_t> max_pending{};
 };
 
 /// The result of submit.
@@ -125,6 +128,7 @@ struct SweepSubmission {
   std::vector<SweepConfig> configs;            ///< one job each, in this order; 1 to kMaxSweepJobs
   std::optional<std::string> idempotency_key;  ///< a retried sweep request returns the first sweep
   bool reuse_cached = false;                   ///< as in JobSubmission, per config
+  std::optional<std::int64_t> max_pending{};   ///< as in JobSubmission: PENDING + configs.size() at most this
 };
 
 /// Most jobs one sweep may create.
@@ -244,6 +248,26 @@ class JobStore {
   /// id counter so a wall-clock step cannot reorder the queue): it becomes RUNNING with attempts+1,
   /// started_ms = now and worker set (empty worker: NULL). nullopt when nothing is pending.
   Result<std::optional<JobRecord>> claimNext(std::string_view worker = {});
+
+  /// The first user (byte order) after `after` with a PENDING job; nullopt when there is none (the
+  /// round-robin scheduler then starts again from ""). O(log n) on the jobs_pending_user index.
+  Result<std::optional<std::string>> nextPendingUser(std::string_view after);
+
+  /// Claims the oldest PENDING job of one user, as claimNext does for all users.
+  Result<std::optional<JobRecord>> claimNextOf(std::string_view user, std::string_view worker = {});
+
+  /// One page of the user's jobs, newest first (by seq, i.e. submission order, descending): those with
+  /// seq below `before_seq` (absent: from the newest), in one of `states` (empty: any), of `sweep_id`
+  /// when given; at most `limit` (1 to kMaxListLimit). Keyset paging: the cost is the page, not the
+  /// user's history. JobRecord::id carries the seq ("j-" + seq).
+  Result<std::vector<JobRecord>> listNewest(std::string_view user, const std::vector<JobState>& states,
+                                            const std::optional<std::string>& sweep_id,
+                                            std::optional<std::int64_t> before_seq, int limit);
+
+  /// Wall time the user's jobs have run [ms]: for every job that started (cache hits excluded), its
+  /// latest attempt's start to its end (or now while RUNNING). Earlier interrupted attempts are not
+  /// counted (the store keeps only the latest start).
+  Result<std::int64_t> usedWallMs(std::string_view user);
 
   /// RUNNING -> COMPLETED with the summary and the result folder (not empty). A job whose cancel was
   /// requested may still complete: its result exists.
