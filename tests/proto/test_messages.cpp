@@ -524,12 +524,12 @@ TEST(Replies, ErrorsInRepliesHavePaths) {
 
 TEST(Replies, UnknownErrorCodeReadsAsInternal) {
   Json body = encodeReply(exampleReplies()[11]);
-  body["error"]["code"] = "quota_exceeded";
+  body["error"]["code"] = "some_future_code";
   Result<Reply> back = decodeReply(body);
   ASSERT_TRUE(back.ok()) << back.error().describe();
   const Error& e = std::get<Error>(back->body);
   EXPECT_EQ(e.code, ErrorCode::kInternal);
-  EXPECT_NE(e.message.find("quota_exceeded"), std::string::npos);
+  EXPECT_NE(e.message.find("some_future_code"), std::string::npos);
 }
 
 TEST(ErrorCodes, NamesAreStableUniqueAndComplete) {

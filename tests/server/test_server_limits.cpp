@@ -234,7 +234,8 @@ TEST(RunoutdLimits, WatchLimitsAreEnforced) {
   TestClient alice(ctx, server.endpoint(), "alice");
   const std::string a = alice.submit(tinySphere(1), "a");
   const std::string b = alice.submit(tinySphere(2), "b");
-  for (int i = 0; i < 3; ++i)
+  EXPECT_TRUE(alice.request({{"type", "watch"}, {"job_id", a}, {"request_id", "wa"}}).value("ok", false));
+  for (int i = 0; i < 2; ++i)
     EXPECT_TRUE(alice.request({{"type", "watch"}, {"job_id", a}}).value("ok", false));
   json over = alice.request({{"type", "watch"}, {"job_id", a}});
   EXPECT_EQ(over["error"]["code"], "limit_exceeded") << over.dump();
@@ -246,7 +247,7 @@ TEST(RunoutdLimits, WatchLimitsAreEnforced) {
   EXPECT_NE(over["error"]["message"].get<std::string>().find("--max-watchers-per-user"), std::string::npos)
       << over.dump();
   // A retried watch (same request_id, same connection) is the same watch, not a new one.
-  json retry = alice.request({{"type", "watch"}, {"job_id", a}, {"request_id", "r1"}});
+  json retry = alice.request({{"type", "watch"}, {"job_id", a}, {"request_id", "wa"}});
   EXPECT_TRUE(retry.value("ok", false)) << retry.dump();
   // Cancelling ends a's watches (terminal state): their slots are free again.
   EXPECT_TRUE(alice.request({{"type", "cancel"}, {"job_id", a}}).value("ok", false));
