@@ -141,7 +141,10 @@ void ServerImpl::finishFromExit(Worker& w, int wait_status) {
     }
   }
   std::string reason = describeExit(wait_status);
-  if (w.memory_limit_bytes > 0 && WIFSIGNALED(wait_status)) {
+  // An allocation past RLIMIT_AS that C code does not survive ends in abort or a fault; say so then (a
+  // SIGKILL is someone's kill, not the limit).
+  const int sig = WIFSIGNALED(wait_status) ? WTERMSIG(wait_status) : 0;
+  if (w.memory_limit_bytes > 0 && (sig == SIGABRT || sig == SIGSEGV || sig == SIGBUS)) {
     reason += " (its memory limit was " + std::to_string(w.memory_limit_bytes >> 20) +
               " MiB, --max-job-memory-bytes; a run past it ends so)";
   }
