@@ -11,11 +11,17 @@ add_library(runout_runoutd STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/server_auth.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/settle.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_auth.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/fair_queue.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/inbound.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/outbound.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/peers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/process.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/quotas.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/scheduler.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/server.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/watchers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_protocol.cpp
 )
 target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include

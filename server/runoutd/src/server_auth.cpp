@@ -80,8 +80,9 @@ Result<bool> ServerImpl::setUpClientAuth() {
   return true;
 }
 
-HandlerOutcome ServerImpl::handleClient(const zmq::message_t& last_part, const proto::Frames& frames) {
-  if (!zap_) return handleAs(*handler_, frames, std::nullopt);
+HandlerOutcome ServerImpl::handleClient(const zmq::message_t& last_part, const proto::Frames& frames,
+                                        std::size_t reply_room_bytes) {
+  if (!zap_) return handleAs(*handler_, frames, std::nullopt, reply_room_bytes);
   // "User-Id" is the ZAP handler's user id for this connection (zmq_msg_gets; RFC 27). Every message of
   // a CURVE connection has it; a message without it cannot be attributed and is refused.
   const char* user = zmq_msg_gets(last_part.handle(), "User-Id");
@@ -90,7 +91,7 @@ HandlerOutcome ServerImpl::handleClient(const zmq::message_t& last_part, const p
     caller.user = user;
     caller.role = zap_->roleOf(caller.user);
   }
-  return handleAs(*handler_, frames, caller);
+  return handleAs(*handler_, frames, caller, reply_room_bytes);
 }
 
 void ServerImpl::dropWorkerMessage(const std::string& peer, const WorkerMessage& msg, const char* why) {

@@ -4,11 +4,11 @@
 namespace runout::runoutd {
 
 HandlerOutcome handleAs(RequestHandler& handler, const proto::Frames& frames,
-                        const std::optional<Caller>& caller) {
-  if (!caller) return handler.handleFrames(frames);
+                        const std::optional<Caller>& caller, std::size_t reply_room_bytes) {
+  if (!caller) return handler.handleFrames(frames, reply_room_bytes);
   auto request = proto::decodeRequestFrames(frames, handler.config().limits.max_message_bytes);
   // The handler produces the decode error reply (with the request id when it can be read).
-  if (!request) return handler.handleFrames(frames);
+  if (!request) return handler.handleFrames(frames, reply_room_bytes);
   proto::Request r = std::move(*request);
   auto forbidden = [&](std::string message) {
     return HandlerOutcome{
@@ -26,7 +26,7 @@ HandlerOutcome handleAs(RequestHandler& handler, const proto::Frames& frames,
     r.user = *list->owner;
     list->owner.reset();
   }
-  return handler.handle(r);
+  return handler.handle(r, reply_room_bytes);
 }
 
 }  // namespace runout::runoutd

@@ -3,6 +3,7 @@
 // calls handleAs; tests call it directly. docs/server.md "Authentication" states the rules.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -25,6 +26,6 @@ struct Caller {
 /// - an admin's `list` with another `owner`: served as that owner.
 /// A message that does not decode gets the decoder's error, exactly as RequestHandler::handleFrames.
 HandlerOutcome handleAs(RequestHandler& handler, const proto::Frames& frames,
-                        const std::optional<Caller>& caller);
+                        const std::optional<Caller>& caller, std::size_t reply_room_bytes = SIZE_MAX);
 
 }  // namespace runout::runoutd
