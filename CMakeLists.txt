@@ -15,7 +15,7 @@ option(RUNOUT_BUILD_TESTS "Build the GoogleTest suite" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 # Pinned arithmetic: no fused multiply-add contraction and no fast-math, for every target, so a result
-# (and the golden trajectory hashes of tests/engine/step/test_golden_trajectory.cpp) does not depend on
+# (and the golden trajectory hashes of tests/engine/step/test_solver_golden.cpp) does not depend on
 # which instructions a compiler chose. -fno-fast-math undoes a fast-math a user might add to CXXFLAGS.
 add_compile_options(-ffp-contract=off -fno-fast-math)
 if(RUNOUT_WERROR)

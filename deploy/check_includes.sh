@@ -57,6 +57,65 @@ for module in "${modules[@]}"; do
   done < <(includes_in "${module}")
 done
 
+# --- client/: the CLI talks to the server over proto; only the local run links the engine.
+while IFS= read -r hit; do
+  [[ -n "${hit}" ]] || continue
+  file="${hit%%:*}"
+  rest="${hit#*:}"
+  line="${rest%%:*}"
+  target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${rest#*:}")"
+  if [[ "${target}" =~ ^(hdf5|H5) ]]; then
+    report "${file}:${line}: #include <${target}>: client/ reads results through shared/h5io only"
+  elif [[ "${target}" =~ ^(server/|engine/) ]]; then
+    if [[ "${file}" != client/src/run_local.cpp || ! "${target}" =~ ^(server/pipeline/|engine/(scene|world)/) ]]; then
+      report "${file}:${line}: #include <${target}>: client/ uses proto and shared; only run_local.cpp may use the pipeline and the engine's public headers"
+    fi
+  fi
+done < <(includes_in client)
+
+# --- engine/: internal layers, lowest first.
+declare -A rank=([base]=0 [shape]=1 [world]=2 [narrow]=3 [broad]=4 [contact]=5 [diagnostics]=6 [step]=7 [scene]=8)
+# Layer of a file of the engine tree (path relative to the root).
+layer_of_file() {
+  local f="$1"
+  case "${f}" in
+    engine/include/engine/world/solver.h) echo step ;;
+    engine/include/engine/contact/*) echo world ;;
+    engine/include/engine/*/*) local d="${f#engine/include/engine/}"; echo "${d%%/*}" ;;
+    engine/src/*/*) local d="${f#engine/src/}"; echo "${d%%/*}" ;;
+    *) echo "" ;;
+  esac
+}
+# Layer of an include target seen from a file of layer $2 ("" when it is not the engine's).
+layer_of_target() {
+  local t="$1" from="$2"
+  case "${t}" in
+    engine/world/solver.h) echo step ;;
+    engine/contact/*) echo world ;;
+    engine/*/*) local d="${t#engine/}"; echo "${d%%/*}" ;;
+    base/*|shape/*|world/*|narrow/*|broad/*|contact/*|diagnostics/*|step/*|scene/*) echo "${t%%/*}" ;;
+    */*) echo "" ;;
+    *.h) echo "${from}" ;;  # a header next to the file: same folder
+    *) echo "" ;;
+  esac
+}
+while IFS= read -r hit; do
+  [[ -n "${hit}" ]] || continue
+  file="${hit%%:*}"
+  rest="${hit#*:}"
+  line="${rest%%:*}"
+  target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${rest#*:}")"
+  from="$(layer_of_file "${file}")"
+  [[ -n "${from}" && -n "${rank[${from}]+x}" ]] || continue
+  to="$(layer_of_target "${target}" "${from}")"
+  [[ -n "${to}" && -n "${rank[${to}]+x}" ]] || continue
+  if [[ "${file}" == engine/include/* && ! "${target}" =~ ^engine/ ]]; then
+    report "${file}:${line}: #include \"${target}\": a public header includes the engine's internals"
+  elif ((rank[${to}] > rank[${from}])); then
+    report "${file}:${line}: #include \"${target}\": engine layer ${from} includes ${to}, which is above it"
+  fi
+done < <(includes_in engine)
+
 if ((offenders)); then
   echo "include direction broken: ${offenders} offending include(s)" >&2
   exit 1

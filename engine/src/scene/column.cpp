@@ -119,6 +119,7 @@ ColumnScene buildColumn(const ColumnDef& def) {
   p.sleep_speed_m_s = def.sleep_speed_m_s;
   p.sleep_time_s = def.sleep_hold_s;
   p.tube_radius_m = def.R_i_m;
+  p.threads = def.threads;
   const double zeta = dampingRatioForRestitution(def.restitution);
   auto material = [&](double mu, double mu_roll) {
     ContactMaterial m;

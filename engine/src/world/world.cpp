@@ -17,18 +17,29 @@ double potentialEnergy(const World& w) {
   return e;
 }
 
-void updateAngularVelocity(World& w) {
-  const int n = w.size();
+void updateGrainAngularVelocity(World& w, int i) {
   if (w.shape == GrainShape::kSphere) {
-    for (int i = 0; i < n; ++i) w.omega[i] = w.L[i] / w.inertia[i].x();
+    w.omega[i] = w.L[i] / w.inertia[i].x();
     return;
   }
-  if (static_cast<int>(w.rot.size()) != n) updateWorldGeometry(w);
-  for (int i = 0; i < n; ++i) {
-    const Mat3& r = w.rot[i];
-    const Vec3 pi_body = r.transpose() * w.L[i];
-    w.omega[i] = r * pi_body.cwiseQuotient(w.inertia[i]);
-  }
+  const Mat3& r = w.rot[i];
+  const Vec3 pi_body = r.transpose() * w.L[i];
+  w.omega[i] = r * pi_body.cwiseQuotient(w.inertia[i]);
+}
+
+void updateAngularVelocity(World& w) {
+  const int n = w.size();
+  if (w.shape == GrainShape::kSpheroPolyhedron && static_cast<int>(w.rot.size()) != n) updateWorldGeometry(w);
+  for (int i = 0; i < n; ++i) updateGrainAngularVelocity(w, i);
+}
+
+void updateGrainGeometry(World& w, int i) {
+  const ShapeTable& s = w.shapes;
+  const Mat3 r = w.q[i].toRotationMatrix();
+  w.rot[i] = r;
+  const Vec3 c = w.x[i];
+  for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) w.vert_world[k] = c + r * s.vert_body[k];
+  for (int f = s.face_begin[i]; f < s.face_begin[i + 1]; ++f) w.normal_world[f] = r * s.face_normal_body[f];
 }
 
 void updateWorldGeometry(World& w) {
@@ -37,13 +48,7 @@ void updateWorldGeometry(World& w) {
   w.rot.resize(w.size());
   if (static_cast<int>(w.vert_world.size()) != s.vertCount()) w.vert_world.resize(s.vertCount());
   if (static_cast<int>(w.normal_world.size()) != s.faceCount()) w.normal_world.resize(s.faceCount());
-  for (int i = 0; i < w.size(); ++i) {
-    const Mat3 r = w.q[i].toRotationMatrix();
-    w.rot[i] = r;
-    const Vec3 c = w.x[i];
-    for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) w.vert_world[k] = c + r * s.vert_body[k];
-    for (int f = s.face_begin[i]; f < s.face_begin[i + 1]; ++f) w.normal_world[f] = r * s.face_normal_body[f];
-  }
+  for (int i = 0; i < w.size(); ++i) updateGrainGeometry(w, i);
 }
 
 }  // namespace runout::engine

@@ -40,6 +40,7 @@ struct ColumnDef {
   double sleep_speed_m_s = 0.0;    ///< grain sleeping below this speed (SolverParams); 0 = off [m/s]
   double sleep_hold_s = 0.02;      ///< ... held for this long [s]
   std::uint64_t seed = 1;
+  int threads = 1;  ///< SolverParams::threads: 0 = every core; the result is the same on any count
 };
 
 /// How the scene was built.

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "engine/base/math.h"
+#include "engine/world/contact_record.h"
 
 namespace runout::engine {
 
@@ -30,7 +31,8 @@ struct RecordDef {
   bool final_snapshot = false;
   /// Contact snapshot (pairs, points, forces) at this time; < 0: none.
   double contact_snapshot_s = -1.0;
-  /// Grain state for the displacement correlation G(z) at this time (PHYSICS.md 5: 0.05 s); < 0: none.
+  /// Grain state for the displacement correlation G(z) at this time (0.05 s in the paper;
+  /// docs/results-format.md); < 0: none.
   double correlation_time_s = -1.0;
 };
 
@@ -61,20 +63,6 @@ struct GrainSnapshot {
   std::vector<Quat> q;      ///< orientation body -> world
   std::vector<Vec3> v;      ///< velocity [m/s]
   std::vector<Vec3> omega;  ///< angular velocity, world frame [1/s]
-};
-
-/// Index of the other body for a grain-wall contact.
-inline constexpr int kContactFloor = -1;
-inline constexpr int kContactTube = -2;
-
-/// One touching contact: for polyhedra one feature-pair spring (a grain pair may have several) or one
-/// core vertex on a wall, for spheres one contact. Grain pairs come with i < j.
-struct ContactRecord {
-  int i = 0;   ///< first grain
-  int j = 0;   ///< second grain, or kContactFloor / kContactTube
-  Vec3 point;  ///< contact point (middle of the two closest points) [m]
-  Vec3 force;  ///< total force on grain i from j (normal + tangential), as applied in that step [N]
-  double overlap_m = 0.0;  ///< normal overlap [m]
 };
 
 struct ContactSnapshot {

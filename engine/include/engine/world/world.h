@@ -80,4 +80,11 @@ void updateAngularVelocity(World& world);
 /// Recompute `rot`, world vertices and face normals of every polyhedral grain from x and q.
 void updateWorldGeometry(World& world);
 
+/// updateAngularVelocity for grain i alone (rot sized already for polyhedra); the solver's parallel loops
+/// call it per grain, so a grain gets the same bits on any thread count.
+void updateGrainAngularVelocity(World& world, int i);
+
+/// updateWorldGeometry for grain i alone (rot, vert_world, normal_world sized already).
+void updateGrainGeometry(World& world, int i);
+
 }  // namespace runout::engine

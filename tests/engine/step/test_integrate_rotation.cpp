@@ -1,4 +1,4 @@
-// Torque-free rotation of an asymmetric grain (PHYSICS.md 4): the splitting integrator of Dullweber,
+// Torque-free rotation of an asymmetric grain (docs/engine.md 8): the splitting integrator of Dullweber,
 // Leimkuhler and McLachlan must conserve the world angular momentum and keep the rotational energy
 // error bounded, through the flips of a rotation started near the unstable intermediate axis.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Coulomb friction against the floor (PHYSICS.md 3): a grain on an incline sticks below tan(theta) = mu
+// Coulomb friction against the floor (docs/engine.md 5): a grain on an incline sticks below tan(theta) = mu
 // and slides with a = g (sin theta - mu cos theta) above; a Voronoi grain resting face-down on the floor
 // stays at rest. The incline is the flat floor under tilted gravity g (sin theta, 0, -cos theta).
 #include <gtest/gtest.h>

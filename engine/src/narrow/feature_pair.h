@@ -5,8 +5,8 @@
 
 #include <cstdint>
 
-#include "engine/collision/distance.h"
 #include "engine/world/world.h"
+#include "narrow/distance.h"
 
 namespace runout::engine {
 

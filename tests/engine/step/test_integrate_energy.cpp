@@ -1,4 +1,4 @@
-// Energy bookkeeping of the integrator (PHYSICS.md 4): with e = 1 and mu = 0 the contact law is a sum of
+// Energy bookkeeping of the integrator (docs/engine.md 8): with e = 1 and mu = 0 the contact law is a sum of
 // conservative springs, so kinetic + gravitational + elastic energy is conserved by velocity Verlet up
 // to a bounded error; and free fall from rest is exact for a constant force.
 #include <gtest/gtest.h>

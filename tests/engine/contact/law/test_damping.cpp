@@ -1,4 +1,4 @@
-// Binary normal impacts rebound with the requested coefficient of restitution (PHYSICS.md 3, first trap):
+// Binary normal impacts rebound with the requested coefficient of restitution (docs/engine.md 5, first trap):
 // the damping ratio from dampingRatioForRestitution must give e under the law as integrated, for sphere
 // pairs, spheres on the floor, a sphero-cube face-down on the floor and two sphero-cubes face to face.
 // Gravity is off and the grains approach at constant speed, so the velocities before and after the

@@ -1,6 +1,6 @@
 // The column run (engine/scene/column.h): bitwise determinism of a tiny collapse for both grain models,
 // and the numerical guard that stops a run whose time step or stiffness cannot hold the grains
-// (PHYSICS.md 4: a clear error naming the grain and the step, never NaN reported as a result).
+// (docs/engine.md 9: a clear error naming the grain and the step, never NaN reported as a result).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// Degenerate contact geometry of sphero-polyhedra (PHYSICS.md 3, the pitfalls a test must cover): exactly
+// Degenerate contact geometry of sphero-polyhedra (docs/engine.md 5, the pitfalls a test must cover): exactly
 // parallel and aligned faces, exactly parallel edges. The forces must be finite and obey action-reaction,
 // and a face-face contact must push along the face normal. One solver step with a tiny time step and
 // zero velocities leaves the configuration unchanged, so w.force after step() is the contact force of the

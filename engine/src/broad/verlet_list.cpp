@@ -1,0 +1,201 @@
+#include "broad/verlet_list.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/parallel.h"
+#include "narrow/feature_key.h"
+#include "narrow/feature_pair.h"
+
+namespace runout::engine {
+
+void VerletList::init(const World& w) {
+  const int n = w.size();
+  reach_.assign(n, 0.0);
+  if (w.shape != GrainShape::kSpheroPolyhedron) return;
+  const ShapeTable& s = w.shapes;
+  for (int i = 0; i < n; ++i)
+    for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k)
+      reach_[i] = std::max(reach_[i], s.vert_body[k].norm());
+}
+
+bool VerletList::needsRebuild(const World& w, double skin, int threads) {
+  // Largest displacement of any core vertex since the last rebuild is at most |dx| + 2 reach |q - q0|
+  // (chord of the rotation; see docs/engine.md). Rebuild once it could exceed half the skin.
+  const double half = 0.5 * skin;
+  const int n = w.size();
+  // One flag per thread block, OR-ed after: no shared write.
+  const int nt = loopThreads(threads, n);
+  flags_.assign(nt, 0);
+  if (w.shape == GrainShape::kSphere) {
+    const double half2 = half * half;
+    parallelRun(nt, [&](int t, int T) {
+      const auto [lo, hi] = blockOf(n, t, T);
+      for (long i = lo; i < hi; ++i)
+        if ((w.x[i] - x_ref_[i]).squaredNorm() > half2) {
+          flags_[t] = 1;
+          break;
+        }
+    });
+  } else {
+    dx_.resize(n);
+    rot_.resize(n);
+    parallelRun(nt, [&](int t, int T) {
+      const auto [lo, hi] = blockOf(n, t, T);
+      for (long i = lo; i < hi; ++i) {
+        dx_[i] = w.x[i] - x_ref_[i];
+        const Quat& a = w.q[i];
+        const Quat& b = q_ref_[i];
+        const double sign = a.dot(b) < 0.0 ? -1.0 : 1.0;
+        const double dq2 = (a.coeffs() - sign * b.coeffs()).squaredNorm();
+        rot_[i] = 2.0 * reach_[i] * std::sqrt(dq2);
+        if (dx_[i].norm() + rot_[i] > half) flags_[t] = 1;
+      }
+    });
+  }
+  for (char f : flags_)
+    if (f) return true;
+  return false;
+}
+
+void VerletList::polyFeatures(const World& w, double skin, int a, int b, Scratch& sc) const {
+  const ShapeTable& s = w.shapes;
+  const std::vector<Vec3>& vw = w.vert_world;
+  const double r_sum = w.radius[a] + w.radius[b];
+  const double reach = r_sum + skin;
+  const double reach2 = reach * reach;
+  const Vec3 u = (w.x[b] - w.x[a]).normalized();
+  const int va0 = s.vert_begin[a], va1 = s.vert_begin[a + 1];
+  const int vb0 = s.vert_begin[b], vb1 = s.vert_begin[b + 1];
+  // Slab test along the line of centres: the distance of two sets is at least the gap of their
+  // projections, so a feature of A entirely below min_B - reach cannot touch B.
+  double max_a = -1e300, min_b = 1e300;
+  sc.proj_a.resize(va1 - va0);
+  sc.proj_b.resize(vb1 - vb0);
+  for (int k = va0; k < va1; ++k) max_a = std::max(max_a, sc.proj_a[k - va0] = u.dot(vw[k] - w.x[a]));
+  for (int k = vb0; k < vb1; ++k) min_b = std::min(min_b, sc.proj_b[k - vb0] = u.dot(vw[k] - w.x[a]));
+  if (min_b - max_a >= reach) return;
+  // Cull by the other core dilated by `reach` as a sharp polyhedron (every face plane moved out by
+  // reach): it contains core (+) ball(reach), so a feature outside it cannot come within reach.
+  // Vertices by their face-plane distances, edges by clipping the segment (Cyrus-Beck).
+  auto insideDilated = [&](const Vec3& p, int g) {
+    for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f)
+      if (w.normal_world[f].dot(p) - face_c_[f] >= reach) return false;
+    return true;
+  };
+  auto segmentMeetsDilated = [&](const Vec3& p0, const Vec3& p1, int g) {
+    double t_lo = 0.0, t_hi = 1.0;
+    const Vec3 dp = p1 - p0;
+    for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
+      const double num = face_c_[f] + reach - w.normal_world[f].dot(p0);
+      const double den = w.normal_world[f].dot(dp);
+      if (den == 0.0) {
+        if (num <= 0.0) return false;
+      } else if (den > 0.0) {
+        t_hi = std::min(t_hi, num / den);
+      } else {
+        t_lo = std::max(t_lo, num / den);
+      }
+      if (t_lo > t_hi) return false;
+    }
+    return true;
+  };
+  sc.keep_a.resize(va1 - va0);
+  sc.keep_b.resize(vb1 - vb0);
+  for (int k = va0; k < va1; ++k)
+    sc.keep_a[k - va0] = sc.proj_a[k - va0] > min_b - reach && insideDilated(vw[k], b);
+  for (int k = vb0; k < vb1; ++k)
+    sc.keep_b[k - vb0] = sc.proj_b[k - vb0] < max_a + reach && insideDilated(vw[k], a);
+  auto keptA = [&](int gv) { return sc.keep_a[gv - va0] != 0; };
+  auto keptB = [&](int gv) { return sc.keep_b[gv - vb0] != 0; };
+  sc.edges_a.clear();
+  sc.edges_b.clear();
+  for (int e = s.edge_begin[a]; e < s.edge_begin[a + 1]; ++e) {
+    const auto& ed = s.edge[e];
+    if (keptA(ed[0]) || keptA(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], b)) sc.edges_a.push_back(e);
+  }
+  for (int e = s.edge_begin[b]; e < s.edge_begin[b + 1]; ++e) {
+    const auto& ed = s.edge[e];
+    if (keptB(ed[0]) || keptB(ed[1]) || segmentMeetsDilated(vw[ed[0]], vw[ed[1]], a)) sc.edges_b.push_back(e);
+  }
+  std::vector<ListedFeature>& feats = sc.features;
+  const int begin = static_cast<int>(feats.size());
+  const Vec3* nw = w.normal_world.data();
+  auto consider = [&](std::uint8_t type, int fa, int fb, int la, int lb) {
+    Vec3 ca, cb;
+    if (!featureClosestPoints(s, vw.data(), nw, type, fa, fb, reach, ca, cb)) return;
+    const double d2 = (cb - ca).squaredNorm();
+    if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2)});
+  };
+  for (int ea : sc.edges_a)
+    for (int eb : sc.edges_b) consider(kEdgeEdge, ea, eb, ea - s.edge_begin[a], eb - s.edge_begin[b]);
+  for (int fb = s.face_begin[b]; fb < s.face_begin[b + 1]; ++fb)
+    for (int k = va0; k < va1; ++k)
+      if (keptA(k)) consider(kVertexFace, k, fb, k - va0, fb - s.face_begin[b]);
+  for (int fa = s.face_begin[a]; fa < s.face_begin[a + 1]; ++fa)
+    for (int k = vb0; k < vb1; ++k)
+      if (keptB(k)) consider(kFaceVertex, fa, k, fa - s.face_begin[a], k - vb0);
+  const int end = static_cast<int>(feats.size());
+  if (end == begin) return;
+  // Keys come out grouped by type but not sorted within VF/FV (outer loop on faces): sort the range.
+  std::sort(feats.begin() + begin, feats.end(),
+            [](const ListedFeature& x, const ListedFeature& y) { return x.key < y.key; });
+  double d0_min = 1e300;
+  for (int f = begin; f < end; ++f) d0_min = std::min(d0_min, feats[f].d0);
+  sc.pairs.push_back({a, b, begin, end, d0_min});
+}
+
+void VerletList::rebuild(const World& w, double skin, int threads) {
+  const int n = w.size();
+  x_ref_ = w.x;
+  q_ref_ = w.q;
+  dx_.assign(n, Vec3::Zero());
+  rot_.assign(n, 0.0);
+  pairs_.clear();
+  features_.clear();
+  if (n == 0) return;
+  grid_.candidatePairs(w, skin, threads, cand_);
+  if (w.shape != GrainShape::kSpheroPolyhedron) {
+    pairs_.reserve(cand_.size());
+    for (const auto& [a, b] : cand_) pairs_.push_back({a, b, 0, 0, 0.0});
+    return;
+  }
+  const ShapeTable& s = w.shapes;
+  face_c_.resize(s.faceCount());
+  const int nf = s.faceCount();
+  parallelFor(threads, nf, [&](long f) {
+    face_c_[f] = w.normal_world[f].dot(w.vert_world[s.face_vert[s.face_vert_begin[f]]]);
+  });
+  // Candidates in contiguous blocks, one per thread, each into its own lists; the blocks are joined in
+  // order, so the lists are the serial ones whatever the thread count.
+  const long nc = static_cast<long>(cand_.size());
+  const int nt = loopThreads(threads, nc);
+  scratch_.resize(nt);
+  parallelRun(nt, [&](int t, int T) {
+    Scratch& sc = scratch_[t];
+    sc.pairs.clear();
+    sc.features.clear();
+    const auto [lo, hi] = blockOf(nc, t, T);
+    for (long c = lo; c < hi; ++c) polyFeatures(w, skin, cand_[c].first, cand_[c].second, sc);
+  });
+  std::size_t np = 0, nfeat = 0;
+  for (const Scratch& sc : scratch_) {
+    np += sc.pairs.size();
+    nfeat += sc.features.size();
+  }
+  pairs_.reserve(np);
+  features_.reserve(nfeat);
+  for (Scratch& sc : scratch_) {
+    const int offset = static_cast<int>(features_.size());
+    for (ListedPair p : sc.pairs) {
+      p.begin += offset;
+      p.end += offset;
+      pairs_.push_back(p);
+    }
+    features_.insert(features_.end(), sc.features.begin(), sc.features.end());
+    sc.pairs.clear();
+    sc.features.clear();
+  }
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,149 @@
+// The contact store: the grain pairs and feature pairs of the current Verlet list with their contact
+// histories (tangential xi, rolling theta), the hot arrays the contact loop scans, the per-pair force
+// slots the loop writes, and the per-grain incidence the gather reads. adopt() takes a new list from the
+// broad phase and moves the histories over by a sorted merge on (grain pair, feature key): no hashing.
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "broad/verlet_list.h"
+#include "engine/world/world.h"
+#include "narrow/feature_key.h"
+
+namespace runout::engine {
+
+/// A grain pair of the list with its sphere histories.
+struct GrainPair {
+  int a, b;        ///< a < b
+  int begin, end;  ///< FeaturePair range (polyhedra)
+  Vec3 xi;         ///< spheres: tangential history [m]
+  Vec3 roll;       ///< spheres: rolling history [rad]
+  bool touching;   ///< some feature touched at the last step (its histories may be non-zero)
+  double d0_min;   ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
+  double m_eff;    ///< m_a m_b / (m_a + m_b) [kg]
+  double g_n;      ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
+};
+
+/// A feature pair of the list with its tangential history.
+struct FeaturePair {
+  std::uint64_t key;  ///< (type, local feature a, local feature b), sorted within a grain pair
+  int fa, fb;         ///< global feature indices (edge/vertex/face by type)
+  Vec3 xi;            ///< tangential history [m]
+  double d0;          ///< core feature distance at the last rebuild [m]
+};
+
+/// What one grain pair's contacts did to its two grains in the last force evaluation. Written by the
+/// contact loop (pair k into slot k only), summed per grain by the gather in a fixed order.
+struct PairForce {
+  Vec3 f_b;     ///< force on b (a gets -f_b) [N]
+  Vec3 t_a;     ///< torque on a from the contact forces [N m]
+  Vec3 t_b;     ///< torque on b [N m]
+  Vec3 roll_a;  ///< spheres: rolling torque on a (b gets its negative) [N m]
+};
+
+/// Parts of a pair's force the energy account needs (SolverParams::track_energy only).
+struct PairEnergy {
+  Vec3 fd_b, td_a, td_b;  ///< dashpot force on b, dashpot torques on a and b
+  Vec3 ft_b, tt_a, tt_b;  ///< tangential force on b, tangential torques on a and b
+};
+
+class ContactStore {
+ public:
+  /// Take the new lists of `list`, keeping the histories of the pairs and features that stay listed.
+  /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient.
+  template <class DampingFn>
+  void adopt(const World& w, const VerletList& list, DampingFn g_n_of);
+
+  std::vector<GrainPair> pairs;
+  std::vector<FeaturePair> features;
+  // Hot copies for the contact loop, which scans every listed feature pair each step: the full records
+  // (48 bytes) of a few 10^5 pairs stream megabytes per step; the contact loop reads only these
+  // arrays (4 + 1 + 8 + 1 bytes a pair) and touches the record only for touching pairs. Safe because
+  // feat_d0 is rounded down (a skip is never wrong) and the others are exact copies made at adopt().
+  std::vector<float> feat_d0;                ///< d0 rounded down to float [m]
+  std::vector<std::uint8_t> feat_touch;      ///< bit 0: touched at the last evaluation (xi may be non-zero)
+  std::vector<std::array<int, 2>> feat_ref;  ///< (fa, fb) of each feature pair
+  std::vector<std::uint8_t> feat_type;       ///< FeaturePairType of each feature pair
+
+  std::vector<PairForce> force;      ///< (npair) the last evaluation's forces
+  std::vector<std::uint8_t> active;  ///< (npair) 1: the pair touched and its slot holds its force
+  std::vector<PairEnergy> energy;    ///< (npair) track_energy only
+  /// Grain -> its pairs in list order: entries incidence[incidence_begin[i] .. incidence_begin[i+1]),
+  /// each 2 * pair + (1 if the grain is b). List order is what makes the gather's sum order fixed.
+  std::vector<int> incidence_begin, incidence;
+
+ private:
+  std::vector<GrainPair> old_pairs_;
+  std::vector<FeaturePair> old_features_;
+  std::vector<std::uint8_t> old_touch_;
+};
+
+template <class DampingFn>
+void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of) {
+  old_pairs_.swap(pairs);
+  old_features_.swap(features);
+  old_touch_.swap(feat_touch);
+  const std::vector<ListedPair>& lp = list.pairs();
+  const std::vector<ListedFeature>& lf = list.features();
+  pairs.resize(lp.size());
+  for (std::size_t k = 0; k < lp.size(); ++k) {
+    const ListedPair& p = lp[k];
+    const double m_eff = w.mass[p.a] * w.mass[p.b] / (w.mass[p.a] + w.mass[p.b]);
+    pairs[k] = {p.a, p.b, p.begin, p.end, Vec3::Zero(), Vec3::Zero(), false, p.d0_min, m_eff, g_n_of(m_eff)};
+  }
+  features.resize(lf.size());
+  for (std::size_t f = 0; f < lf.size(); ++f)
+    features[f] = {lf[f].key, lf[f].fa, lf[f].fb, Vec3::Zero(), lf[f].d0};
+  feat_touch.assign(features.size(), 0);
+  // Move histories from the old lists: both are sorted by (a, b) and, within a pair, by key.
+  std::size_t op = 0;
+  for (GrainPair& p : pairs) {
+    while (op < old_pairs_.size() &&
+           (old_pairs_[op].a < p.a || (old_pairs_[op].a == p.a && old_pairs_[op].b < p.b)))
+      ++op;
+    if (op >= old_pairs_.size() || old_pairs_[op].a != p.a || old_pairs_[op].b != p.b) continue;
+    const GrainPair& o = old_pairs_[op];
+    p.xi = o.xi;
+    p.roll = o.roll;
+    p.touching = o.touching;
+    int of = o.begin;
+    for (int f = p.begin; f < p.end && of < o.end; ++f) {
+      while (of < o.end && old_features_[of].key < features[f].key) ++of;
+      if (of < o.end && old_features_[of].key == features[f].key) {
+        features[f].xi = old_features_[of].xi;
+        feat_touch[f] = old_touch_[of];
+      }
+    }
+  }
+  feat_d0.resize(features.size());
+  feat_ref.resize(features.size());
+  feat_type.resize(features.size());
+  for (std::size_t f = 0; f < features.size(); ++f) {
+    feat_ref[f] = {features[f].fa, features[f].fb};
+    feat_type[f] = featureKeyType(features[f].key);
+    float d = static_cast<float>(features[f].d0);
+    if (static_cast<double>(d) > features[f].d0) d = std::nextafter(d, 0.0f);  // conservative: round down
+    feat_d0[f] = d;
+  }
+  force.resize(pairs.size());
+  active.assign(pairs.size(), 0);
+  // Incidence in list order.
+  const int n = w.size();
+  incidence_begin.assign(n + 1, 0);
+  for (const GrainPair& p : pairs) {
+    ++incidence_begin[p.a + 1];
+    ++incidence_begin[p.b + 1];
+  }
+  for (int i = 0; i < n; ++i) incidence_begin[i + 1] += incidence_begin[i];
+  incidence.resize(2 * pairs.size());
+  std::vector<int> fill(incidence_begin.begin(), incidence_begin.end() - 1);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    incidence[fill[pairs[k].a]++] = 2 * static_cast<int>(k);
+    incidence[fill[pairs[k].b]++] = 2 * static_cast<int>(k) + 1;
+  }
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,273 @@
+// Each touching feature pair is one contact with its own tangential history (docs/engine.md, section 5); the
+// force of a grain pair is the plain sum over its touching feature pairs (MechSys' rule), with the damping of
+// each spring normalised by the number touching at once (law::ViscousDamping::coefficient).
+#include "contact/grain_contacts.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/parallel.h"
+#include "contact/kernel.h"
+#include "contact/overlap_message.h"
+#include "narrow/feature_pair.h"
+#include "narrow/sphere_gap.h"
+
+namespace runout::engine {
+namespace {
+
+using Law = law::ContactLaw;
+
+// A pair whose grains both sleep is frozen together: not evaluated, its springs keep their state (unless a
+// capture wants every contact).
+inline bool bothAsleep(const ContactContext& c, int a, int b) {
+  return c.asleep && !c.capture && (c.asleep[a] & c.asleep[b]) != 0;
+}
+
+void sphereOverlapFailure(FailureNote& note, std::int64_t order, const World& w, int a, int b,
+                          const ContactGap& gap, double limit, const ContactMaterial& m, const Body& A,
+                          const Body& B) {
+  const double m_eff = w.mass[a] * w.mass[b] / (w.mass[a] + w.mass[b]);
+  FailureNote n;
+  n.order = order;
+  n.kind = FailureKind::kGrainOverlap;
+  n.grain = a;
+  n.other = b;
+  n.message = overlapMessage(kGrainOverlapHint, gap.overlap, limit, approachSpeed(gap, A, &B, w.radius[a]),
+                             m_eff, m.k_n);
+  note.merge(n);
+}
+
+}  // namespace
+
+PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const VerletList& list,
+                                   const ContactMaterial& m, const ContactContext& ctx,
+                                   FailureNote& failure) {
+  const long np = static_cast<long>(store.pairs.size());
+  const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, np);
+  touch_.resize(nt);
+  notes_.assign(nt, FailureNote{});
+  const bool sphere = w.shape == GrainShape::kSphere;
+  const bool rolling = sphere && Law::RollingSlot::active(m);
+  const double dt = ctx.dt;
+  if (ctx.energy) store.energy.resize(np);
+  counts_.assign(nt, PairCounts{});
+  parallelRun(nt, [&](int t, int T) {
+    std::vector<Touch>& touch = touch_[t];
+    FailureNote& note = notes_[t];
+    std::int64_t active = 0, max_springs = 0, evals = 0;
+    const ShapeTable& s = w.shapes;
+    const Vec3* vw = w.vert_world.data();
+    const Vec3* nw = w.normal_world.data();
+    const auto [k_lo, k_hi] = blockOf(np, t, T);
+    for (long k = k_lo; k < k_hi; ++k) {
+      GrainPair& p = store.pairs[k];
+      const int a = p.a, b = p.b;
+      store.active[k] = 0;
+      if (bothAsleep(ctx, a, b)) continue;
+      const double r_sum = w.radius[a] + w.radius[b];
+      const Body A{w.x[a], w.v[a], w.omega[a]};
+      const Body B{w.x[b], w.v[b], w.omega[b]};
+      PairForce& pf = store.force[k];
+      if (sphere) {
+        ContactGap gap;
+        if (!sphereGap(w.x[a], w.x[b], r_sum, gap.n, gap.overlap)) {
+          if (p.touching) {
+            p.xi.setZero();
+            p.roll.setZero();
+            p.touching = false;
+          }
+          continue;
+        }
+        gap.base = w.x[a];
+        const bool first = !p.touching;
+        p.touching = true;
+        ++active;
+        // Spheres: of r_A + r_B, half the polyhedral limit (the cores are points).
+        const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
+        const KernelResult r = contactKernel(gap, A, &B, {m, p.g_n, dt, limit, w.radius[a], first}, p.xi);
+        if (!r.ok) {
+          sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
+          continue;
+        }
+        const Vec3& f = r.force.f;
+        pf.f_b = f;
+        pf.t_b = r.rb.cross(f);
+        pf.t_a = -r.ra.cross(f);
+        if (rolling) {
+          const double r_eff = w.radius[a] * w.radius[b] / r_sum;
+          pf.roll_a = Law::rolling(m, r_eff, r.force.fn, w.omega[a] - w.omega[b], dt, p.roll);
+        }
+        if (ctx.energy) {
+          const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
+          PairEnergy& e = store.energy[k];
+          e.fd_b = fd;
+          e.td_a = -r.ra.cross(fd);
+          e.td_b = r.rb.cross(fd);
+          e.ft_b = r.force.ft;
+          e.tt_a = -r.ra.cross(r.force.ft);
+          e.tt_b = r.rb.cross(r.force.ft);
+        }
+        if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
+        store.active[k] = 1;
+        continue;
+      }
+      // Polyhedra. Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b
+      // apart: the relative motion bounds the change, so a column falling as a block does not widen the
+      // window.
+      const double slack = r_sum + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
+      if (!p.touching && p.d0_min >= slack) continue;
+      // Pass 1: closest points of every listed feature pair that may touch; count the touching ones.
+      touch.clear();
+      const double r2 = r_sum * r_sum;
+      for (int f = p.begin; f < p.end; ++f) {
+        if (store.feat_d0[f] >= slack) {
+          if (store.feat_touch[f]) {
+            store.features[f].xi.setZero();
+            store.feat_touch[f] = 0;
+          }
+          continue;
+        }
+        const auto [fa, fb] = store.feat_ref[f];
+        ++evals;
+        Vec3 ca, cb;
+        const bool may_touch = featureClosestPoints(s, vw, nw, store.feat_type[f], fa, fb, r_sum, ca, cb);
+        if (!may_touch) {
+          if (store.feat_touch[f]) {
+            store.features[f].xi.setZero();
+            store.feat_touch[f] = 0;
+          }
+          continue;
+        }
+        const double d2 = (cb - ca).squaredNorm();
+        if (d2 < r2) {
+          touch.push_back({f, ca, cb, d2, store.feat_touch[f] == 0});
+          store.feat_touch[f] = 1;
+        } else if (store.feat_touch[f]) {
+          store.features[f].xi.setZero();
+          store.feat_touch[f] = 0;
+        }
+      }
+      const int springs = static_cast<int>(touch.size());
+      p.touching = springs > 0;
+      if (springs == 0) continue;
+      active += springs;
+      max_springs = std::max<std::int64_t>(max_springs, springs);
+      // Pass 2: forces.
+      const double g_n = Law::dampingCoefficient(m, p.m_eff, springs);
+      const double limit = ctx.max_overlap_rel * r_sum;
+      Vec3 fb_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
+      PairEnergy e{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+      bool ok = true;
+      for (const Touch& tc : touch) {
+        const double dist = std::sqrt(tc.dist2);
+        if (dist < 1e-9 * r_sum) {
+          FailureNote n;
+          n.order = k;
+          n.kind = FailureKind::kCoresTouch;
+          n.grain = a;
+          n.other = b;
+          n.message = kCoresTouchHint;
+          note.merge(n);
+          ok = false;
+          break;
+        }
+        ContactGap gap;
+        gap.n = (tc.cb - tc.ca) / dist;
+        gap.overlap = r_sum - dist;
+        gap.base = tc.ca;
+        const KernelResult r = contactKernel(gap, A, &B, {m, g_n, dt, limit, w.radius[a], tc.first},
+                                             store.features[tc.feature].xi);
+        if (!r.ok) {
+          sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
+          ok = false;
+          break;
+        }
+        const Vec3& f = r.force.f;
+        fb_sum += f;
+        tb_sum += r.rb.cross(f);
+        ta_sum -= r.ra.cross(f);
+        if (ctx.energy) {
+          const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
+          e.fd_b += fd;
+          e.td_b += r.rb.cross(fd);
+          e.td_a -= r.ra.cross(fd);
+          e.ft_b += r.force.ft;
+          e.tt_b += r.rb.cross(r.force.ft);
+          e.tt_a -= r.ra.cross(r.force.ft);
+        }
+        if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
+      }
+      if (!ok) continue;
+      pf.f_b = fb_sum;
+      pf.t_a = ta_sum;
+      pf.t_b = tb_sum;
+      if (ctx.energy) store.energy[k] = e;
+      store.active[k] = 1;
+    }
+    counts_[t] = {active, max_springs, evals};
+  });
+  // Integer counters: their sum and maximum do not depend on the split.
+  PairCounts c;
+  for (const PairCounts& x : counts_) {
+    c.active += x.active;
+    c.max_springs = std::max(c.max_springs, x.max_springs);
+    c.evals += x.evals;
+  }
+  for (const FailureNote& n : notes_) failure.merge(n);
+  if (sphere) c.max_springs = c.active > 0 ? 1 : 0;
+  return c;
+}
+
+void GrainContacts::gather(World& w, const ContactStore& store, const ContactMaterial& m,
+                           const ContactContext& ctx, GrainEnergy* energy) const {
+  const int n = w.size();
+  const bool rolling = w.shape == GrainShape::kSphere && Law::RollingSlot::active(m);
+  // a - b is a + (-b) exactly in IEEE arithmetic, and a pair's force on a is the exact negative of its
+  // force on b, so subtracting f_b here adds the same bits the serial loop added to a.
+  parallelFor(ctx.threads, n, [&](long i) {
+    Vec3 f = w.force[i];
+    Vec3 t = w.torque[i];
+    bool pushed = false;
+    const bool sleeper = ctx.asleep && ctx.asleep[i];
+    for (int e = store.incidence_begin[i]; e < store.incidence_begin[i + 1]; ++e) {
+      const int k = store.incidence[e] >> 1;
+      if (!store.active[k]) continue;
+      const PairForce& pf = store.force[k];
+      const bool is_b = (store.incidence[e] & 1) != 0;
+      if (!is_b) {
+        f -= pf.f_b;
+        t += pf.t_a;
+        if (rolling) t += pf.roll_a;
+      } else {
+        f += pf.f_b;
+        t += pf.t_b;
+        if (rolling) t -= pf.roll_a;
+      }
+      if (sleeper) {  // a sleeping grain touched by a moving one wakes next step
+        const int j = is_b ? store.pairs[k].a : store.pairs[k].b;
+        if (!ctx.asleep[j] && ctx.speed[j] > ctx.sleep_speed) pushed = true;
+      }
+      if (energy) {
+        const PairEnergy& pe = store.energy[k];
+        if (!is_b) {
+          energy->fd[i] -= pe.fd_b;
+          energy->td[i] += pe.td_a;
+          energy->ft[i] -= pe.ft_b;
+          energy->tt[i] += pe.tt_a;
+          if (rolling) energy->tr[i] += pf.roll_a;
+        } else {
+          energy->fd[i] += pe.fd_b;
+          energy->td[i] += pe.td_b;
+          energy->ft[i] += pe.ft_b;
+          energy->tt[i] += pe.tt_b;
+          if (rolling) energy->tr[i] -= pf.roll_a;
+        }
+      }
+    }
+    w.force[i] = f;
+    w.torque[i] = t;
+    if (pushed) ctx.wake[i] = 1;
+  });
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,49 @@
+// Grain-grain contacts of one force evaluation, in two phases. evaluate(): every listed grain pair, in
+// parallel, through the one kernel (contact/kernel.h), into its own slot of ContactStore::force (pair k
+// writes slot k, nothing else). gather(): every grain, in parallel, sums the slots of its pairs in list
+// order onto its force and torque. The sum order is fixed by the list, not by the threads, so the result
+// is bitwise the same on any thread count (docs/engine.md "Threads").
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "broad/verlet_list.h"
+#include "contact/contact_context.h"
+#include "contact/contact_store.h"
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+/// Counters of one evaluation.
+struct PairCounts {
+  std::int64_t active = 0;       ///< touching feature pairs / sphere pairs
+  std::int64_t max_springs = 0;  ///< most simultaneous feature contacts of one grain pair
+  std::int64_t evals = 0;        ///< feature-pair distance evaluations
+};
+
+class GrainContacts {
+ public:
+  /// Forces of every listed pair into store.force / store.active (and store.energy when ctx.energy).
+  /// A guard that fires is noted in `failure` (the first in list order).
+  PairCounts evaluate(const World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
+                      const ContactContext& ctx, FailureNote& failure);
+
+  /// Add each grain's pair forces to w.force / w.torque (and to `energy`), in list order; flag sleeping
+  /// grains pushed by a moving neighbour in ctx.wake.
+  void gather(World& w, const ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
+              GrainEnergy* energy) const;
+
+ private:
+  struct Touch {
+    int feature;
+    Vec3 ca, cb;
+    double dist2;
+    bool first;
+  };
+  std::vector<std::vector<Touch>> touch_;  ///< per thread
+  std::vector<FailureNote> notes_;         ///< per thread
+  std::vector<PairCounts> counts_;         ///< per thread
+};
+
+}  // namespace runout::engine

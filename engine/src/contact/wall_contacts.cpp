@@ -1,0 +1,156 @@
+#include "contact/wall_contacts.h"
+
+#include "base/parallel.h"
+#include "contact/kernel.h"
+#include "contact/overlap_message.h"
+
+namespace runout::engine {
+namespace {
+
+using Law = law::ContactLaw;
+
+}  // namespace
+
+void WallHistory::reset() {
+  for (auto& x : xi) x.setZero();
+  for (auto& x : roll) x.setZero();
+  for (auto& x : touch) x = 0;
+}
+
+void WallContacts::init(const World& w) {
+  const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
+  const std::size_t slots =
+      poly ? static_cast<std::size_t>(w.shapes.vertCount()) : static_cast<std::size_t>(w.size());
+  for (WallHistory& h : hist_) {
+    h.xi.assign(slots, Vec3::Zero());
+    h.roll.assign(poly ? 0 : slots, Vec3::Zero());
+    h.touch.assign(slots, 0);
+  }
+}
+
+void WallContacts::set(int k, const Wall& wall) {
+  walls_[k] = wall;
+  present_[k] = true;
+}
+
+void WallContacts::remove(int k) {
+  present_[k] = false;
+  hist_[k].reset();
+}
+
+void WallContacts::evaluate(World& w, const std::vector<double>& reach, double margin,
+                            const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure) {
+  const int n = w.size();
+  const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
+  const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, n);
+  notes_.assign(nt, FailureNote{});
+  if (ctx.capture) captured_[0].clear(), captured_[1].clear();
+  const double dt = ctx.dt;
+  const ShapeTable& s = w.shapes;
+  parallelRun(nt, [&](int t, int T) {
+    FailureNote& note = notes_[t];
+    const std::vector<Vec3>& vw = w.vert_world;
+    const auto [i_lo, i_hi] = blockOf(n, t, T);
+    for (int i = static_cast<int>(i_lo); i < i_hi; ++i) {
+      // Frozen on the wall: the springs keep their state (a capture wants every contact).
+      if (ctx.asleep && !ctx.capture && ctx.asleep[i]) continue;
+      const Body A{w.x[i], w.v[i], w.omega[i]};
+      const double r = w.radius[i];
+      for (int k = 0; k < 2; ++k) {
+        if (!present_[k]) continue;
+        const Wall& wall = walls_[k];
+        const ContactMaterial& m = wall.material;
+        WallHistory& h = hist_[k];
+        auto fail = [&](const ContactGap& gap, double limit, double m_eff) {
+          FailureNote fn;
+          fn.order = static_cast<std::int64_t>(k) * n + i;
+          fn.kind = wall.overlap_kind;
+          fn.grain = i;
+          fn.message = overlapMessage(wall.overlap_hint, gap.overlap, limit,
+                                      approachSpeed(gap, A, nullptr, r), m_eff, m.k_n);
+          note.merge(fn);
+        };
+        auto apply = [&](const KernelResult& res) {
+          const Vec3& f = res.force.f;
+          w.force[i] -= f;
+          w.torque[i] -= res.ra.cross(f);
+          if (energy) {
+            const Vec3 fd = (res.force.fn - res.force.fn_elastic) * res.g.n;
+            energy->fd[i] -= fd;
+            energy->td[i] -= res.ra.cross(fd);
+            energy->ft[i] -= res.force.ft;
+            energy->tt[i] -= res.ra.cross(res.force.ft);
+          }
+          if (ctx.capture) captured_[k].push_back({i, wall.record_id, res.g.point, -f, res.g.overlap});
+        };
+        if (!poly) {
+          const double gap_c = wall.gap(w.x[i]);
+          if (gap_c >= r) {
+            if (h.touch[i]) {
+              h.xi[i].setZero();
+              h.roll[i].setZero();
+              h.touch[i] = 0;
+            }
+            continue;
+          }
+          const bool first = h.touch[i] == 0;
+          h.touch[i] = 1;
+          const ContactGap gap{wall.normal(w.x[i]), r - gap_c, w.x[i], 1.0};
+          const double limit = ctx.max_overlap_rel * r;
+          const KernelResult res = contactKernel(
+              gap, A, nullptr, {m, Law::dampingCoefficient(m, w.mass[i], 1), dt, limit, r, first}, h.xi[i]);
+          if (!res.ok) {
+            fail(gap, limit, w.mass[i]);
+            continue;
+          }
+          apply(res);
+          if (Law::RollingSlot::active(m)) {
+            const Vec3 mr = Law::rolling(m, r, res.force.fn, w.omega[i], dt, h.roll[i]);
+            w.torque[i] += mr;
+            if (energy) energy->tr[i] += mr;
+          }
+          continue;
+        }
+        if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) continue;
+        const int v0 = s.vert_begin[i], v1 = s.vert_begin[i + 1];
+        // For a convex core against a plane or the inside of a cylinder the nearest core point is a
+        // vertex (the gap is concave along any edge), so vertex contacts are exact; a face lying flat
+        // gives one contact per vertex of that face.
+        int springs = 0;
+        for (int v = v0; v < v1; ++v) {
+          if (wall.gap(vw[v]) < r) {
+            ++springs;
+          } else if (h.touch[v]) {
+            h.xi[v].setZero();
+            h.touch[v] = 0;
+          }
+        }
+        if (springs == 0) continue;
+        // A plane or a cylinder keeps its normal however deep a vertex goes, so nothing flips when the
+        // core itself crosses the wall (unlike a feature pair): the guard only catches a grain driven into
+        // the wall by a fraction of its own size. Against r_s alone it would stop a sphero-cube landing on
+        // a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
+        const double limit = ctx.max_overlap_rel * (r + reach[i]);
+        const double g_n = Law::dampingCoefficient(m, w.mass[i], springs);
+        for (int v = v0; v < v1; ++v) {
+          const double gap_v = wall.gap(vw[v]);
+          if (gap_v >= r) continue;
+          const ContactGap gap{wall.normal(vw[v]), r - gap_v, vw[v], 1.0};
+          const KernelResult res =
+              contactKernel(gap, A, nullptr, {m, g_n, dt, limit, r, h.touch[v] == 0}, h.xi[v]);
+          if (!res.ok) {
+            fail(gap, limit, w.mass[i] / springs);
+            break;
+          }
+          h.touch[v] = 1;
+          apply(res);
+        }
+      }
+    }
+  });
+  for (const FailureNote& note : notes_) failure.merge(note);
+  if (ctx.capture)
+    for (const auto& c : captured_) ctx.capture->insert(ctx.capture->end(), c.begin(), c.end());
+}
+
+}  // namespace runout::engine

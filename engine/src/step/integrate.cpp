@@ -1,0 +1,83 @@
+#include "step/integrate.h"
+
+#include <cmath>
+
+#include "base/parallel.h"
+
+namespace runout::engine {
+namespace {
+
+// Exact rotation of the body frame about its own axis k by the angle h * pi_k / I_k (one DLM sub-step).
+inline void rotateAboutBodyAxis(int k, double h, const Vec3& inertia, Vec3& pi, Quat& q) {
+  const double th = h * pi[k] / inertia[k];
+  const double c = std::cos(th);
+  const double s = std::sin(th);
+  const int a = (k + 1) % 3;
+  const int b = (k + 2) % 3;
+  const double pa = pi[a];
+  const double pb = pi[b];
+  pi[a] = c * pa + s * pb;
+  pi[b] = -s * pa + c * pb;
+  Vec3 axis = Vec3::Zero();
+  axis[k] = std::sin(0.5 * th);
+  q = q * Quat(std::cos(0.5 * th), axis.x(), axis.y(), axis.z());
+}
+
+void refreshOmega(World& w, int threads) {
+  const int n = w.size();
+  parallelFor(threads, n, [&](long i) { updateGrainAngularVelocity(w, static_cast<int>(i)); });
+}
+
+void refreshGeometry(World& w, int threads) {
+  if (w.shape != GrainShape::kSpheroPolyhedron) return;
+  const int n = w.size();
+  const ShapeTable& s = w.shapes;
+  w.rot.resize(n);
+  if (static_cast<int>(w.vert_world.size()) != s.vertCount()) w.vert_world.resize(s.vertCount());
+  if (static_cast<int>(w.normal_world.size()) != s.faceCount()) w.normal_world.resize(s.faceCount());
+  parallelFor(threads, n, [&](long i) { updateGrainGeometry(w, static_cast<int>(i)); });
+}
+
+}  // namespace
+
+void refreshDerived(World& w, int threads) {
+  refreshGeometry(w, threads);
+  refreshOmega(w, threads);
+}
+
+void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
+  const int n = w.size();
+  const double h = 0.5 * dt;
+  const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
+  parallelFor(threads, n, [&](long i) {
+    if (asleep && asleep[i]) return;
+    w.v[i] += h * w.inv_mass[i] * w.force[i];
+    w.x[i] += dt * w.v[i];
+    w.L[i] += h * w.torque[i];
+    if (!poly) return;
+    Quat q = w.q[i];
+    Vec3 pi = q.conjugate() * w.L[i];
+    const Vec3& inertia = w.inertia[i];
+    rotateAboutBodyAxis(0, h, inertia, pi, q);
+    rotateAboutBodyAxis(1, h, inertia, pi, q);
+    rotateAboutBodyAxis(2, dt, inertia, pi, q);
+    rotateAboutBodyAxis(1, h, inertia, pi, q);
+    rotateAboutBodyAxis(0, h, inertia, pi, q);
+    q.normalize();
+    w.q[i] = q;
+  });
+  refreshDerived(w, threads);
+}
+
+void integrateSecondHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
+  const int n = w.size();
+  const double h = 0.5 * dt;
+  parallelFor(threads, n, [&](long i) {
+    if (asleep && asleep[i]) return;
+    w.v[i] += h * w.inv_mass[i] * w.force[i];
+    w.L[i] += h * w.torque[i];
+  });
+  refreshOmega(w, threads);
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,24 @@
+// The integrator. Velocity Verlet for translation; for rotation the symplectic splitting of Dullweber,
+// Leimkuhler and McLachlan (docs/engine.md, "Rotation"): angular momentum kept in the world frame, the
+// free rotation over dt split into exact rotations about the principal axes (x h/2, y h/2, z h, y h/2,
+// x h/2). It conserves |L| exactly and keeps the energy error bounded for flat and elongated grains.
+// Every loop is per grain and parallel: a grain's update reads and writes only its own state.
+#pragma once
+
+#include <cstdint>
+
+#include "engine/world/world.h"
+
+namespace runout::engine {
+
+/// Half kick, drift, rotation; then the world geometry and omega of every grain. `asleep` (null: none)
+/// marks grains that are frozen.
+void integrateFirstHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads);
+
+/// Second half kick; then omega.
+void integrateSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads);
+
+/// World geometry (polyhedra) and omega of every grain from x, q, L, in parallel.
+void refreshDerived(World& w, int threads);
+
+}  // namespace runout::engine

@@ -1,0 +1,269 @@
+// Solver: orchestration only. Each stage is one call into its concept's folder, timed by a StageTimer.
+#include "engine/world/solver.h"
+
+#include <chrono>
+#include <sstream>
+
+#include "base/parallel.h"
+#include "contact/law/law.h"
+#include "contact/overlap_message.h"
+#include "engine/base/assert.h"
+#include "step/checks.h"
+#include "step/integrate.h"
+#include "step/solver_impl.h"
+
+namespace runout::engine {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+class StageTimer {
+ public:
+  explicit StageTimer(double& acc) : acc_(acc), t0_(Clock::now()) {}
+  ~StageTimer() { acc_ += std::chrono::duration<double>(Clock::now() - t0_).count(); }
+  StageTimer(const StageTimer&) = delete;
+  StageTimer& operator=(const StageTimer&) = delete;
+
+ private:
+  double& acc_;
+  Clock::time_point t0_;
+};
+
+Wall floorWall(const SolverParams& p) {
+  Wall w;
+  w.shape = Wall::Shape::kPlaneZ0;
+  w.material = p.grain_floor;
+  w.record_id = kContactFloor;
+  w.overlap_kind = FailureKind::kFloorOverlap;
+  w.overlap_hint = kFloorOverlapHint;
+  return w;
+}
+
+Wall tubeWall(const SolverParams& p) {
+  Wall w;
+  w.shape = Wall::Shape::kTubeInside;
+  w.radius_m = p.tube_radius_m;
+  w.material = p.grain_tube;
+  w.record_id = kContactTube;
+  w.overlap_kind = FailureKind::kTubeOverlap;
+  w.overlap_hint = kTubeOverlapHint;
+  return w;
+}
+
+}  // namespace
+
+const char* failureKindName(FailureKind k) {
+  switch (k) {
+    case FailureKind::kNone:
+      return "none";
+    case FailureKind::kGrainOverlap:
+      return "grain_overlap";
+    case FailureKind::kCoresTouch:
+      return "cores_touch";
+    case FailureKind::kFloorOverlap:
+      return "floor_overlap";
+    case FailureKind::kTubeOverlap:
+      return "tube_overlap";
+    case FailureKind::kNotFinite:
+      return "not_finite";
+    case FailureKind::kFellThroughFloor:
+      return "fell_through_floor";
+  }
+  return "none";
+}
+
+Solver::Impl::Impl(World& world, const SolverParams& p)
+    : w(world), params(p), threads(resolveThreads(p.threads)) {
+  const int n = w.size();
+  w.force.assign(n, Vec3::Zero());
+  w.torque.assign(n, Vec3::Zero());
+  if (static_cast<int>(w.omega.size()) != n) w.omega.assign(n, Vec3::Zero());
+  if (w.shape == GrainShape::kSpheroPolyhedron) {
+    w.vert_world.resize(w.shapes.vertCount());
+    w.normal_world.resize(w.shapes.faceCount());
+  }
+  list.init(w);
+  walls.init(w);
+  if (params.floor) walls.set(WallContacts::kFloor, floorWall(params));
+  if (params.tube_radius_m > 0.0) walls.set(WallContacts::kTube, tubeWall(params));
+  if (params.track_energy) energy.resize(n);
+  sleep.init(w, params.sleep_speed_m_s, params.sleep_time_s, list.reach());
+  updateWorldGeometry(w);
+  updateAngularVelocity(w);
+}
+
+ContactContext Solver::Impl::context() {
+  ContactContext c;
+  c.dt = params.dt_s;
+  c.max_overlap_rel = params.max_overlap_rel;
+  c.threads = threads;
+  c.energy = params.track_energy;
+  c.asleep = sleep.asleepFlags();
+  c.wake = sleep.wakeFlags();
+  c.speed = sleep.speeds();
+  c.sleep_speed = sleep.threshold();
+  c.capture = capture;
+  return c;
+}
+
+void Solver::Impl::fail(const FailureNote& note, bool during_step) {
+  if (failure.failed || !note.any()) return;
+  failure.failed = true;
+  failure.kind = note.kind;
+  failure.step = stats.steps + (during_step ? 1 : 0);
+  failure.grain = note.grain;
+  failure.other = note.other;
+  std::ostringstream os;
+  os << "step " << failure.step << " (t = " << (during_step ? time + params.dt_s : time) << " s), grain "
+     << note.grain;
+  if (note.other >= 0) os << " and grain " << note.other;
+  os << ": " << note.message;
+  failure.message = os.str();
+}
+
+void Solver::Impl::computeForces() {
+  const int n = w.size();
+  {
+    StageTimer t(stats.stage_s[SolverStats::kExternal]);
+    const Vec3 g = params.gravity;
+    parallelFor(threads, n, [&](long i) {
+      w.force[i] = w.mass[i] * g;
+      w.torque[i].setZero();
+    });
+    if (params.track_energy) energy.clearParts();
+    if (capture) capture->clear();
+  }
+  {
+    StageTimer t(stats.stage_s[SolverStats::kBroad]);
+    if (need_rebuild || list.needsRebuild(w, params.skin_m, threads)) {
+      ++stats.rebuilds;
+      need_rebuild = false;
+      list.rebuild(w, params.skin_m, threads);
+      const ContactMaterial& m = params.grain_grain;
+      store.adopt(w, list, [&m](double m_eff) { return 2.0 * m.zeta * std::sqrt(m.k_n) * std::sqrt(m_eff); });
+      stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
+      stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
+    }
+  }
+  const ContactContext ctx = context();
+  GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
+  FailureNote pair_failure, wall_failure;
+  {
+    StageTimer t(stats.stage_s[SolverStats::kContacts]);
+    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, pair_failure);
+    pairs.gather(w, store, params.grain_grain, ctx, parts);
+    stats.active_contacts = c.active;
+    stats.max_springs_per_pair = c.max_springs;
+    stats.feature_evals += c.evals;
+  }
+  {
+    StageTimer t(stats.stage_s[SolverStats::kWalls]);
+    walls.evaluate(w, list.reach(), params.skin_m, ctx, parts, wall_failure);
+  }
+  // The serial loops ran grain pairs before walls: a pair's failure is reported first.
+  fail(pair_failure.any() ? pair_failure : wall_failure, true);
+  capture = nullptr;
+  primed = true;
+}
+
+Solver::Solver(World& world, const SolverParams& params) : impl_(std::make_unique<Impl>(world, params)) {}
+Solver::~Solver() = default;
+
+double Solver::time() const { return impl_->time; }
+const SolverParams& Solver::params() const { return impl_->params; }
+const SolverStats& Solver::stats() const { return impl_->stats; }
+const SolverFailure& Solver::failure() const { return impl_->failure; }
+int Solver::threads() const { return impl_->threads; }
+void Solver::requestContactCapture(std::vector<ContactRecord>* out) { impl_->capture = out; }
+void Solver::invalidateLists() { impl_->need_rebuild = true; }
+bool Solver::asleep(int i) const { return impl_->sleep.asleep(i); }
+
+void Solver::wakeAll() {
+  Impl& s = *impl_;
+  if (!s.sleep.on()) return;
+  s.sleep.wakeAll();
+  s.stats.asleep = 0;
+  s.primed = false;  // the sleepers' forces were not evaluated in full
+}
+
+void Solver::removeTube() {
+  wakeAll();  // a grain asleep against the tube would hang in the air
+  impl_->walls.remove(WallContacts::kTube);
+  impl_->primed = false;  // forces must be re-evaluated without the tube
+}
+
+void Solver::primeForces() {
+  if (!impl_->primed && !impl_->failure.failed) impl_->computeForces();
+}
+
+bool Solver::step() {
+  Impl& s = *impl_;
+  if (s.failure.failed) return false;
+  if (!s.primed) s.computeForces();
+  const double dt = s.params.dt_s;
+  {
+    StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
+    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads);
+  }
+  s.computeForces();
+  {
+    StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
+    integrateSecondHalf(s.w, dt, s.sleep.asleepFlags(), s.threads);
+    if (s.sleep.on()) {
+      s.stats.asleep = s.sleep.update(s.w, dt, s.energy.started ? &s.energy.work[0] : nullptr, s.stats.wakes);
+      s.stats.sleeping_grain_steps += s.stats.asleep;
+    }
+    if (s.energy.started) {
+      s.energy.power_last = dissipativePower(s.w, s.energy.parts);
+      for (int c = 0; c < 3; ++c) s.energy.work[c] += dt * s.energy.power_last[c];
+    }
+  }
+  s.time += dt;
+  ++s.stats.steps;
+  {
+    StageTimer t(s.stats.stage_s[SolverStats::kChecks]);
+    if ((s.stats.steps & 15) == 0 || s.failure.failed)
+      s.fail(checkState(s.w, s.params.floor, s.params.floor_escape_m), false);
+  }
+  return !s.failure.failed;
+}
+
+double Solver::elasticEnergy() const {
+  const std::array<double, 3> e =
+      elasticParts(impl_->w, impl_->store, impl_->walls, impl_->params.grain_grain);
+  return e[0] + e[1] + e[2];
+}
+
+void Solver::startEnergyAccount() {
+  Impl& s = *impl_;
+  RUNOUT_ASSERT(s.params.track_energy);
+  primeForces();
+  s.energy.power_first = dissipativePower(s.w, s.energy.parts);
+  s.energy.power_last = s.energy.power_first;
+  s.energy.work = {};
+  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain);
+  s.energy.elastic_t0 = el[1];
+  s.energy.elastic_r0 = el[2];
+  s.energy.started = true;
+}
+
+EnergyBudget Solver::energyBudget() const {
+  const Impl& s = *impl_;
+  RUNOUT_ASSERT(s.params.track_energy && s.energy.started);
+  EnergyBudget b;
+  const KineticEnergy ke = kineticEnergy(s.w);
+  b.ke_trans = ke.translational;
+  b.ke_rot = ke.rotational;
+  for (int i = 0; i < s.w.size(); ++i) b.potential -= s.w.mass[i] * s.params.gravity.dot(s.w.x[i]);
+  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain);
+  b.elastic_normal = el[0];
+  b.elastic_tangential = el[1];
+  b.elastic_rolling = el[2];
+  const std::array<double, 3> d = s.energy.dissipated(el, s.params.dt_s);
+  b.dissipated_damping = d[0];
+  b.dissipated_friction = d[1];
+  b.dissipated_rolling = d[2];
+  return b;
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,44 @@
+// The Solver's parts: one member per concept, each in its own folder. Solver::step (step/solver.cpp)
+// only orchestrates them.
+#pragma once
+
+#include <vector>
+
+#include "broad/verlet_list.h"
+#include "contact/contact_context.h"
+#include "contact/contact_store.h"
+#include "contact/grain_contacts.h"
+#include "contact/wall_contacts.h"
+#include "diagnostics/energy_account.h"
+#include "engine/world/solver.h"
+#include "step/sleep.h"
+
+namespace runout::engine {
+
+struct Solver::Impl {
+  Impl(World& world, const SolverParams& params);
+
+  World& w;
+  SolverParams params;
+  int threads = 1;
+  double time = 0.0;
+  bool need_rebuild = true;
+  bool primed = false;  ///< forces of the current configuration are in world.force
+  SolverStats stats;
+  SolverFailure failure;
+
+  VerletList list;                                ///< broad/
+  ContactStore store;                             ///< contact/
+  GrainContacts pairs;                            ///< contact/
+  WallContacts walls;                             ///< contact/
+  Sleep sleep;                                    ///< step/
+  EnergyAccount energy;                           ///< diagnostics/
+  std::vector<ContactRecord>* capture = nullptr;  ///< pending contact capture
+
+  void computeForces();
+  ContactContext context();
+  /// Record a failure. `during_step`: found while computing the step in progress (else after it).
+  void fail(const FailureNote& note, bool during_step);
+};
+
+}  // namespace runout::engine
