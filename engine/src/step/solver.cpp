@@ -140,7 +140,7 @@ void Solver::Impl::computeForces() {
       need_rebuild = false;
       list.rebuild(w, params.skin_m, threads);
       const ContactMaterial& m = params.grain_grain;
-      store.adopt(w, list, [&m](double m_eff) { return 2.0 * m.zeta * std::sqrt(m.k_n) * std::sqrt(m_eff); });
+      store.adopt(w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); });
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }

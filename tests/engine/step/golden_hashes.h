@@ -7,7 +7,7 @@
 namespace runout::engine {
 
 inline constexpr std::uint64_t kVoronoiHash = 0x8cbf3cf6f18cd8dfull;
-inline constexpr std::uint64_t kSphereHash = 0x4dca35dc4cba44d0ull;
-inline constexpr std::uint64_t kSphereSleepHash = 0xb72787421d6f4f6cull;
+inline constexpr std::uint64_t kSphereHash = 0xef8b453d0cb5a7e3ull;
+inline constexpr std::uint64_t kSphereSleepHash = 0x048e58a2e94fbcaaull;
 
 }  // namespace runout::engine
