@@ -52,6 +52,9 @@ int main(int argc, char** argv) {
   run->add_option("--preset", run_a.preset,
                   "fidelity preset (docs/speed-accuracy.md); the config's fields still win")
       ->check(presets);
+  run->add_option("--threads", run_a.threads,
+                  "threads of the step, 1-256 or 0 = every core (the result is the same on any count)")
+      ->check(CLI::Range(0, 256));
 
   rc::SubmitArgs submit_a;
   CLI::App* submit =

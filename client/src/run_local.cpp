@@ -46,6 +46,7 @@ int cmdRun(const GlobalOptions& options, const RunArgs& args) {
     std::cerr << "runout run: " << config_path << ": " << cfg.error().describe() << "\n";
     return static_cast<int>(ExitCode::kInvalidConfig);
   }
+  if (args.threads >= 0) cfg->threads = args.threads;
   const bool tty = ::isatty(2) != 0;
   auto progress = [&](const runout::engine::ColumnProgress& p) {
     if (quiet) return true;

@@ -94,6 +94,7 @@ constexpr Interval kHeightRange = openLeft(0.0, 1000.0);           // H_i_m [m]
 constexpr Interval kAlphaRange = openLeft(0.0, 100.0);             // H_i / R_i
 constexpr std::int64_t kMaxGrainsLo = 1;
 constexpr std::int64_t kMaxGrainsHi = 10'000'000;
+constexpr std::int64_t kThreadsHi = 256;  // threads: [1, 256] or 0 = auto
 
 // Recording and analysis (docs/config.md, "Recording and analysis").
 constexpr Interval kSeriesIntervalRange = closedInterval(0.0, 10.0);  // series_interval_s [s]
@@ -136,6 +137,7 @@ const std::vector<std::string_view>& knownKeys() {
     for (const RealField& f : kRealFields) k.push_back(f.key);
     k.push_back("seed");
     k.push_back("max_grains");
+    k.push_back("threads");
     for (std::string_view key :
          {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s", "correlation_t_s",
           "runout_bin_rel", "runout_threshold", "alpha_eff_beta", "results_h5"}) {
@@ -373,6 +375,16 @@ Result<std::int64_t> readMaxGrains(std::string_view key, const Json& v) {
   return static_cast<std::int64_t>(*x);
 }
 
+Result<int> readThreads(std::string_view key, const Json& v) {
+  Result<long double> x = readInteger(key, v);
+  if (!x) return x.error();
+  if (*x < 0 || *x > kThreadsHi) {
+    return outOfRange(key, describeValue(v),
+                      integerRange<std::int64_t>(0, kThreadsHi) + " (0 = every core the process may use)");
+  }
+  return static_cast<int>(*x);
+}
+
 // ---------------------------------------------------------------------------------------------------
 // Structure
 
@@ -544,6 +556,11 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     if (!max_grains) return max_grains.error();
     config.max_grains = *max_grains;
   }
+  if (const Json* v = member(doc, "threads")) {
+    Result<int> threads = readThreads("threads", *v);
+    if (!threads) return threads.error();
+    config.threads = *threads;
+  }
 
   // Recording and analysis, in the order of the struct; t_max_s is known by now.
   if (const Json* v = member(doc, "series_interval_s")) {
@@ -701,6 +718,8 @@ std::string encodeColumnConfig(const ColumnConfig& config) {
   for (const RealField& f : kRealFields) j[std::string(f.key)] = config.*f.member;
   j["seed"] = config.seed;
   j["max_grains"] = config.max_grains;
+  if (config.threads != 1)
+    j["threads"] = config.threads;  // 1 (the default) keeps older encodings as they were
   j["series_interval_s"] = config.series_interval_s;
   j["snapshot_times_s"] = config.snapshot_times_s;
   j["final_snapshot"] = config.final_snapshot;

@@ -10,6 +10,7 @@ add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/step/test_integrate_rotation.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_sleep.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_solver_golden.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/step/test_solver_threads.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene/test_column.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene/test_record.cpp)
 target_link_libraries(test_engine PRIVATE runout_engine GTest::gtest_main)

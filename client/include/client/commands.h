@@ -75,6 +75,7 @@ struct RunArgs {
   std::string config;
   std::string out_dir = "runout-out";
   std::string preset;  ///< --preset: overrides the config's preset
+  int threads = -1;    ///< --threads: overrides the config's threads (-1: not given; 0 = every core)
 };
 
 /// Fetches one file of job args.job_id into args.out_dir/name (through a ".name.part" file renamed at the

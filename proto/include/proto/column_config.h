@@ -65,6 +65,9 @@ struct ColumnConfig {
   double sleep_hold_s = 0.02;        ///< ... held for this long [s], (0, 10]
   std::uint64_t seed = 1;            ///< RNG seed for seeds jitter, deletion, sphere placement, any uint64
   std::int64_t max_grains = 200000;  ///< refuse scenes estimated above this many grains, [1, 10^7]
+  /// threads of the run's step, [1, 256], or 0 = every core the process may use; the result is bitwise
+  /// the same for any count (docs/engine.md "Threads"). Not part of the canonical encoding when 1.
+  int threads = 1;
 
   // What the run records and how it is analysed (docs/config.md, "Recording and analysis"; the results
   // file is docs/results-format.md). Times are simulated seconds after release.
