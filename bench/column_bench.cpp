@@ -10,18 +10,28 @@
 // stop rule, no t_max rounding) and the wall time excludes building the column, which for Voronoi grains
 // (CGAL) costs more than a short window of steps.
 //
+// The first force evaluation (the first list build) happens before the timed window, so the window
+// measures the steady stepping; list rebuilds inside it are timed as the "broad" stage.
+//
 // Usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] [--json]
-//   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains)
+//                     [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]
+//   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains; with --grains or
+//             --sweep: a budget of 2e7 sphere / 2e6 Voronoi particle-steps per repeat, at least 20 steps)
 //   --repeat  repeats per model (default 3)
 //   --config  a column config (docs/config.md) instead of the built-in example scene; the model is the
 //             config's grain_model and --model is ignored
 //   --json    one JSON object on stdout instead of the human lines
+//   --threads threads of the step (SolverParams::threads; default 1, 0 = every core)
+//   --grains  the example column (alpha = 2) scaled to about N grains
+//   --sweep   a size sweep: N = 1e3, 1e4, 1e5 (and 1e6 for spheres), or the --sizes list
+//   --packed  keep the tube (the packed column at rest inside it) instead of releasing it
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -114,9 +124,10 @@ struct RepeatResult {
   double final_kinetic_J = 0.0;
   Rss before, after_build, after_run;
   std::size_t world_bytes = 0;
+  int threads = 1;
 };
 
-RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
+RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool packed) {
   RepeatResult r;
   r.before = readRss();
   const auto b0 = Clock::now();
@@ -125,9 +136,12 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
   r.after_build = readRss();
   r.n_grains = scene.world.size();
   r.dt_s = scene.params.dt_s;
+  scene.params.threads = threads;
   {
     runout::engine::Solver solver(scene.world, scene.params);
-    solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
+    if (!packed) solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
+    solver.primeForces();              // the first list build, outside the window
+    const SolverStats primed = solver.stats();
     const auto t0 = Clock::now();
     std::int64_t k = 0;
     for (; k < steps; ++k) {
@@ -136,6 +150,9 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps) {
     r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
     r.steps = k;
     r.stats = solver.stats();
+    for (int s = 0; s < SolverStats::kStageCount; ++s) r.stats.stage_s[s] -= primed.stage_s[s];
+    r.stats.rebuilds -= primed.rebuilds;
+    r.threads = solver.threads();
     r.failed = solver.failure().failed;
     r.failure = solver.failure().message;
     r.final_kinetic_J = runout::engine::kineticEnergy(scene.world).total();
@@ -157,6 +174,7 @@ nlohmann::json repeatJson(const RepeatResult& r) {
   nlohmann::json stages;
   for (int k = 0; k < SolverStats::kStageCount; ++k) stages[kStageNames[k]] = r.stats.stage_s[k];
   return {{"particle_steps_per_s", r.particle_steps_per_s},
+          {"threads", r.threads},
           {"wall_s", r.wall_s},
           {"build_s", r.build_s},
           {"steps", r.steps},
@@ -198,10 +216,22 @@ struct ModelResult {
   std::vector<RepeatResult> repeats;
 };
 
+/// The example column scaled (alpha = 2 kept) to about `n` grains: R^3 from the grain count of a
+/// column of solid fraction phi, N = phi pi R^2 (2 R) / v_grain.
+ColumnDef scaledDef(GrainShape model, double n) {
+  ColumnDef d = exampleDef(model);
+  const double v_grain = model == GrainShape::kSphere ? runout::engine::kPi * d.d_m * d.d_m * d.d_m / 6.0
+                                                      : d.d_m * d.d_m * d.d_m;
+  const double phi = model == GrainShape::kSphere ? 0.59 : 0.8;
+  d.R_i_m = std::cbrt(n * v_grain / (2.0 * runout::engine::kPi * phi));
+  d.H_i_m = 2.0 * d.R_i_m;
+  return d;
+}
+
 void printHuman(const ModelResult& m) {
   const RepeatResult& r0 = m.repeats.front();
-  std::printf("== %s: %d grains, dt = %.4g s, %lld steps per repeat (%.4g s simulated)\n", m.model.c_str(),
-              r0.n_grains, r0.dt_s, static_cast<long long>(r0.steps),
+  std::printf("== %s: %d grains, %d threads, dt = %.4g s, %lld steps per repeat (%.4g s simulated)\n",
+              m.model.c_str(), r0.n_grains, r0.threads, r0.dt_s, static_cast<long long>(r0.steps),
               r0.dt_s * static_cast<double>(r0.steps));
   std::vector<double> pss;
   for (std::size_t i = 0; i < m.repeats.size(); ++i) {
@@ -241,6 +271,7 @@ nlohmann::json modelJson(const ModelResult& m) {
   }
   const RepeatResult& r0 = m.repeats.front();
   return {{"n_grains", r0.n_grains},
+          {"threads", r0.threads},
           {"steps", r0.steps},
           {"dt_s", r0.dt_s},
           {"simulated_s", r0.dt_s * static_cast<double>(r0.steps)},
@@ -253,7 +284,7 @@ nlohmann::json modelJson(const ModelResult& m) {
 int usage(const char* msg) {
   std::cerr << "runout_bench: " << msg
             << "\nusage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
-               "[--json]\n";
+               "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]\n";
   return 2;
 }
 
@@ -265,6 +296,10 @@ int main(int argc, char** argv) {
   int repeat = 3;
   bool json = false;
   std::string config_path;
+  int threads = 1;
+  double grains = 0.0;
+  bool sweep = false, packed = false;
+  std::vector<double> sizes;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> const char* {
@@ -286,10 +321,28 @@ int main(int argc, char** argv) {
       config_path = value("--config");
     } else if (a == "--json") {
       json = true;
+    } else if (a == "--threads") {
+      threads = std::atoi(value("--threads"));
+      if (threads < 0 || threads > 256) return usage("--threads must be 0 (every core) to 256");
+    } else if (a == "--grains") {
+      grains = std::atof(value("--grains"));
+      if (!(grains >= 1.0)) return usage("--grains must be a positive number");
+    } else if (a == "--sweep") {
+      sweep = true;
+    } else if (a == "--sizes") {
+      std::stringstream list(value("--sizes"));
+      for (std::string item; std::getline(list, item, ',');) {
+        const double n = std::atof(item.c_str());
+        if (!(n >= 1.0)) return usage("--sizes: a comma-separated list of grain counts");
+        sizes.push_back(n);
+      }
+    } else if (a == "--packed") {
+      packed = true;
     } else if (a == "-h" || a == "--help") {
       std::cout
           << "usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
-             "[--json]\n  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3\n";
+             "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]\n"
+             "  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3; default threads: 1\n";
       return 0;
     } else {
       return usage(("unknown argument '" + a + "'").c_str());
@@ -312,18 +365,41 @@ int main(int argc, char** argv) {
   } else {
     if (model != "sphere" && model != "voronoi" && model != "both")
       return usage("--model must be sphere, voronoi or both");
-    if (model != "voronoi") defs.emplace_back("sphere", exampleDef(GrainShape::kSphere));
-    if (model != "sphere") defs.emplace_back("voronoi", exampleDef(GrainShape::kSpheroPolyhedron));
+    for (GrainShape shape : {GrainShape::kSphere, GrainShape::kSpheroPolyhedron}) {
+      const std::string name = shape == GrainShape::kSphere ? "sphere" : "voronoi";
+      if (model != "both" && model != name) continue;
+      std::vector<double> ns;
+      if (sweep) {
+        ns = sizes.empty() ? std::vector<double>{1e3, 1e4, 1e5} : sizes;
+        if (sizes.empty() && shape == GrainShape::kSphere) ns.push_back(1e6);
+      } else if (grains > 0.0) {
+        ns = {grains};
+      }
+      if (ns.empty()) defs.emplace_back(name, exampleDef(shape));
+      for (double n : ns)
+        defs.emplace_back(name + "_" + std::to_string(std::llround(n)), scaledDef(shape, n));
+    }
+  }
+  const bool scaled = sweep || grains > 0.0;
+  std::map<std::string, double> nominal;  // requested grain count of each scaled case
+  for (const auto& [name, def] : defs) {
+    const std::size_t u = name.find('_');
+    nominal[name] = u == std::string::npos ? 1.0 : std::max(1.0, std::atof(name.c_str() + u + 1));
   }
 
   std::vector<ModelResult> results;
   bool any_failed = false;
   for (const auto& [name, def] : defs) {
-    const std::int64_t n_steps = steps > 0 ? steps : (def.model == GrainShape::kSphere ? 20000 : 3000);
+    std::int64_t n_steps = steps > 0 ? steps : (def.model == GrainShape::kSphere ? 20000 : 3000);
+    if (scaled && steps <= 0) {
+      // A fixed particle-step budget, so every size takes about the same wall time.
+      const double budget = def.model == GrainShape::kSphere ? 2e7 : 2e6;
+      n_steps = std::max<std::int64_t>(20, std::llround(budget / nominal[name]));
+    }
     ModelResult m;
     m.model = name;
     for (int r = 0; r < repeat; ++r) {
-      m.repeats.push_back(runOnce(def, n_steps));
+      m.repeats.push_back(runOnce(def, n_steps, threads, packed));
       any_failed |= m.repeats.back().failed;
     }
     if (!json) printHuman(m);
@@ -336,6 +412,8 @@ int main(int argc, char** argv) {
     out["scene"] = config_path.empty() ? "example: R_i/d = 5, alpha = 2, d = 2 mm, mu_p = mu_w = 0.4, e = 0.1"
                                        : config_path;
     out["repeat"] = repeat;
+    out["threads"] = threads;
+    out["packed"] = packed;
     for (const ModelResult& m : results) out["models"][m.model] = modelJson(m);
     std::cout << out.dump() << "\n";
   }
