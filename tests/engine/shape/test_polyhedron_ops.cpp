@@ -1,10 +1,10 @@
-#include "engine/shape/polyhedron_ops.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <random>
+
+#include "engine/shape/polyhedron_ops.h"
 
 namespace runout::engine {
 namespace {

@@ -1,5 +1,3 @@
-#include "engine/shape/voronoi_column.h"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -7,6 +5,7 @@
 #include <utility>
 
 #include "engine/shape/polyhedron_ops.h"
+#include "engine/shape/voronoi_column.h"
 
 namespace runout::engine {
 namespace {
