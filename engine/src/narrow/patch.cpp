@@ -1,6 +1,6 @@
 // The patch manifold of two sphero-polyhedra (docs/patch-contacts.md). Hot path: fixed-size stack buffers
 // only; the bounds are the kPatch* constants of patch.h, checked once per shape by makePatchShape.
-#include "patch.h"
+#include "narrow/patch.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include <map>
 #include <utility>
 
-#include "engine/collision/distance.h"
+#include "narrow/distance.h"
 
 namespace runout::engine {
 

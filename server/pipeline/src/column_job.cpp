@@ -45,6 +45,7 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.sleep_speed_m_s = c.sleep_speed_rel * std::sqrt(engine::kGravity * c.d_m);
   d.sleep_hold_s = c.sleep_hold_s;
   d.seed = c.seed;
+  d.threads = c.threads;
   return d;
 }
 

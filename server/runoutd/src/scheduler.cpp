@@ -4,9 +4,11 @@
 #include <signal.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <thread>
 #include <zmq_addon.hpp>
 
 #include "server/pipeline/column_job.h"
@@ -33,6 +35,15 @@ void ServerImpl::schedule() {
     launch(*claimed);
   }
 }
+
+// Each running job's share of the machine's cores: jobs x threads <= cores (docs/server.md, "Cores"), at
+// least one thread per job. std::thread::hardware_concurrency counts the cores this process may use.
+namespace {
+int threadsPerJob(int jobs) {
+  const int cores = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  return std::max(1, cores / std::max(1, jobs));
+}
+}  // namespace
 
 void ServerImpl::launch(const store::JobRecord& job) {
   book_.clearProgress(job.id);
@@ -78,7 +89,8 @@ void ServerImpl::launch(const store::JobRecord& job) {
   auto pid = spawnProcess(
       options_.worker_exe,
       {"--endpoint", worker_endpoint_, "--job-id", job.id, "--attempt", std::to_string(job.attempts),
-       "--config", config_path, "--out-dir", dir, "--progress-interval-s", interval.str()},
+       "--config", config_path, "--out-dir", dir, "--progress-interval-s", interval.str(), "--max-threads",
+       std::to_string(threadsPerJob(options_.jobs))},
       dir + "/worker.log", {std::string(kWorkerSecretEnv) + "=" + w.secret}, w.memory_limit_bytes);
   if (!pid) {
     fail("cannot start worker: " + pid.error().message);

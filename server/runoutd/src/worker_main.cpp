@@ -30,6 +30,7 @@ struct Args {
   std::string endpoint, job_id, config, out_dir;
   std::int64_t attempt = 0;
   double progress_interval_s = 1.0;
+  int max_threads = 0;  ///< the job's share of the server's cores (jobs x threads <= cores); 0: no cap
 };
 
 bool parseArgs(int argc, char** argv, Args& a) {
@@ -47,6 +48,8 @@ bool parseArgs(int argc, char** argv, Args& a) {
       a.out_dir = value;
     else if (flag == "--progress-interval-s")
       a.progress_interval_s = std::stod(value);
+    else if (flag == "--max-threads")
+      a.max_threads = std::stoi(value);
     else
       return false;
   }
@@ -66,7 +69,7 @@ int main(int argc, char** argv) {
   try {
     if (!parseArgs(argc, argv, a)) {
       std::cerr << "usage: runout-worker --endpoint E --job-id J --attempt N --config FILE --out-dir DIR"
-                   " [--progress-interval-s S]\n";
+                   " [--progress-interval-s S] [--max-threads N]\n";
       return 2;
     }
   } catch (const std::exception&) {
@@ -110,6 +113,12 @@ int main(int argc, char** argv) {
   text << in.rdbuf();
   auto config = runout::proto::decodeColumnConfig(text.str());
   if (!config) return fail("config: " + config.error().describe());
+  // The server shares its cores between running jobs (docs/server.md, "Cores"): a config asking for every
+  // core (0) or for more than this job's share runs on the share. The result does not depend on it (the
+  // engine gives the same bits on any thread count), so the cap changes only the speed.
+  if (a.max_threads > 0 && (config->threads == 0 || config->threads > a.max_threads)) {
+    config->threads = a.max_threads;
+  }
 
   std::optional<Clock::time_point> last_sent;
   runout::engine::RunPhase last_phase = runout::engine::RunPhase::kBuilding;

@@ -10,9 +10,9 @@
 #include <cstdio>
 #include <vector>
 
-#include "engine/collision/distance.h"
 #include "engine/shape/polyhedron_ops.h"
 #include "engine/shape/voronoi_column.h"
+#include "narrow/distance.h"
 #include "narrow/patch.h"
 
 // Allocations of this executable so far (alloc_counter.cpp replaces the global operator new; apart, so its
