@@ -14,7 +14,8 @@ Units are SI; names carry them (``time_s``, ``R_inf_m``, ``kinetic_energy_J``).
 
 from .client import Client, DEFAULT_ENDPOINT, SIGNATURE, TERMINAL_STATES, make_idempotency_key
 from .errors import (ConflictError, ForbiddenError, InvalidRequestError, JobError, KeyFileError,
-                     LimitExceededError, NotFoundError, ProtocolError, RunoutError, ServerError,
+                     LimitExceededError, NotFoundError, ProtocolError, QuotaExceededError, RunoutError,
+                     ServerError,
                      UnavailableError, VersionMismatchError, error_class)
 from .events import PHASES, Event
 from .keys import KeyPair, load_keypair, load_server_key
@@ -24,7 +25,7 @@ __version__ = "0.1.0"
 
 __all__ = [
     "Client", "DEFAULT_ENDPOINT", "SIGNATURE", "TERMINAL_STATES", "make_idempotency_key",
-    "RunoutError", "InvalidRequestError", "LimitExceededError", "NotFoundError", "ForbiddenError",
+    "RunoutError", "InvalidRequestError", "LimitExceededError", "QuotaExceededError", "NotFoundError", "ForbiddenError",
     "ConflictError", "UnavailableError", "VersionMismatchError", "ServerError", "JobError", "ProtocolError",
     "KeyFileError", "error_class", "Event", "PHASES", "KeyPair", "load_keypair", "load_server_key",
     "Results", "load_results", "__version__",

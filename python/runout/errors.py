@@ -13,6 +13,7 @@ __all__ = [
     "RunoutError",
     "InvalidRequestError",
     "LimitExceededError",
+    "QuotaExceededError",
     "NotFoundError",
     "ForbiddenError",
     "ConflictError",
@@ -51,6 +52,12 @@ class InvalidRequestError(RunoutError):
 
 class LimitExceededError(RunoutError):
     """A size limit of the server: message size, nesting, sweep points (``limit_exceeded``)."""
+
+
+class QuotaExceededError(RunoutError):
+    """A per-user quota of the server: queued jobs or core-hours (``quota_exceeded``). The message names
+    the count, the limit and the server flag. Retrying succeeds once the user's own jobs have run or been
+    cancelled, so it is not marked retryable."""
 
 
 class NotFoundError(RunoutError):
@@ -109,6 +116,7 @@ _FAMILIES = {
     "bad_envelope": InvalidRequestError,
     "unknown_request": InvalidRequestError,
     "limit_exceeded": LimitExceededError,
+    "quota_exceeded": QuotaExceededError,
     "not_found": NotFoundError,
     "forbidden": ForbiddenError,
     "conflict": ConflictError,

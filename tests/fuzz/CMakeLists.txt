@@ -40,7 +40,8 @@ file(GLOB RUNOUT_FUZZ_BASE_SOURCES CONFIGURE_DEPENDS ${RUNOUT_ROOT}/shared/src/b
 file(GLOB RUNOUT_FUZZ_PROTO_SOURCES CONFIGURE_DEPENDS ${RUNOUT_ROOT}/proto/src/*.cpp)
 file(GLOB RUNOUT_FUZZ_STORE_SOURCES CONFIGURE_DEPENDS ${RUNOUT_ROOT}/server/store/src/*.cpp)
 set(RUNOUT_FUZZ_HANDLER_SOURCES ${RUNOUT_ROOT}/server/runoutd/src/handlers.cpp
-                                ${RUNOUT_ROOT}/server/runoutd/src/safe_open.cpp)
+                                ${RUNOUT_ROOT}/server/runoutd/src/safe_open.cpp
+                                ${RUNOUT_ROOT}/server/runoutd/src/quotas.cpp)
 
 add_library(fuzz_proto STATIC ${RUNOUT_FUZZ_BASE_SOURCES} ${RUNOUT_FUZZ_PROTO_SOURCES})
 target_include_directories(fuzz_proto PUBLIC ${RUNOUT_ROOT}/shared/include ${RUNOUT_ROOT}/proto/include)

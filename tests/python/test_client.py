@@ -189,7 +189,10 @@ class Retry(unittest.TestCase):
         with client("py-retry") as c:
             jobs = c.list()
             self.assertEqual([j["job_id"] for j in jobs], [job["job_id"]])
-            c.cancel(job_id=job["job_id"])
+            try:
+                c.cancel(job_id=job["job_id"])
+            except runout.ConflictError:
+                pass  # it finished first (a small column on an idle machine)
 
 
 def protocol_codes():
@@ -204,13 +207,14 @@ def protocol_codes():
 class Errors(unittest.TestCase):
     def test_every_protocol_code_has_a_family(self):
         codes = protocol_codes()
-        self.assertGreaterEqual(len(codes), 18)
+        self.assertGreaterEqual(len(codes), 19)
         expected = {
             "parse_error": runout.InvalidRequestError, "wrong_type": runout.InvalidRequestError,
             "missing_field": runout.InvalidRequestError, "unknown_field": runout.InvalidRequestError,
             "out_of_range": runout.InvalidRequestError, "invalid_argument": runout.InvalidRequestError,
             "bad_envelope": runout.InvalidRequestError, "unknown_request": runout.InvalidRequestError,
-            "limit_exceeded": runout.LimitExceededError, "numerical": runout.JobError,
+            "limit_exceeded": runout.LimitExceededError, "quota_exceeded": runout.QuotaExceededError,
+            "numerical": runout.JobError,
             "cancelled": runout.JobError, "io": runout.ServerError, "internal": runout.ServerError,
             "not_found": runout.NotFoundError, "forbidden": runout.ForbiddenError,
             "conflict": runout.ConflictError, "unavailable": runout.UnavailableError,
@@ -273,7 +277,8 @@ class Errors(unittest.TestCase):
         e = self.check(runout.UnavailableError, "unavailable", "", c.ping)
         self.assertTrue(e.retryable)
         self.assertIn("3 attempts", e.message)
-        self.assertGreaterEqual(time.monotonic() - t0, 0.6)
+        # 3 attempts of 0.2 s; zmq's poll may return a fraction of a millisecond early
+        self.assertGreaterEqual(time.monotonic() - t0, 0.58)
 
     def test_unreadable_reply_is_protocol_error(self):
         g = harness.GarbageServer()
