@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <deque>
 #include <filesystem>
 #include <fstream>
@@ -18,8 +19,11 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
@@ -31,6 +35,14 @@ namespace runout::testing {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
+
+/// The whole content of a file ("" when it cannot be read).
+inline std::string readFile(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
 
 /// prefix followed by the decimal i ("k" + "7"). Built with append: GCC 12's -Wrestrict misfires on
 /// `"literal" + std::to_string(i)` at -O3.
@@ -58,6 +70,37 @@ class TempDir {
  private:
   std::string path_;
 };
+
+/// runoutd run until it exits by itself (a start that must be refused): exit status and stderr; -1 and a
+/// message when it has not exited within 20 s (then it is killed).
+inline std::pair<int, std::string> runToExit(std::vector<std::string> args) {
+  TempDir logs;
+  const std::string err_path = logs.path() + "/stderr";
+  args.insert(args.begin(), RUNOUTD_PATH);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+    const int null_fd = ::open("/dev/null", O_WRONLY);
+    ::dup2(err, 2);
+    ::dup2(null_fd, 1);
+    ::execv(argv[0], argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  const auto deadline = Clock::now() + 20s;
+  while (::waitpid(pid, &status, WNOHANG) == 0) {
+    if (Clock::now() > deadline) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      return {-1, "runoutd did not exit: " + readFile(err_path)};
+    }
+    std::this_thread::sleep_for(20ms);
+  }
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, readFile(err_path)};
+}
 
 /// One runoutd process.
 class ServerProcess {

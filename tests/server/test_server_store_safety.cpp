@@ -18,47 +18,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string readFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 unsigned modeOf(const fs::path& path) {
   struct stat st {};
   if (::lstat(path.c_str(), &st) != 0) return 0xffff;
   return st.st_mode & 0777;
-}
-
-/// runoutd run until it exits by itself (a refused start): exit status and stderr.
-std::pair<int, std::string> runToExit(std::vector<std::string> args) {
-  TempDir logs;
-  const std::string err_path = logs.path() + "/stderr";
-  args.insert(args.begin(), RUNOUTD_PATH);
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  const pid_t pid = ::fork();
-  if (pid == 0) {
-    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
-    const int null_fd = ::open("/dev/null", O_WRONLY);
-    ::dup2(err, 2);
-    ::dup2(null_fd, 1);
-    ::execv(argv[0], argv.data());
-    ::_exit(127);
-  }
-  int status = 0;
-  const auto deadline = Clock::now() + 20s;
-  while (::waitpid(pid, &status, WNOHANG) == 0) {
-    if (Clock::now() > deadline) {
-      ::kill(pid, SIGKILL);
-      ::waitpid(pid, &status, 0);
-      return {-1, "runoutd did not exit: " + readFile(err_path)};
-    }
-    std::this_thread::sleep_for(20ms);
-  }
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, readFile(err_path)};
 }
 
 std::string runOneJob(const std::string& data_dir, std::uint64_t seed) {
