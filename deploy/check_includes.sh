@@ -38,15 +38,19 @@ includes_in() {
     -print0 | sort -z | xargs -0 -r grep -nHE '^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]' || true
 }
 
+# Splits one "file:line:#include <target>" hit into the globals file, line and target.
+parse_hit() {
+  local rest="${1#*:}"
+  file="${1%%:*}"
+  line="${rest%%:*}"
+  target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${rest#*:}")"
+}
+
 for module in "${modules[@]}"; do
   pattern="${forbidden[${module}]}"
   while IFS= read -r hit; do
     [[ -n "${hit}" ]] || continue
-    file="${hit%%:*}"
-    rest="${hit#*:}"
-    line="${rest%%:*}"
-    text="${rest#*:}"
-    target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${text}")"
+    parse_hit "${hit}"
     if [[ "${target}" =~ ${pattern} ]]; then
       report "${file}:${line}: #include <${target}>: ${reason[${module}]}"
     fi
@@ -60,10 +64,7 @@ done
 # --- client/: the CLI talks to the server over proto; only the local run links the engine.
 while IFS= read -r hit; do
   [[ -n "${hit}" ]] || continue
-  file="${hit%%:*}"
-  rest="${hit#*:}"
-  line="${rest%%:*}"
-  target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${rest#*:}")"
+  parse_hit "${hit}"
   if [[ "${target}" =~ ^(hdf5|H5) ]]; then
     report "${file}:${line}: #include <${target}>: client/ reads results through shared/h5io only"
   elif [[ "${target}" =~ ^(server/|engine/) ]]; then
@@ -101,10 +102,7 @@ layer_of_target() {
 }
 while IFS= read -r hit; do
   [[ -n "${hit}" ]] || continue
-  file="${hit%%:*}"
-  rest="${hit#*:}"
-  line="${rest%%:*}"
-  target="$(sed -E 's/^[[:space:]]*#[[:space:]]*include[[:space:]]*[<"]([^>"]*)[>"].*/\1/' <<<"${rest#*:}")"
+  parse_hit "${hit}"
   from="$(layer_of_file "${file}")"
   [[ -n "${from}" && -n "${rank[${from}]+x}" ]] || continue
   to="$(layer_of_target "${target}" "${from}")"
