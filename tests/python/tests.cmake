@@ -12,3 +12,9 @@ set_tests_properties(test_python_install PROPERTIES TIMEOUT 300)
 add_test(NAME test_sweep_notebook
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/run_notebook.py $<TARGET_FILE:runoutd>)
 set_tests_properties(test_sweep_notebook PROPERTIES TIMEOUT 600)
+# test_campaign: bench/campaign.py (a resumable campaign: submit, collect, top-up, nothing run twice) and
+# bench/validation_report.py (docs/validation.md from the table) on a tiny sphere campaign, real runoutd.
+add_test(NAME test_campaign
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/test_campaign.py $<TARGET_FILE:runoutd>
+                 ${CMAKE_BINARY_DIR})
+set_tests_properties(test_campaign PROPERTIES TIMEOUT 600)
