@@ -52,7 +52,7 @@ import runout  # noqa: E402  (the repository's client package)
 #: so a field added to the summary later is kept without changing the header of a committed table.
 COLUMNS = [
     "key", "group", "seed", "grain_model", "R_i_over_d", "alpha", "mu_p", "mu_w", "restitution",
-    "conventions", "contact_model", "build", "floor", "preset",
+    "conventions", "contact_model", "sphere_build", "floor", "preset",
     "status", "runout", "R_inf_m", "R_i_m", "H_i_m", "H_inf_m", "d_m", "alpha_eff", "alpha_eff_beta",
     "halt_time_s", "n_grains", "solid_fraction", "steps", "dt_s", "wall_s", "particle_steps_per_s",
     "xi_over_H_t", "xi_m", "h_s_over_H_t", "energy_closure_rel", "runout_bin_width_m", "runout_threshold",
@@ -74,7 +74,7 @@ SUMMARY_COLUMNS = {
 }
 #: The point's config fields copied into columns (the rest is in `config`).
 CONFIG_COLUMNS = ["grain_model", "R_i_over_d", "alpha", "mu_p", "mu_w", "restitution", "conventions",
-                  "contact_model", "build", "floor", "preset"]
+                  "contact_model", "sphere_build", "floor", "preset"]
 
 
 class SpecError(Exception):
