@@ -17,6 +17,7 @@ add_library(runout_engine STATIC
   src/contact/contact_law.cpp
   src/contact/grain_contacts.cpp
   src/contact/overlap_message.cpp
+  src/contact/patch_contacts.cpp
   src/contact/wall_contacts.cpp
   src/diagnostics/energy_account.cpp
   src/narrow/patch.cpp

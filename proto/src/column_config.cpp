@@ -139,6 +139,7 @@ const std::vector<std::string_view>& knownKeys() {
     k.push_back("seed");
     k.push_back("max_grains");
     k.push_back("threads");
+    k.push_back("contact_model");
     for (std::string_view key :
          {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s", "correlation_t_s",
           "runout_bin_rel", "runout_threshold", "alpha_eff_beta", "results_h5"}) {
@@ -523,6 +524,19 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
                      "\"" + model + "\" is out of range; allowed \"voronoi\" | \"sphere\"");
   }
 
+  if (const Json* v = member(doc, "contact_model")) {
+    if (!v->is_string()) return wrongType("contact_model", "a string", *v);
+    const std::string name = v->get<std::string>();
+    if (name == "feature_sum") {
+      config.contact_model = ContactModel::kFeatureSum;
+    } else if (name == "patch") {
+      config.contact_model = ContactModel::kPatch;
+    } else {
+      return makeError(ErrorCode::kOutOfRange, "/contact_model",
+                       "\"" + name + "\" is out of range; allowed \"feature_sum\" | \"patch\"");
+    }
+  }
+
   // The preset first: it sets the defaults that the fields below may override.
   if (const Json* v = member(doc, "preset")) {
     if (!v->is_string()) return wrongType("preset", "a string", *v);
@@ -739,6 +753,7 @@ std::string encodeColumnConfig(const ColumnConfig& config) {
   j["max_grains"] = config.max_grains;
   if (config.threads != 1)
     j["threads"] = config.threads;  // 1 (the default) keeps older encodings as they were
+  if (config.contact_model == ContactModel::kPatch) j["contact_model"] = "patch";  // likewise feature_sum
   j["series_interval_s"] = config.series_interval_s;
   j["snapshot_times_s"] = config.snapshot_times_s;
   j["final_snapshot"] = config.final_snapshot;

@@ -65,6 +65,7 @@ ColumnConfig expectOk(const std::string& text) {
 
 void expectSameConfig(const ColumnConfig& a, const ColumnConfig& b) {
   EXPECT_EQ(a.grain_model, b.grain_model);
+  EXPECT_EQ(a.contact_model, b.contact_model);
   EXPECT_EQ(a.d_m, b.d_m);
   EXPECT_EQ(a.R_i_m, b.R_i_m);
   EXPECT_EQ(a.H_i_m, b.H_i_m);
@@ -382,8 +383,32 @@ TEST(ColumnConfigErrors, OverMaxGrains) {
   EXPECT_NE(e.message.find("900000"), std::string::npos) << e.message;
 }
 
+TEST(ColumnConfigErrors, ContactModelNamesTheFieldAndTheAllowedValues) {
+  EXPECT_EQ(expectOk(Doc::minimal().text()).contact_model, ContactModel::kFeatureSum);
+  EXPECT_EQ(expectOk(Doc::minimal().set("contact_model", "\"patch\"").text()).contact_model,
+            ContactModel::kPatch);
+  EXPECT_EQ(expectOk(Doc::minimal().set("contact_model", "\"feature_sum\"").text()).contact_model,
+            ContactModel::kFeatureSum);
+  const Error e = expectError(Doc::minimal().set("contact_model", "\"patches\"").text(),
+                              ErrorCode::kOutOfRange, "/contact_model");
+  EXPECT_EQ(e.message, "\"patches\" is out of range; allowed \"feature_sum\" | \"patch\"");
+  expectError(Doc::minimal().set("contact_model", "1").text(), ErrorCode::kWrongType, "/contact_model");
+}
+
 // --- encoding
 // -------------------------------------------------------------------------------------------------------
+
+// The canonical form names contact_model only when it is not the default, so the encodings (and result
+// cache keys) of configs written before the field existed do not change, and a patch run is a different job.
+TEST(ColumnConfigEncode, ContactModelIsCanonicalOnlyWhenPatch) {
+  const ColumnConfig f = expectOk(Doc::minimal().text());
+  EXPECT_EQ(encodeColumnConfig(f).find("contact_model"), std::string::npos);
+  const ColumnConfig p = expectOk(Doc::minimal().set("contact_model", "\"patch\"").text());
+  const std::string text = encodeColumnConfig(p);
+  EXPECT_NE(text.find("\"contact_model\":\"patch\""), std::string::npos) << text;
+  EXPECT_NE(text, encodeColumnConfig(f));
+  EXPECT_EQ(expectOk(text).contact_model, ContactModel::kPatch);
+}
 
 TEST(ColumnConfigEncode, RoundTripIsExact) {
   ColumnConfig c;

@@ -889,6 +889,7 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
   std::set<std::string> expected = keysOf(Json::parse(encodeColumnConfig(ColumnConfig{})));
   expected.insert("R_i_over_d");
   expected.insert("alpha");
+  expected.insert("contact_model");  // in the canonical form only when "patch"
   EXPECT_EQ(keysOf(props), expected);
   // The schema's bounds are the decoder's: an inclusive bound decodes, an exclusive one and a value just
   // past an inclusive one do not. The radius and height pairs, d_m and max_grains also have derived bounds

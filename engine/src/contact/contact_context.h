@@ -14,6 +14,8 @@
 
 namespace runout::engine {
 
+class PatchContacts;
+
 struct ContactContext {
   double dt = 0.0;               ///< [s]
   double max_overlap_rel = 0.4;  ///< SolverParams::max_overlap_rel
@@ -28,6 +30,10 @@ struct ContactContext {
   /// Contact capture: every touching contact, in list order (pairs, then floor, then tube). While a
   /// capture is pending the loops run on one thread and evaluate the sleepers too.
   std::vector<ContactRecord>* capture = nullptr;
+  /// The patch law's state (contact/patch_contacts.h) when SolverParams::contact_model is kPatch and the
+  /// grains are sphero-polyhedra; null: the feature sum. Each loop writes only its own pair's or grain's
+  /// entries of it.
+  PatchContacts* patch = nullptr;
 };
 
 /// A failure found in a contact loop. Loops run in parallel; each keeps the note with the smallest

@@ -9,6 +9,7 @@
 #include "base/parallel.h"
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
+#include "contact/patch_contacts.h"
 #include "narrow/feature_pair.h"
 #include "narrow/sphere_gap.h"
 
@@ -50,6 +51,7 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
   const bool rolling = sphere && Law::RollingSlot::active(m);
   const double dt = ctx.dt;
   if (ctx.energy) store.energy.resize(np);
+  if (ctx.patch) ctx.patch->pair_energy.assign(np, 0.0);  // pairs not evaluated store none
   counts_.assign(nt, PairCounts{});
   parallelRun(nt, [&](int t, int T) {
     std::vector<Touch>& touch = touch_[t];
@@ -116,6 +118,21 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
       // window.
       const double slack = r_sum + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
+      if (ctx.patch) {  // the patch law: one manifold per grain pair (contact/patch_contacts.h)
+        const double limit = ctx.max_overlap_rel * r_sum;
+        const PatchContacts::PairResult r =
+            ctx.patch->pair(w, k, p, m, ctx, limit, pf, ctx.energy ? &store.energy[k] : nullptr);
+        ++evals;
+        if (!r.ok) {
+          sphereOverlapFailure(note, k, w, a, b, r.failed, limit, m, A, B);
+          continue;
+        }
+        if (!r.touching) continue;
+        active += r.points;
+        max_springs = std::max<std::int64_t>(max_springs, r.points);
+        store.active[k] = 1;
+        continue;
+      }
       // Pass 1: closest points of every listed feature pair that may touch; count the touching ones.
       touch.clear();
       const double r2 = r_sum * r_sum;

@@ -47,7 +47,10 @@ struct KernelResult {
   law::LawForce force;  ///< the law's output; force.f acts on B, -force.f on A
 };
 
-/// The kernel. `b == nullptr`: B is a wall at rest (infinitely heavy, not moving).
+/// The kernel. `b == nullptr`: B is a wall at rest (infinitely heavy, not moving). `Law`: the composition
+/// applied (law::ContactLaw for every contact of the feature sum and of spheres; law::PatchPointLaw for the
+/// points of a patch manifold, contact/law/patch_law.h).
+template <class Law = law::ContactLaw>
 [[gnu::always_inline]] inline KernelResult contactKernel(const ContactGap& gap, const Body& a, const Body* b,
                                                          const KernelParams& p, Vec3& xi) {
   KernelResult r;
@@ -65,7 +68,7 @@ struct KernelResult {
     r.rb = Vec3::Zero();
     r.vrel = -(a.v + a.omega.cross(r.ra));  // the wall (B) relative to the grain (A)
   }
-  r.force = law::ContactLaw::force(p.m, r.g, r.vrel, p.g_n, p.dt, p.first_step, xi);
+  r.force = Law::force(p.m, r.g, r.vrel, p.g_n, p.dt, p.first_step, xi);
   return r;
 }
 

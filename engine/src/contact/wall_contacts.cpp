@@ -3,6 +3,7 @@
 #include "base/parallel.h"
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
+#include "contact/patch_contacts.h"
 
 namespace runout::engine {
 namespace {
@@ -15,6 +16,8 @@ void WallHistory::reset() {
   for (auto& x : xi) x.setZero();
   for (auto& x : roll) x.setZero();
   for (auto& x : touch) x = 0;
+  for (auto& x : grain_xi) x.setZero();
+  for (auto& x : grain_touch) x = 0;
 }
 
 void WallContacts::init(const World& w) {
@@ -25,6 +28,8 @@ void WallContacts::init(const World& w) {
     h.xi.assign(slots, Vec3::Zero());
     h.roll.assign(poly ? 0 : slots, Vec3::Zero());
     h.touch.assign(slots, 0);
+    h.grain_xi.assign(poly ? w.size() : 0, Vec3::Zero());
+    h.grain_touch.assign(poly ? w.size() : 0, 0);
   }
 }
 
@@ -47,6 +52,8 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
   if (ctx.capture) captured_[0].clear(), captured_[1].clear();
   const double dt = ctx.dt;
   const ShapeTable& s = w.shapes;
+  if (ctx.patch && poly)
+    for (int k = 0; k < 2; ++k) ctx.patch->wall_energy[k].assign(n, 0.0);  // walls absent store none
   parallelRun(nt, [&](int t, int T) {
     FailureNote& note = notes_[t];
     const std::vector<Vec3>& vw = w.vert_world;
@@ -109,6 +116,18 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
             w.torque[i] += mr;
             if (energy) energy->tr[i] += mr;
           }
+          continue;
+        }
+        if (ctx.patch) {  // the patch law: one manifold per grain and wall (contact/patch_contacts.h)
+          if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
+            if (h.grain_touch[i]) h.grain_xi[i].setZero(), h.grain_touch[i] = 0;
+            continue;
+          }
+          const double limit = ctx.max_overlap_rel * (r + reach[i]);
+          const PatchContacts::WallResult res =
+              patchWallContact(*ctx.patch, w, i, wall, m, dt, limit, h.grain_xi[i], h.grain_touch[i],
+                               ctx.patch->wall_energy[k][i], apply);
+          if (!res.ok) fail(res.failed, limit, w.mass[i]);
           continue;
         }
         if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) continue;

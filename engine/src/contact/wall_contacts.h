@@ -18,6 +18,9 @@ struct WallHistory {
   std::vector<Vec3> xi;             ///< tangential [m]
   std::vector<Vec3> roll;           ///< rolling (spheres) [rad]
   std::vector<std::uint8_t> touch;  ///< touching at the last step
+  /// The patch law (polyhedra): one tangential history per grain against this wall, and its touching flag.
+  std::vector<Vec3> grain_xi;
+  std::vector<std::uint8_t> grain_touch;
   void reset();
 };
 

@@ -21,8 +21,23 @@ std::array<double, 3> dissipativePower(const World& w, const GrainEnergy& e) {
 }
 
 std::array<double, 3> elasticParts(const World& w, const ContactStore& store, const WallContacts& walls,
-                                   const ContactMaterial& m) {
+                                   const ContactMaterial& m, const PatchContacts* patch) {
   std::array<double, 3> e{};  // normal, tangential, rolling
+  if (patch && w.shape == GrainShape::kSpheroPolyhedron) {
+    // The patch law keeps what the last evaluation stored (the configuration it was evaluated at is the
+    // current one after a step or primeForces).
+    for (double x : patch->pair_energy) e[0] += x;
+    for (const GrainPair& p : store.pairs)
+      if (p.touching) e[1] += Law::tangentialEnergy(m, p.xi);
+    for (int k = 0; k < 2; ++k) {
+      if (!walls.present(k)) continue;
+      for (double x : patch->wall_energy[k]) e[0] += x;
+      const WallHistory& h = walls.history(k);
+      for (int i = 0; i < w.size(); ++i)
+        if (h.grain_touch[i]) e[1] += Law::tangentialEnergy(walls.wall(k).material, h.grain_xi[i]);
+    }
+    return e;
+  }
   auto spring = [&e](const ContactMaterial& mat, double overlap, const Vec3& xi) {
     law::ContactGeom g{Vec3::Zero(), overlap, Vec3::Zero()};
     e[0] += Law::normalEnergy(mat, g);

@@ -6,6 +6,7 @@
 
 #include "contact/contact_context.h"
 #include "contact/contact_store.h"
+#include "contact/patch_contacts.h"
 #include "contact/wall_contacts.h"
 #include "engine/world/world.h"
 
@@ -16,9 +17,10 @@ namespace runout::engine {
 std::array<double, 3> dissipativePower(const World& w, const GrainEnergy& parts);
 
 /// Elastic energy of the current configuration split into normal, tangential, rolling [J]. Walks all
-/// lists: diagnostics and tests, not the hot path.
+/// lists: diagnostics and tests, not the hot path. `patch` (the patch law): its normal energies of the
+/// last evaluation and one tangential spring per touching grain pair and grain-wall contact.
 std::array<double, 3> elasticParts(const World& w, const ContactStore& store, const WallContacts& walls,
-                                   const ContactMaterial& grain_grain);
+                                   const ContactMaterial& grain_grain, const PatchContacts* patch = nullptr);
 
 /// The dissipation account: dt times the trapezoidal sum of the dissipative powers since start().
 class EnergyAccount {

@@ -618,6 +618,81 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
   return out;
 }
 
+bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out) {
+  const PatchShape& sa = *a.shape;
+  const int nf = static_cast<int>(sa.face_normal.size());
+  const double cos_tol = std::cos(kPatchAngleTol);
+  // u x w = n; any in-plane basis (nothing below depends on which).
+  const Vec3 helper = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 u = n.cross(helper).normalized();
+  const Vec3 w = n.cross(u);
+  double best_volume = 0.0;
+  int best_f = -1;
+  Polygon2 best_poly;
+  PatchFrame best_fr;
+  AreaMoments best_mom;
+  for (int f = 0; f < nf; ++f) {
+    const Vec3& nfw = a.face_normal[f];
+    const double c = nfw.dot(n);
+    if (c < cos_tol) continue;
+    const int f0 = sa.face_begin[f], nv = sa.face_begin[f + 1] - f0;
+    // Cheap reject: the face's lowest vertex must be within r_s of the plane.
+    double gmin = 1e300;
+    for (int k = 0; k < nv; ++k) gmin = std::min(gmin, offset_m - n.dot(a.vert[sa.face_vert[f0 + k]]));
+    if (!(gmin < a.r_s)) continue;
+    PatchFrame fr;
+    fr.n = n;
+    fr.u = u;
+    fr.w = w;
+    const double gap_c = offset_m - n.dot(a.face_center[f]);
+    fr.o = a.face_center[f] + gap_c * n;  // the face centre's foot on the plane
+    // The core face above the plane point o + P lies at height h(P) = gap_c + (nf . P) / (nf . n) (on the
+    // grain side, along -n); delta = r_s - h; the contact point is delta / 2 into the wall, where the vertex
+    // rule's base + n (r_s - delta / 2) puts it.
+    fr.d0 = a.r_s - gap_c;
+    fr.dg = Vec2(-nfw.dot(u) / c, -nfw.dot(w) / c);
+    fr.m0 = 0.5 * fr.d0;
+    fr.mg = 0.5 * fr.dg;
+    Polygon2 buf[2];
+    buf[0].n = nv;
+    for (int k = 0; k < nv; ++k) {  // CCW about nf ~ n: CCW in (u, w)
+      const Vec3 d = a.vert[sa.face_vert[f0 + k]] - fr.o;
+      buf[0].p[k] = Vec2(d.dot(u), d.dot(w));
+    }
+    clipHalfPlane(buf[0], fr.d0, fr.dg, buf[1]);  // no tension
+    const AreaMoments mom = areaMoments(buf[1]);
+    const double scale = sa.face_radius[f];
+    if (!(mom.area > 1e-12 * scale * scale)) continue;
+    const double volume = mom.area * std::max(0.0, fr.overlap(mom.centroid));
+    if (!(volume > 0.0)) continue;
+    if (volume > best_volume || best_f < 0) {
+      best_volume = volume;
+      best_f = f;
+      best_poly = buf[1], best_fr = fr, best_mom = mom;
+    }
+  }
+  if (best_f < 0) return false;
+  out = PatchManifold{};
+  out.kind = ManifoldKind::kFaceFace;
+  out.face_a = best_f;
+  out.face_b = -1;
+  const Vec3& nfw = a.face_normal[best_f];
+  out.face_angle_rad = std::atan2(nfw.cross(n).norm(), nfw.dot(n));
+  out.normal = n;
+  out.area = best_mom.area;
+  out.centroid = best_fr.point(best_mom.centroid);
+  patchPoints(best_poly, best_mom, best_fr, out);
+  return true;
+}
+
+PatchManifold reducePointContacts(const ManifoldPoint* contacts, int n, double scale) {
+  ContactBuffer buf;
+  for (int i = 0; i < n; ++i) buf.add({contacts[i].point, contacts[i].normal, contacts[i].overlap});
+  PatchManifold out;
+  reduceFeatures(buf, scale, out);
+  return out;
+}
+
 void countCandidates(const PosedCore& a, const PosedCore& b, double margin_m, CandidateCounts& counts) {
   const double reach = a.r_s + b.r_s + margin_m;
   if (grainsApart(a, b, reach, &counts)) return;

@@ -185,6 +185,21 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
 /// points with overlap-proportional weights. kNone when none touches.
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr);
 
+/// The face-plane patch of A against a wall plane (docs/patch-contacts.md 6, "Walls"): the plane is the set
+/// gap(p) = offset_m - n . p = 0, `n` the unit normal from the grain into the wall, and A lies on the side
+/// gap > 0. Of A's faces within kPatchAngleTol of facing the plane (n_f . n >= cos tol), the one of largest
+/// overlap volume gives the patch: its polygon projected onto the plane, clipped to overlap >= 0, with the
+/// overlap field delta(p) = r_s - gap(core face at p) (equal to the vertex rule's r_s - gap at each vertex)
+/// and the four points of section 2. True and `out` set (kind kFaceFace, face_b = -1, normal n) when a face
+/// touches with positive patch area.
+bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out);
+
+/// Reduces point contacts (point, normal, overlap > 0 each; weight ignored) to at most four with
+/// overlap-proportional weights, by the fallback's rule (section 4; past kPatchMaxFeatureContacts the
+/// shallowest are dropped). `scale` [m]: a length of the grains, for the collinearity tolerances. kNone when
+/// n = 0. The wall manifolds of vertex contacts use it.
+PatchManifold reducePointContacts(const ManifoldPoint* contacts, int n, double scale);
+
 /// Runs every cull level with the reach r_a + r_b + margin_m and counts the feature pairs that pass each and
 /// whose exact distance is below that reach (no manifold is built). margin_m = 0 is the contact test, the
 /// skin the Verlet-list build.

@@ -183,6 +183,7 @@ ColumnScene buildColumn(const ColumnDef& def) {
   p.sleep_time_s = def.sleep_hold_s;
   p.tube_radius_m = def.R_i_m;
   p.threads = def.threads;
+  p.contact_model = def.contact_model;
   const double zeta = dampingRatioForRestitution(def.restitution);
   auto material = [&](double mu, double mu_roll) {
     ContactMaterial m;

@@ -68,6 +68,8 @@ const char* failureKindName(FailureKind k) {
       return "not_finite";
     case FailureKind::kFellThroughFloor:
       return "fell_through_floor";
+    case FailureKind::kShapeTooLarge:
+      return "shape_too_large";
   }
   return "none";
 }
@@ -90,6 +92,14 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   sleep.init(w, params.sleep_speed_m_s, params.sleep_time_s, list.reach());
   updateWorldGeometry(w);
   updateAngularVelocity(w);
+  if (params.contact_model == ContactModel::kPatch && w.shape == GrainShape::kSpheroPolyhedron) {
+    const std::string err = patch.init(w);
+    if (!err.empty()) {
+      failure.failed = true;
+      failure.kind = FailureKind::kShapeTooLarge;
+      failure.message = err;
+    }
+  }
 }
 
 ContactContext Solver::Impl::context() {
@@ -103,6 +113,7 @@ ContactContext Solver::Impl::context() {
   c.speed = sleep.speeds();
   c.sleep_speed = sleep.threshold();
   c.capture = capture;
+  c.patch = patch.ready() ? &patch : nullptr;
   return c;
 }
 
@@ -146,6 +157,10 @@ void Solver::Impl::computeForces() {
     }
   }
   const ContactContext ctx = context();
+  if (ctx.patch) {
+    StageTimer t(stats.stage_s[SolverStats::kContacts]);
+    patch.pose(w, threads);
+  }
   GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
   FailureNote pair_failure, wall_failure;
   {
@@ -230,7 +245,7 @@ bool Solver::step() {
 
 double Solver::elasticEnergy() const {
   const std::array<double, 3> e =
-      elasticParts(impl_->w, impl_->store, impl_->walls, impl_->params.grain_grain);
+      elasticParts(impl_->w, impl_->store, impl_->walls, impl_->params.grain_grain, impl_->patchState());
   return e[0] + e[1] + e[2];
 }
 
@@ -241,7 +256,7 @@ void Solver::startEnergyAccount() {
   s.energy.power_first = dissipativePower(s.w, s.energy.parts);
   s.energy.power_last = s.energy.power_first;
   s.energy.work = {};
-  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain);
+  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain, s.patchState());
   s.energy.elastic_t0 = el[1];
   s.energy.elastic_r0 = el[2];
   s.energy.started = true;
@@ -255,7 +270,7 @@ EnergyBudget Solver::energyBudget() const {
   b.ke_trans = ke.translational;
   b.ke_rot = ke.rotational;
   for (int i = 0; i < s.w.size(); ++i) b.potential -= s.w.mass[i] * s.params.gravity.dot(s.w.x[i]);
-  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain);
+  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain, s.patchState());
   b.elastic_normal = el[0];
   b.elastic_tangential = el[1];
   b.elastic_rolling = el[2];

@@ -8,6 +8,7 @@
 #include "contact/contact_context.h"
 #include "contact/contact_store.h"
 #include "contact/grain_contacts.h"
+#include "contact/patch_contacts.h"
 #include "contact/wall_contacts.h"
 #include "diagnostics/energy_account.h"
 #include "engine/world/solver.h"
@@ -31,11 +32,13 @@ struct Solver::Impl {
   ContactStore store;                             ///< contact/
   GrainContacts pairs;                            ///< contact/
   WallContacts walls;                             ///< contact/
+  PatchContacts patch;                            ///< contact/: the patch law's state (kPatch only)
   Sleep sleep;                                    ///< step/
   EnergyAccount energy;                           ///< diagnostics/
   std::vector<ContactRecord>* capture = nullptr;  ///< pending contact capture
 
   void computeForces();
+  const PatchContacts* patchState() const { return patch.ready() ? &patch : nullptr; }
   ContactContext context();
   /// Record a failure. `during_step`: found while computing the step in progress (else after it).
   void fail(const FailureNote& note, bool during_step);

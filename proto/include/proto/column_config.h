@@ -28,6 +28,13 @@ enum class Preset {
 /// "draft" | "standard" | "reference".
 const char* presetName(Preset preset);
 
+/// The contact law of sphero-polyhedra (docs/patch-contacts.md; spheres ignore it). JSON: "feature_sum" |
+/// "patch".
+enum class ContactModel {
+  kFeatureSum,  ///< "feature_sum" (default): every touching feature pair a spring (MechSys), the reference
+  kPatch,       ///< "patch": one contact manifold per grain pair, stiffness k_n whatever touches
+};
+
 /// One column collapse, as the user asked for it. Field names match the JSON keys (see
 /// docs/config.md); every field has a default except the ones marked required.
 struct ColumnConfig {
@@ -53,12 +60,15 @@ struct ColumnConfig {
   double mu_w = 0.4;                ///< grain-floor friction coefficient, [0, 2]
   double mu_tube = 0.0;             ///< grain-tube friction coefficient, [0, 2]
   double mu_roll = 0.1;             ///< spheres only: rolling-resistance coefficient, [0, 1]
-  double dt_safety = 0.05;          ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
-  double skin_rel = 0.05;           ///< Verlet skin / d, (0, 1]
-  double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * released potential energy, (0, 0.1]
-  double stop_hold_s = 0.05;        ///< ... held for this long [s], [0, 10]
-  double t_max_s = 5.0;             ///< hard stop in simulated time [s], (0, 1000]
-  double settle_s = 0.0;            ///< settle inside the tube before release [s], [0, 10]
+  /// "feature_sum" | "patch" (Voronoi grains; spheres ignore it). Not part of the canonical encoding when
+  /// feature_sum, so the encodings (and cache keys) of configs written before it stay as they were.
+  ContactModel contact_model = ContactModel::kFeatureSum;
+  double dt_safety = 0.05;         ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
+  double skin_rel = 0.05;          ///< Verlet skin / d, (0, 1]
+  double stop_ke_fraction = 1e-5;  ///< at rest when KE < this * released potential energy, (0, 0.1]
+  double stop_hold_s = 0.05;       ///< ... held for this long [s], [0, 10]
+  double t_max_s = 5.0;            ///< hard stop in simulated time [s], (0, 1000]
+  double settle_s = 0.0;           ///< settle inside the tube before release [s], [0, 10]
   /// grain sleeping: a grain slower than this * sqrt(g d) for sleep_hold_s is frozen until a moving
   /// neighbour touches it (docs/engine.md 14), [0, 0.1]; 0 = off (every preset)
   double sleep_speed_rel = 0.0;

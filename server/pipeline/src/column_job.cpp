@@ -36,6 +36,8 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.mu_w = c.mu_w;
   d.mu_tube = c.mu_tube;
   d.mu_roll = c.mu_roll;
+  d.contact_model = c.contact_model == proto::ContactModel::kPatch ? engine::ContactModel::kPatch
+                                                                   : engine::ContactModel::kFeatureSum;
   d.dt_safety = c.dt_safety;
   d.skin_m = c.skin_rel * c.d_m;
   d.stop_ke_fraction = c.stop_ke_fraction;

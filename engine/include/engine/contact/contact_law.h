@@ -10,6 +10,22 @@
 
 namespace runout::engine {
 
+/// How the contacts of two sphero-polyhedra (and of one against a wall) make a force (docs/engine.md 5,
+/// docs/patch-contacts.md). Spheres have one contact point per pair under either.
+enum class ContactModel {
+  /// MechSys' rule: every touching vertex-face and edge-edge pair (every touching core vertex against a
+  /// wall) is a spring of its own; the reference, and the default.
+  kFeatureSum,
+  /// One contact manifold per grain pair (grain and wall): a face-face patch reduced to four weighted points,
+  /// else at most four feature points; weights sum to one, so the pair's stiffness is k_n whatever touches.
+  kPatch,
+};
+
+/// "feature_sum" | "patch".
+inline const char* contactModelName(ContactModel m) {
+  return m == ContactModel::kPatch ? "patch" : "feature_sum";
+}
+
 /// Contact parameters of one pair of surfaces (grain-grain, grain-floor, grain-tube).
 struct ContactMaterial {
   double k_n = 4e3;      ///< normal stiffness per contact (per feature pair) [N/m]

@@ -31,8 +31,9 @@ struct ColumnDef {
   double mu_p = 0.4;
   double mu_w = 0.4;
   double mu_tube = 0.0;
-  double mu_roll = 0.1;     ///< spheres only
-  double dt_safety = 0.05;  ///< dt = dt_safety sqrt(m_min / k_n)
+  double mu_roll = 0.1;                                    ///< spheres only
+  ContactModel contact_model = ContactModel::kFeatureSum;  ///< SolverParams::contact_model
+  double dt_safety = 0.05;                                 ///< dt = dt_safety sqrt(m_min / k_n)
   double skin_m = 1e-4;
   double stop_ke_fraction = 1e-5;  ///< at rest when KE < this * potential energy at release
   double stop_hold_s = 0.05;       ///< ... for this long [s]

@@ -16,10 +16,11 @@ enum class FailureKind : std::uint8_t {
   kTubeOverlap,       ///< a grain pressed into the tube beyond the limit
   kNotFinite,         ///< a position, velocity or angular momentum is not finite
   kFellThroughFloor,  ///< a centre below -SolverParams::floor_escape_m (tunnelling)
+  kShapeTooLarge,     ///< contact_model patch: a core exceeds the fixed bounds of the patch routines
 };
 
 /// Lower-case name of a kind: "none", "grain_overlap", "cores_touch", "floor_overlap", "tube_overlap",
-/// "not_finite", "fell_through_floor".
+/// "not_finite", "fell_through_floor", "shape_too_large".
 const char* failureKindName(FailureKind k);
 
 /// Why a run could not continue.

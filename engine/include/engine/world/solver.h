@@ -28,6 +28,8 @@ struct SolverParams {
   ContactMaterial grain_grain;           ///< mu = mu_p
   ContactMaterial grain_floor;           ///< mu = mu_w
   ContactMaterial grain_tube;            ///< mu = tube friction
+  /// The law of sphero-polyhedral contacts (grain pairs and walls); spheres ignore it.
+  ContactModel contact_model = ContactModel::kFeatureSum;
   /// A run stops when one contact's overlap exceeds this fraction of r_A + r_B (sphero-radii for
   /// polyhedra, radii for spheres): past it the cores interpenetrate and normals flip.
   double max_overlap_rel = 0.4;

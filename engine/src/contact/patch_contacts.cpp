@@ -1,0 +1,205 @@
+#include "contact/patch_contacts.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "base/parallel.h"
+#include "engine/shape/polyhedron.h"
+
+namespace runout::engine {
+
+void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out) {
+  double beta = patch.kind == ManifoldKind::kFaceFace ? patchBlendWeight(patch.face_angle_rad) : 0.0;
+  if (features.kind == ManifoldKind::kNone || features.count == 0) beta = patch.count > 0 ? 1.0 : 0.0;
+  if (patch.kind == ManifoldKind::kNone || patch.count == 0) beta = 0.0;
+  out = BlendedManifold{};
+  Vec3 nsum = Vec3::Zero(), csum = Vec3::Zero();
+  auto add = [&](const PatchManifold& m, double share) {
+    if (share <= 0.0) return;
+    for (int i = 0; i < m.count; ++i) {
+      ManifoldPoint p = m.points[i];
+      p.weight *= share;
+      if (!(p.weight > 0.0)) continue;  // a feature contact at zero overlap carries nothing
+      csum += p.weight * p.point;
+      out.points[out.count++] = p;
+    }
+    nsum += share * m.normal;
+  };
+  add(patch, beta);
+  add(features, 1.0 - beta);
+  if (out.count == 0) return;
+  double wsum = 0.0;
+  for (int i = 0; i < out.count; ++i) wsum += out.points[i].weight;
+  // The weights sum to one by construction; dividing keeps the centroid exact after the zero-weight drops.
+  out.centroid = csum / wsum;
+  out.normal = nsum.norm() > 0.0 ? Vec3(nsum.normalized()) : out.points[0].normal;
+  out.kind = beta >= 0.5 ? ManifoldKind::kFaceFace : ManifoldKind::kFeatures;
+}
+
+void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out) {
+  const PatchManifold m = computePatchManifold(a, b);
+  if (m.kind == ManifoldKind::kFaceFace && patchBlendWeight(m.face_angle_rad) < 1.0) {
+    blendManifolds(m, featureManifold(a, b), out);
+    return;
+  }
+  blendManifolds(m, PatchManifold{}, out);
+}
+
+void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out) {
+  const PatchShape& s = *a.shape;
+  const int nv = static_cast<int>(s.vert.size());
+  // Vertex contacts: for a convex core against a plane or the inside of a cylinder the nearest core point
+  // is a vertex, so these are the exact contacts of the core's corners.
+  std::array<ManifoldPoint, kPatchMaxVerts> pts;
+  int n = 0;
+  for (int v = 0; v < nv; ++v) {
+    const double gap = wall.gap(a.vert[v]);
+    if (!(gap < a.r_s)) continue;
+    ManifoldPoint& p = pts[n++];
+    p.normal = wall.normal(a.vert[v]);
+    p.overlap = a.r_s - gap;
+    p.point = a.vert[v] + p.normal * (a.r_s - 0.5 * p.overlap);
+  }
+  if (n == 0) {
+    out = BlendedManifold{};
+    return;
+  }
+  const PatchManifold verts = reducePointContacts(pts.data(), n, s.reach);
+  PatchManifold face;
+  if (wall.shape == Wall::Shape::kPlaneZ0) {
+    // Floor: gap(p) = p.z = 0 - n . p with n = -z (grain into wall).
+    if (facePlanePatch(a, Vec3(0, 0, -1), 0.0, face) && patchBlendWeight(face.face_angle_rad) >= 1.0) {
+      blendManifolds(face, PatchManifold{}, out);
+      return;
+    }
+  }
+  blendManifolds(face, verts, out);
+}
+
+std::string PatchContacts::init(const World& w) {
+  shapes_.clear();
+  if (w.shape != GrainShape::kSpheroPolyhedron) return "";
+  const ShapeTable& t = w.shapes;
+  const int n = w.size();
+  shapes_.reserve(n);
+  edge_begin_.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) {
+    ConvexPolyhedron core;
+    const int v0 = t.vert_begin[i];
+    core.vertices.assign(t.vert_body.begin() + v0, t.vert_body.begin() + t.vert_begin[i + 1]);
+    for (int f = t.face_begin[i]; f < t.face_begin[i + 1]; ++f) {
+      std::vector<int> ring;
+      for (int k = t.face_vert_begin[f]; k < t.face_vert_begin[f + 1]; ++k)
+        ring.push_back(t.face_vert[k] - v0);
+      core.faces.push_back(std::move(ring));
+    }
+    PatchShapeResult r = makePatchShape(core);
+    if (!r.shape) {
+      shapes_.clear();
+      return "grain " + std::to_string(i) + ": " + r.error + " (contact_model \"patch\")";
+    }
+    shapes_.push_back(std::move(*r.shape));
+    edge_begin_[i + 1] = edge_begin_[i] + static_cast<int>(shapes_.back().edge.size());
+  }
+  face_center_world_.assign(t.faceCount(), Vec3::Zero());
+  edge_center_world_.assign(edge_begin_[n], Vec3::Zero());
+  return "";
+}
+
+void PatchContacts::pose(const World& w, int threads) {
+  const ShapeTable& t = w.shapes;
+  parallelFor(threads, w.size(), [&](long i) {
+    const PatchShape& s = shapes_[i];
+    const Mat3& r = w.rot[i];
+    const Vec3& x = w.x[i];
+    Vec3* fc = face_center_world_.data() + t.face_begin[i];
+    for (std::size_t f = 0; f < s.face_center.size(); ++f) fc[f] = x + r * s.face_center[f];
+    Vec3* ec = edge_center_world_.data() + edge_begin_[i];
+    for (std::size_t e = 0; e < s.edge_center.size(); ++e) ec[e] = x + r * s.edge_center[e];
+  });
+}
+
+PosedCore PatchContacts::core(const World& w, int i) const {
+  const ShapeTable& t = w.shapes;
+  PosedCore c;
+  c.shape = &shapes_[i];
+  c.vert = w.vert_world.data() + t.vert_begin[i];
+  c.face_normal = w.normal_world.data() + t.face_begin[i];
+  c.face_center = face_center_world_.data() + t.face_begin[i];
+  c.edge_center = edge_center_world_.data() + edge_begin_[i];
+  c.center = w.x[i];
+  c.r_s = w.radius[i];
+  return c;
+}
+
+PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair& p, const ContactMaterial& m,
+                                              const ContactContext& ctx, double limit, PairForce& pf,
+                                              PairEnergy* e) {
+  PairResult res;
+  const int a = p.a, b = p.b;
+  BlendedManifold man;
+  pairManifold(core(w, a), core(w, b), man);
+  double& e_normal = pair_energy[k];
+  e_normal = 0.0;
+  if (man.count == 0) {
+    if (p.touching) p.xi.setZero(), p.touching = false;
+    return res;
+  }
+  const Body A{w.x[a], w.v[a], w.omega[a]};
+  const Body B{w.x[b], w.v[b], w.omega[b]};
+  const double r_a = w.radius[a];
+  const double g_n = law::PatchPointLaw::dampingCoefficient(m, p.m_eff, 1);
+  const bool first = !p.touching;
+  std::array<KernelResult, kBlendMaxPoints> kr;
+  double fn_sum = 0.0;
+  for (int j = 0; j < man.count; ++j) {
+    const ManifoldPoint& mp = man.points[j];
+    // The kernel places the point at base + n (r_a - overlap / 2); base is chosen so that is the
+    // manifold's point.
+    const ContactGap gap{mp.normal, mp.overlap, mp.point - mp.normal * (r_a - 0.5 * mp.overlap), mp.weight};
+    Vec3 unused = Vec3::Zero();
+    kr[j] = contactKernel<law::PatchPointLaw>(gap, A, &B, {m, g_n, ctx.dt, limit, r_a, first}, unused);
+    if (!kr[j].ok) {
+      res.ok = false;
+      res.failed = gap;
+      return res;
+    }
+    fn_sum += kr[j].force.fn;
+    e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
+  }
+  p.touching = true;
+  res.touching = true;
+  res.points = man.count;
+  const Vec3 c = man.centroid;
+  const Vec3 vrel = (w.v[b] + w.omega[b].cross(c - w.x[b])) - (w.v[a] + w.omega[a].cross(c - w.x[a]));
+  const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
+  const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, ctx.dt, p.xi);
+  Vec3 fb_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
+  if (e) *e = PairEnergy{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  for (int j = 0; j < man.count; ++j) {
+    KernelResult& r = kr[j];
+    const Vec3 share = man.points[j].weight * ft;  // w_i F_t at x_i: F_t at the centroid, in sum
+    r.force.ft = share;
+    r.force.f += share;
+    const Vec3& f = r.force.f;
+    fb_sum += f;
+    tb_sum += r.rb.cross(f);
+    ta_sum -= r.ra.cross(f);
+    if (e) {
+      const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
+      e->fd_b += fd;
+      e->td_b += r.rb.cross(fd);
+      e->td_a -= r.ra.cross(fd);
+      e->ft_b += share;
+      e->tt_b += r.rb.cross(share);
+      e->tt_a -= r.ra.cross(share);
+    }
+    if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
+  }
+  pf.f_b = fb_sum;
+  pf.t_a = ta_sum;
+  pf.t_b = tb_sum;
+  return res;
+}
+
+}  // namespace runout::engine

@@ -1,0 +1,142 @@
+// The `patch` contact law in the solver (ContactModel::kPatch; docs/patch-contacts.md): per grain pair and
+// per grain and wall, the contact manifold of narrow/patch.h (a face-face or face-plane patch of four
+// weighted points, else at most four feature points, blended by angle between the two) goes through the one
+// kernel with law::PatchPointLaw point by point, and the pair's single tangential spring acts at the
+// manifold's centroid. The grain-pair loop (grain_contacts.cpp) and the wall loop (wall_contacts.cpp) call
+// in here for sphero-polyhedra when the model is kPatch and are otherwise unchanged.
+#pragma once
+
+#include <array>
+#include <string>
+#include <vector>
+
+#include "contact/contact_context.h"
+#include "contact/contact_store.h"
+#include "contact/kernel.h"
+#include "contact/law/patch_law.h"
+#include "contact/wall.h"
+#include "engine/world/world.h"
+#include "narrow/patch.h"
+
+namespace runout::engine {
+
+/// Most points a blended manifold can have: a patch's four and a feature manifold's four (section 4).
+inline constexpr int kBlendMaxPoints = 2 * kManifoldMaxPoints;
+
+/// A manifold after the angle blend: the points with their final weights (summing to one), the pair
+/// normal and the weighted mean point (where the tangential spring acts: sum_i w_i x_i, so applying w_i F_t
+/// at every point is the same force and torque as F_t at the centroid).
+struct BlendedManifold {
+  int count = 0;
+  std::array<ManifoldPoint, kBlendMaxPoints> points{};
+  Vec3 normal = Vec3::UnitZ();
+  Vec3 centroid = Vec3::Zero();
+  ManifoldKind kind = ManifoldKind::kNone;  ///< of the larger share
+};
+
+/// Blends a face patch `patch` (weight beta = patchBlendWeight of its face angle) with the feature manifold
+/// `features` (1 - beta) into `out`. Either may be kNone; a kNone one gives its share to the other.
+void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out);
+
+/// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
+/// face angle is in the blend zone).
+void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out);
+
+/// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;
+/// the tube (curved) gets the vertex contacts alone. `verts`: a's world vertices, `r_s` its sphero-radius.
+void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out);
+
+/// The patch law's state for one run: a PatchShape per grain, the world face and edge centres (refreshed
+/// by pose()), and the normal elastic energy of each contact of the last evaluation, which
+/// Solver::elasticEnergy reads (recomputing manifolds there would be a second narrow phase).
+class PatchContacts {
+ public:
+  /// Builds the shapes of every grain of `w` (polyhedra); an error naming the grain and the bound when a
+  /// core is too large for the fixed buffers of narrow/patch.h (empty on success).
+  std::string init(const World& w);
+  bool ready() const { return !shapes_.empty(); }
+  /// Refresh the world face and edge centres from w.x and w.rot (after updateWorldGeometry).
+  void pose(const World& w, int threads);
+  /// The posed core of grain i (valid until the next pose()).
+  PosedCore core(const World& w, int i) const;
+  const PatchShape& shape(int i) const { return shapes_[i]; }
+
+  /// What one grain pair did.
+  struct PairResult {
+    bool touching = false;  ///< the manifold had points (the pair's slot holds its force)
+    bool ok = true;         ///< false: a point's overlap passed the guard (`failed` is its gap)
+    int points = 0;
+    ContactGap failed{};
+  };
+  /// The force of grain pair k (a, b) into `pf` (and `e` when non-null) under the patch law; updates the
+  /// pair's tangential history p.xi and p.touching. `limit`: the overlap guard [m]. Captures go to
+  /// ctx.capture.
+  PairResult pair(const World& w, long k, GrainPair& p, const ContactMaterial& m, const ContactContext& ctx,
+                  double limit, PairForce& pf, PairEnergy* e);
+
+  /// What one grain against one wall did; the force is applied by the caller through `apply`.
+  struct WallResult {
+    bool touching = false;
+    bool ok = true;
+    ContactGap failed{};
+  };
+
+  std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
+  std::array<std::vector<double>, 2> wall_energy;  ///< (ngrain) per wall, the same [J]
+
+ private:
+  std::vector<PatchShape> shapes_;
+  std::vector<int> edge_begin_;          ///< (ngrain + 1) into edge_center_
+  std::vector<Vec3> face_center_world_;  ///< (nface) indexed like w.normal_world
+  std::vector<Vec3> edge_center_world_;  ///< (sum of the shapes' edges)
+};
+
+/// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the
+/// manifold's points through the kernel and calls apply(KernelResult) for each (its share of the
+/// tangential force included). Returns the guard state.
+template <class Apply>
+PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World& w, int i, const Wall& wall,
+                                           const ContactMaterial& m, double dt, double limit, Vec3& xi,
+                                           std::uint8_t& touch, double& e_normal, Apply&& apply) {
+  PatchContacts::WallResult res;
+  BlendedManifold man;
+  wallManifold(pc.core(w, i), wall, man);
+  e_normal = 0.0;
+  if (man.count == 0) {
+    if (touch) xi.setZero(), touch = 0;
+    return res;
+  }
+  const Body A{w.x[i], w.v[i], w.omega[i]};
+  const double r = w.radius[i];
+  const double g_n = law::PatchPointLaw::dampingCoefficient(m, w.mass[i], 1);
+  const bool first = touch == 0;
+  std::array<KernelResult, kBlendMaxPoints> kr;
+  double fn_sum = 0.0;
+  for (int j = 0; j < man.count; ++j) {
+    const ManifoldPoint& mp = man.points[j];
+    const ContactGap gap{mp.normal, mp.overlap, mp.point - mp.normal * (r - 0.5 * mp.overlap), mp.weight};
+    Vec3 unused = Vec3::Zero();
+    kr[j] = contactKernel<law::PatchPointLaw>(gap, A, nullptr, {m, g_n, dt, limit, r, first}, unused);
+    if (!kr[j].ok) {
+      res.ok = false;
+      res.failed = gap;
+      return res;
+    }
+    fn_sum += kr[j].force.fn;
+    e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
+  }
+  touch = 1;
+  res.touching = true;
+  const Vec3 vrel = -(w.v[i] + w.omega[i].cross(man.centroid - w.x[i]));
+  const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
+  const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, dt, xi);
+  for (int j = 0; j < man.count; ++j) {
+    const Vec3 share = man.points[j].weight * ft;
+    kr[j].force.ft = share;
+    kr[j].force.f += share;
+    apply(kr[j]);
+  }
+  return res;
+}
+
+}  // namespace runout::engine
