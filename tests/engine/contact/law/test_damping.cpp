@@ -38,8 +38,10 @@ ContactMaterial material(double e) {
 // The acceptance time step is dt = 0.02 sqrt(m / k_n) (m: the grain's mass).
 constexpr double kDtFactor = 0.02;
 
-SolverParams params(double e, double m_grain, bool floor, double dt_factor) {
+SolverParams params(double e, double m_grain, bool floor, double dt_factor,
+                    ContactModel model = ContactModel::kFeatureSum) {
   SolverParams p;
+  p.contact_model = model;
   p.dt_s = dt_factor * std::sqrt(m_grain / kKn);
   p.gravity = Vec3::Zero();
   p.floor = floor;
@@ -111,7 +113,8 @@ struct ImpactResult {
 
 // One impact at dt = dt_factor sqrt(m / k_n). The grains start `gap_m` apart (surface to surface) and
 // approach along the normal.
-ImpactResult runImpact(Impact c, double e, double gap_m, double dt_factor) {
+ImpactResult runImpact(Impact c, double e, double gap_m, double dt_factor,
+                       ContactModel model = ContactModel::kFeatureSum) {
   ImpactResult r;
   World w;
   const bool pair = c == Impact::kSphereSphere || c == Impact::kCubeCube;
@@ -150,7 +153,7 @@ ImpactResult runImpact(Impact c, double e, double gap_m, double dt_factor) {
     w.v[0] = Vec3(0, 0, -kV0);
     v_in = w.v[0].z();
   }
-  Solver solver(w, params(e, m, !pair, dt_factor));
+  Solver solver(w, params(e, m, !pair, dt_factor, model));
   runThroughContact(solver, 2000000, r.springs);
   if (pair) {
     r.e = -(w.v[1] - w.v[0]).x() / v_in;
@@ -167,9 +170,12 @@ ImpactResult runImpact(Impact c, double e, double gap_m, double dt_factor) {
 struct RestitutionCase {
   Impact impact;
   double e;
+  ContactModel model = ContactModel::kFeatureSum;
 };
 
-void PrintTo(const RestitutionCase& c, std::ostream* os) { *os << impactName(c.impact) << ", e = " << c.e; }
+void PrintTo(const RestitutionCase& c, std::ostream* os) {
+  *os << impactName(c.impact) << ", e = " << c.e << ", " << contactModelName(c.model);
+}
 
 // Where in a time step the contact begins changes the result (the dashpot force jumps from 0 to
 // 2 zeta sqrt(k m) v0 at first touch), so each case is run at kPhases entry phases spread over one
@@ -192,7 +198,7 @@ PhaseScan scanPhases(const RestitutionCase& c, double dt_factor) {
   const double dt = dt_factor * std::sqrt(m_ref / kKn);
   for (int j = 0; j < kPhases; ++j) {
     const double gap = (10.0 + (j + 0.5) / kPhases) * v_rel * dt;
-    const ImpactResult r = runImpact(c.impact, c.e, gap, dt_factor);
+    const ImpactResult r = runImpact(c.impact, c.e, gap, dt_factor, c.model);
     scan.e.push_back(r.e);
     scan.e_min = std::min(scan.e_min, r.e);
     scan.e_max = std::max(scan.e_max, r.e);
@@ -203,11 +209,11 @@ PhaseScan scanPhases(const RestitutionCase& c, double dt_factor) {
     EXPECT_LT(r.spin, 1e-12) << impactName(c.impact) << " phase " << j;
   }
   std::printf(
-      "[measured] %-13s dt = %.3f sqrt(m/k_n) e_set = %.2f e_meas min %.5f max %.5f mean %.5f "
+      "[measured] %-13s %-11s dt = %.3f sqrt(m/k_n) e_set = %.2f e_meas min %.5f max %.5f mean %.5f "
       "(rel err %+.2f %% .. %+.2f %%)",
-      impactName(c.impact), dt_factor, c.e, scan.e_min, scan.e_max, scan.e_mean,
+      impactName(c.impact), contactModelName(c.model), dt_factor, c.e, scan.e_min, scan.e_max, scan.e_mean,
       100.0 * (scan.e_min - c.e) / c.e, 100.0 * (scan.e_max - c.e) / c.e);
-  if (pair && scan.springs > 1) std::printf(", %lld simultaneous feature springs", scan.springs);
+  if (pair && scan.springs > 1) std::printf(", %lld simultaneous contact points", scan.springs);
   std::printf("\n");
   return scan;
 }
@@ -221,7 +227,9 @@ PhaseScan scanPhases(const RestitutionCase& c, double dt_factor) {
 // the face-on-floor one, i.e. at dt scaled by sqrt(4 / 112); AlignedFacesAtCoarseStep records the
 // coarse-step numbers so a change in them is seen.
 double dtFactorFor(const RestitutionCase& c) {
-  return c.impact == Impact::kCubeCube ? kDtFactor * std::sqrt(4.0 / 112.0) : kDtFactor;
+  return c.impact == Impact::kCubeCube && c.model == ContactModel::kFeatureSum
+             ? kDtFactor * std::sqrt(4.0 / 112.0)
+             : kDtFactor;
 }
 
 class Restitution : public ::testing::TestWithParam<RestitutionCase> {};
@@ -256,6 +264,32 @@ TEST(RestitutionConvergence, ConvergesAsDtShrinks) {
       EXPECT_NEAR(scan.e[j], c.e, 0.01 * c.e)
           << impactName(impact) << ", entry phase " << (j + 0.5) / kPhases;
   }
+}
+
+// The patch law (docs/patch-contacts.md 6): a face on the floor and two aligned faces are each one cut-off
+// oscillator of stiffness k_n (four points of weight 1/4), so both rebound with e at the plain acceptance
+// step dt = 0.02 sqrt(m/k_n): no finer step for the aligned faces, whose frequency is sqrt(2) that of the
+// face on the floor (reduced mass m/2) instead of 5.3 times under the feature sum.
+INSTANTIATE_TEST_SUITE_P(PatchImpacts, Restitution,
+                         ::testing::Values(RestitutionCase{Impact::kCubeFloor, 0.1, ContactModel::kPatch},
+                                           RestitutionCase{Impact::kCubeFloor, 0.5, ContactModel::kPatch},
+                                           RestitutionCase{Impact::kCubeFloor, 0.9, ContactModel::kPatch},
+                                           RestitutionCase{Impact::kCubeCube, 0.1, ContactModel::kPatch},
+                                           RestitutionCase{Impact::kCubeCube, 0.5, ContactModel::kPatch},
+                                           RestitutionCase{Impact::kCubeCube, 0.9, ContactModel::kPatch}),
+                         [](const ::testing::TestParamInfo<RestitutionCase>& info) {
+                           std::string name = impactName(info.param.impact);
+                           for (char& ch : name)
+                             if (ch == '-') ch = '_';
+                           return name + "_e0" +
+                                  std::to_string(static_cast<int>(std::lround(info.param.e * 10)));
+                         });
+
+// Under the patch law the aligned faces are 4 points, not 56 springs, and their rebound at the coarse step
+// that the feature sum misses by +10 % is within the 2 % acceptance (pinned by PatchImpacts above).
+TEST(Restitution, PatchAlignedFacesAreFourPoints) {
+  const PhaseScan s = scanPhases({Impact::kCubeCube, 0.1, ContactModel::kPatch}, kDtFactor);
+  EXPECT_EQ(s.springs, 4);
 }
 
 INSTANTIATE_TEST_SUITE_P(

@@ -41,8 +41,9 @@ struct Incline {
   SolverParams p;
 };
 
-Incline makeIncline(Grain g, double theta, double mu_roll) {
+Incline makeIncline(Grain g, double theta, double mu_roll, ContactModel model = ContactModel::kFeatureSum) {
   Incline s;
+  s.p.contact_model = model;
   double m = 0.0;
   if (g == Grain::kCube) {
     s.w.shape = GrainShape::kSpheroPolyhedron;
@@ -69,9 +70,9 @@ Incline makeIncline(Grain g, double theta, double mu_roll) {
 const char* grainName(Grain g) { return g == Grain::kCube ? "cube" : "sphere"; }
 
 // Below tan(theta) = mu the grain sticks: after settling 0.05 s it moves less than 1e-3 d in 0.2 s.
-void expectSticks(Grain g, double mu_roll) {
+void expectSticks(Grain g, double mu_roll, ContactModel model = ContactModel::kFeatureSum) {
   const double theta = std::atan(0.75 * kMu);  // tan(theta) = 0.3
-  Incline s = makeIncline(g, theta, mu_roll);
+  Incline s = makeIncline(g, theta, mu_roll, model);
   Solver solver(s.w, s.p);
   const auto settle = static_cast<int>(std::ceil(0.05 / s.p.dt_s));
   const auto hold = static_cast<int>(std::ceil(0.2 / s.p.dt_s));
@@ -85,9 +86,10 @@ void expectSticks(Grain g, double mu_roll) {
   }
   const double rot = q0.angularDistance(s.w.q[0]);
   std::printf(
-      "[measured] %s on incline tan(theta) = %.3f < mu = %.2f (mu_roll %.2f): max displacement over "
+      "[measured] %s (%s) on incline tan(theta) = %.3f < mu = %.2f (mu_roll %.2f): max displacement over "
       "0.2 s = %.3e d, final |omega| = %.3e 1/s, rotation %.3e rad\n",
-      grainName(g), std::tan(theta), kMu, mu_roll, max_disp / kD, s.w.omega[0].norm(), rot);
+      grainName(g), contactModelName(model), std::tan(theta), kMu, mu_roll, max_disp / kD,
+      s.w.omega[0].norm(), rot);
   EXPECT_LT(max_disp, 1e-3 * kD);
   // The sphere's orientation is not integrated (kept at identity): its rolling shows as displacement.
   if (g == Grain::kCube) {
@@ -96,9 +98,9 @@ void expectSticks(Grain g, double mu_roll) {
 }
 
 // Above tan(theta) = mu the grain slides: fit x(t) = x0 + v0 t + a t^2 / 2 over [0.02, 0.1] s.
-void expectSlides(Grain g, double mu_roll, double* a_out) {
+void expectSlides(Grain g, double mu_roll, double* a_out, ContactModel model = ContactModel::kFeatureSum) {
   const double theta = std::atan(1.5 * kMu);  // tan(theta) = 0.6
-  Incline s = makeIncline(g, theta, mu_roll);
+  Incline s = makeIncline(g, theta, mu_roll, model);
   Solver solver(s.w, s.p);
   std::vector<double> ts, xs;
   const double t0 = 0.02, t1 = 0.1;
@@ -121,11 +123,11 @@ void expectSlides(Grain g, double mu_roll, double* a_out) {
   const double a_fit = c[2];
   const double a_exact = kGravity * (std::sin(theta) - kMu * std::cos(theta));
   std::printf(
-      "[measured] %s on incline tan(theta) = %.3f > mu = %.2f (mu_roll %.2f): a_fit = %.6f m/s^2, "
+      "[measured] %s (%s) on incline tan(theta) = %.3f > mu = %.2f (mu_roll %.2f): a_fit = %.6f m/s^2, "
       "g (sin - mu cos) = %.6f m/s^2, rel err %+.4f %%, |omega| = %.3e 1/s, drift y = %.2e m, "
       "z = %.6e m\n",
-      grainName(g), std::tan(theta), kMu, mu_roll, a_fit, a_exact, 100.0 * (a_fit - a_exact) / a_exact,
-      s.w.omega[0].norm(), s.w.x[0].y(), s.w.x[0].z());
+      grainName(g), contactModelName(model), std::tan(theta), kMu, mu_roll, a_fit, a_exact,
+      100.0 * (a_fit - a_exact) / a_exact, s.w.omega[0].norm(), s.w.x[0].y(), s.w.x[0].z());
   EXPECT_NEAR(a_fit, a_exact, 0.02 * a_exact);
   EXPECT_NEAR(s.w.x[0].y(), 0.0, 1e-12);
   if (a_out) *a_out = a_fit;
@@ -134,6 +136,14 @@ void expectSlides(Grain g, double mu_roll, double* a_out) {
 TEST(Incline, CubeSticksBelowFrictionAngle) { expectSticks(Grain::kCube, 0.0); }
 
 TEST(Incline, CubeSlidesAboveFrictionAngle) { expectSlides(Grain::kCube, 0.0, nullptr); }
+
+// The patch law: one tangential spring per grain and wall at the face patch's centroid, capped by mu times
+// the patch's normal force, gives the same Coulomb limits.
+TEST(Incline, PatchCubeSticksBelowFrictionAngle) { expectSticks(Grain::kCube, 0.0, ContactModel::kPatch); }
+
+TEST(Incline, PatchCubeSlidesAboveFrictionAngle) {
+  expectSlides(Grain::kCube, 0.0, nullptr, ContactModel::kPatch);
+}
 
 // A sphere rolls down any incline unless rolling resistance holds it: with the elastic-plastic rolling
 // spring capped at mu_roll R F_n, it sticks when tan(theta) < mu and tan(theta) < mu_roll, and slides
@@ -175,7 +185,7 @@ bool restingFace(const ConvexPolyhedron& core, Vec3& normal_out, double& margin_
 
 // A Voronoi grain (q = 0.5) resting on its largest face (mu_w = 0.4, e = 0.1, gravity): after settling
 // 0.05 s it moves less than 1e-3 d and turns less than 1e-3 rad over the next second.
-TEST(Resting, VoronoiGrainFaceDownStaysAtRest) {
+void expectVoronoiGrainStaysAtRest(ContactModel model) {
   VoronoiColumnDef vd;
   vd.d = kD;
   vd.radius = 2.0 * kD;
@@ -208,6 +218,7 @@ TEST(Resting, VoronoiGrainFaceDownStaysAtRest) {
   const double mass = b.volume * kRho;
   addPolyGrain(w, b.core_body, r_s, mass, b.principal_inertia * kRho, Vec3(0, 0, r_s - z_min), q, b.volume);
   SolverParams p;
+  p.contact_model = model;
   p.dt_s = 0.05 * std::sqrt(mass / kKn);
   p.grain_floor = floorMaterial(0.4, 0.0);
   p.grain_grain = p.grain_floor;
@@ -230,12 +241,19 @@ TEST(Resting, VoronoiGrainFaceDownStaysAtRest) {
   for (const Vec3& v : b.core_body.vertices)
     if ((q * v).z() - z_min < 1e-9 * kD) ++face_verts;
   std::printf(
-      "[measured] Voronoi grain %d (%zu core vertices, %d on the resting face, COM margin %.3f d): "
+      "[measured] Voronoi grain %d, %s (%zu core vertices, %d on the resting face, COM margin %.3f d): "
       "max displacement over 1 s = %.3e d, max rotation = %.3e rad, final |v| = %.2e m/s\n",
-      chosen, b.core_body.vertices.size(), face_verts, margin / kD, max_disp / kD, max_rot, w.v[0].norm());
+      chosen, contactModelName(model), b.core_body.vertices.size(), face_verts, margin / kD, max_disp / kD,
+      max_rot, w.v[0].norm());
   EXPECT_LT(max_disp, 1e-3 * kD);
   EXPECT_LT(max_rot, 1e-3);
 }
+
+TEST(Resting, VoronoiGrainFaceDownStaysAtRest) { expectVoronoiGrainStaysAtRest(ContactModel::kFeatureSum); }
+
+// Under the patch law the resting face is one face-plane patch of four points whose moments about the
+// centroid vanish at uniform overlap.
+TEST(Resting, PatchVoronoiGrainFaceDownStaysAtRest) { expectVoronoiGrainStaysAtRest(ContactModel::kPatch); }
 
 }  // namespace
 }  // namespace runout::engine
