@@ -1,0 +1,200 @@
+// The patch law in the solver (engine/src/contact/patch_contacts.cpp, docs/patch-contacts.md): a tilted face
+// on the floor gets the closed-form restoring torque of its patch, a tilted face on another grain a
+// restoring torque, every grain pair's forces are equal and opposite with the angular momentum kept, and the
+// aligned-face cubic lattice closes its energy budget to 0.1 % of the energy it releases.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "engine/contact/contact_law.h"
+#include "engine/scene/column.h"
+#include "engine/world/solver.h"
+#include "engine/world/world.h"
+#include "engine/world/world_builder.h"
+
+namespace runout::engine {
+namespace {
+
+constexpr double kD = 0.002;     // grain size [m]
+constexpr double kRho = 2650.0;  // [kg/m^3]
+constexpr double kKn = 4000.0;   // [N/m]
+
+ContactMaterial material(double mu) {
+  ContactMaterial m;
+  m.k_n = kKn;
+  m.k_t = 0.5 * kKn;
+  m.zeta = dampingRatioForRestitution(0.5);
+  m.mu = mu;
+  return m;
+}
+
+SolverParams patchParams(double dt, bool floor) {
+  SolverParams p;
+  p.contact_model = ContactModel::kPatch;
+  p.dt_s = dt;
+  p.gravity = Vec3::Zero();
+  p.floor = floor;
+  p.grain_grain = material(0.4);
+  p.grain_floor = material(0.4);
+  p.grain_tube = material(0.4);
+  return p;
+}
+
+struct Cube {
+  double h, r_s, mass, volume;
+  Vec3 inertia;
+};
+
+Cube cube() {
+  Cube c;
+  c.h = 0.5 * kD / 1.1;
+  c.r_s = 0.1 * c.h;
+  boxMass(Vec3::Constant(c.h), c.r_s, kRho, c.mass, c.inertia, c.volume);
+  return c;
+}
+
+// A sphero-cube turned by theta about x and pressed into the floor so that its bottom face's centre has
+// overlap delta_c. The patch is the whole face (the overlap stays positive over it), projected onto the
+// floor: a rectangle s x s cos(theta), s = 2 h. With delta(p) = r_s - gap, its gradient along y is
+// -tan(theta), so the patch's own moment about its centroid is k_n grad(delta) S_yy =
+// -k_n tan(theta) (s cos(theta))^2 / 12 (docs/patch-contacts.md 2-3), and the normal force k_n delta_c at the
+// centroid adds its lever about the grain's centre: tau_x = r_y k_n delta_c - k_n s^2 sin cos / 12.
+TEST(PatchFloor, TiltedFaceGetsTheClosedFormRestoringTorque) {
+  const Cube c = cube();
+  for (const double theta_deg : {0.5, 1.0, 2.0}) {
+    const double theta = theta_deg * kPi / 180.0;
+    const Quat q(Eigen::AngleAxisd(theta, Vec3::UnitX()));
+    const double delta_c = 0.5 * c.r_s;  // deep enough that the whole face overlaps (2 deg: 0.35 r_s)
+    // Bottom face centre at R (0, 0, -h) from the grain centre; put it at height r_s - delta_c.
+    const Vec3 fc = q * Vec3(0, 0, -c.h);
+    World w;
+    w.shape = GrainShape::kSpheroPolyhedron;
+    addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia,
+                 Vec3(0, 0, c.r_s - delta_c - fc.z()), q, c.volume);
+    Solver solver(w, patchParams(1e-6, true));
+    solver.primeForces();
+    ASSERT_FALSE(solver.failure().failed) << solver.failure().message;
+    const double s = 2.0 * c.h;
+    const Vec3 lever = fc + Vec3(0, 0, -0.5 * delta_c - (c.r_s - delta_c)) - Vec3::Zero();  // to the point
+    const double tau_expected =
+        lever.y() * kKn * delta_c - kKn * s * s * std::sin(theta) * std::cos(theta) / 12.0;
+    std::printf(
+        "[measured] cube tilted %.1f deg on the floor: F_z = %.6e N (k_n delta_c = %.6e), tau_x = %.6e N m "
+        "(closed form %.6e), restoring: %s\n",
+        theta_deg, w.force[0].z(), kKn * delta_c, w.torque[0].x(), tau_expected,
+        w.torque[0].x() < 0.0 ? "yes" : "no");
+    EXPECT_NEAR(w.force[0].z(), kKn * delta_c, 1e-9 * kKn * delta_c);
+    EXPECT_NEAR(w.torque[0].x(), tau_expected, 1e-6 * std::abs(tau_expected));
+    EXPECT_LT(w.torque[0].x(), 0.0);  // opposes the tilt
+  }
+}
+
+// Two cubes face to face, the upper turned by theta about x: the pair's torque on the upper cube opposes
+// its tilt (about its own centre) and the lower cube gets the opposite force; the total angular momentum
+// change x_a x f_a + t_a + x_b x f_b + t_b vanishes.
+TEST(PatchPair, TiltedFaceGivesRestoringTorqueAndEqualOppositeForces) {
+  const Cube c = cube();
+  for (const double theta_deg : {0.5, 2.0, 4.0}) {
+    const double theta = theta_deg * kPi / 180.0;
+    const Quat q(Eigen::AngleAxisd(theta, Vec3::UnitX()));
+    World w;
+    w.shape = GrainShape::kSpheroPolyhedron;
+    const Vec3 xa(0, 0, 0.01);
+    addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia, xa, Quat::Identity(), c.volume);
+    // Upper cube: bottom face centre 2 r_s - 0.02 r_s above the lower's top face centre.
+    const Vec3 fc = q * Vec3(0, 0, -c.h);
+    const Vec3 xb = xa + Vec3(0, 0, c.h + 1.98 * c.r_s) - fc;
+    addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia, xb, q, c.volume);
+    Solver solver(w, patchParams(1e-6, false));
+    solver.primeForces();
+    ASSERT_FALSE(solver.failure().failed) << solver.failure().message;
+    const Vec3 dL = xa.cross(w.force[0]) + w.torque[0] + xb.cross(w.force[1]) + w.torque[1];
+    const double scale = w.force[1].norm() * kD;
+    std::printf(
+        "[measured] upper cube tilted %.1f deg: F_b = (%.3e, %.3e, %.3e) N, tau_b,x = %.4e N m, "
+        "|F_a + F_b| = %.1e N, |dL| / (F d) = %.1e, %lld points\n",
+        theta_deg, w.force[1].x(), w.force[1].y(), w.force[1].z(), w.torque[1].x(),
+        (w.force[0] + w.force[1]).norm(), dL.norm() / scale,
+        static_cast<long long>(solver.stats().max_springs_per_pair));
+    EXPECT_GT(w.force[1].z(), 0.0);
+    EXPECT_LT(w.torque[1].x(), 0.0);                   // opposes the upper cube's tilt
+    EXPECT_EQ((w.force[0] + w.force[1]).norm(), 0.0);  // bitwise opposite: f_a = -f_b
+    EXPECT_LT(dL.norm(), 1e-12 * scale);
+  }
+}
+
+// A sliding, spinning contact (friction at its cap) keeps forces equal and opposite and the angular momentum
+// balance at every step, through patch and blended manifolds.
+TEST(PatchPair, SlidingSpinningContactIsEqualAndOpposite) {
+  const Cube c = cube();
+  World w;
+  w.shape = GrainShape::kSpheroPolyhedron;
+  addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia, Vec3(0, 0, 0.01), Quat::Identity(),
+               c.volume);
+  const Quat q(Eigen::AngleAxisd(0.03, Vec3(1, 1, 0).normalized()));
+  const Vec3 fc = q * Vec3(0, 0, -c.h);
+  addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia,
+               Vec3(0, 0, 0.01 + c.h + 1.95 * c.r_s) - fc, q, c.volume);
+  w.v[1] = Vec3(0.02, 0.01, -0.01);
+  w.L[1] = c.inertia.x() * Vec3(3.0, -2.0, 5.0);
+  Solver solver(w, patchParams(0.02 * std::sqrt(c.mass / kKn), false));
+  double worst = 0.0;
+  int touching = 0;
+  for (int k = 0; k < 3000; ++k) {
+    ASSERT_TRUE(solver.step()) << solver.failure().message;
+    if (w.force[0].norm() == 0.0) continue;
+    ++touching;
+    EXPECT_EQ((w.force[0] + w.force[1]).norm(), 0.0) << "step " << k;
+    const Vec3 dL = w.x[0].cross(w.force[0]) + w.torque[0] + w.x[1].cross(w.force[1]) + w.torque[1];
+    worst = std::max(worst, dL.norm() / (w.force[1].norm() * kD));
+  }
+  std::printf("[measured] sliding spinning pair: %d steps touching, worst |dL| / (F d) = %.1e\n", touching,
+              worst);
+  EXPECT_GT(touching, 10);
+  EXPECT_LT(worst, 1e-12);
+}
+
+// The cubic lattice (regularity 1: every neighbour pair face to face) released from its tube: under the
+// feature sum its budget total gained 8 % of the released energy in 20 ms (docs/engine.md 12); under the
+// patch law it must stay within 0.1 % of it.
+TEST(PatchColumn, AlignedFaceLatticeClosesItsEnergyBudget) {
+  ColumnDef def;
+  def.model = GrainShape::kSpheroPolyhedron;
+  def.contact_model = ContactModel::kPatch;
+  def.d_m = kD;
+  def.R_i_m = 2.0 * kD;
+  def.H_i_m = 4.0 * kD;
+  def.regularity = 1.0;
+  def.kept_fraction = 0.9;
+  def.sphero_radius_m = 0.05 * kD;
+  def.skin_m = 0.05 * kD;
+  def.t_max_s = 0.1;
+  RecordDef rec;
+  rec.series_interval_s = 0.001;
+  const ColumnRun run = runColumn(def, {}, 1.0, rec);
+  ASSERT_NE(run.status, RunStatus::kFailed) << run.message;
+  const auto& s = run.record.series;
+  ASSERT_GE(s.size(), 3u);
+  auto total = [](const SeriesSample& x) {
+    return x.ke_trans_J + x.ke_rot_J + x.potential_J + x.elastic_J + x.dissipated_damping_J +
+           x.dissipated_friction_J + x.dissipated_rolling_J;
+  };
+  const double e0 = total(s.front());
+  double released = 0.0, worst = 0.0;
+  for (const SeriesSample& x : s) {
+    released = std::max(released, s.front().potential_J - x.potential_J);
+    worst = std::max(worst, std::abs(total(x) - e0));
+  }
+  std::printf(
+      "[measured] patch cubic lattice: %d grains, %zu samples to t = %.3f s (%s), released %.3e J, "
+      "max |budget - budget(0)| = %.3e J = %.4f %% of it\n",
+      run.scene.world.size(), s.size(), run.end_time_s, runStatusName(run.status), released, worst,
+      100.0 * worst / released);
+  ASSERT_GT(released, 0.0);
+  EXPECT_LT(worst, 1e-3 * released);
+}
+
+}  // namespace
+}  // namespace runout::engine
