@@ -51,7 +51,10 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
   const bool rolling = sphere && Law::RollingSlot::active(m);
   const double dt = ctx.dt;
   if (ctx.energy) store.energy.resize(np);
-  if (ctx.patch) ctx.patch->pair_energy.assign(np, 0.0);  // pairs not evaluated store none
+  if (ctx.patch) {
+    ctx.patch->pair_energy.assign(np, 0.0);  // pairs not evaluated store none
+    ctx.patch->face_cache.resize(np);         // entries are checked against their pair before use
+  }
   counts_.assign(nt, PairCounts{});
   parallelRun(nt, [&](int t, int T) {
     std::vector<Touch>& touch = touch_[t];

@@ -36,8 +36,19 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
   out.kind = beta >= 0.5 ? ManifoldKind::kFaceFace : ManifoldKind::kFeatures;
 }
 
-void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out) {
+void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache) {
+  if (cache && cache->fa >= 0) {
+    PatchManifold m;
+    if (faceFacePatchOf(a, cache->fa, b, cache->fb, m) && patchBlendWeight(m.face_angle_rad) >= 1.0) {
+      blendManifolds(m, PatchManifold{}, out);
+      return;
+    }
+  }
   const PatchManifold m = computePatchManifold(a, b);
+  if (cache) {
+    cache->fa = m.kind == ManifoldKind::kFaceFace ? m.face_a : -1;
+    cache->fb = m.kind == ManifoldKind::kFaceFace ? m.face_b : -1;
+  }
   if (m.kind == ManifoldKind::kFaceFace && patchBlendWeight(m.face_angle_rad) < 1.0) {
     blendManifolds(m, featureManifold(a, b), out);
     return;
@@ -138,7 +149,9 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   PairResult res;
   const int a = p.a, b = p.b;
   BlendedManifold man;
-  pairManifold(core(w, a), core(w, b), man);
+  FaceCache& fc = face_cache[k];
+  if (fc.a != a || fc.b != b) fc = FaceCache{a, b, -1, -1};  // the list was rebuilt: pair k is another
+  pairManifold(core(w, a), core(w, b), man, &fc);
   double& e_normal = pair_energy[k];
   e_normal = 0.0;
   if (man.count == 0) {

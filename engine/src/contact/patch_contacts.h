@@ -38,9 +38,17 @@ struct BlendedManifold {
 /// `features` (1 - beta) into `out`. Either may be kNone; a kNone one gives its share to the other.
 void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out);
 
+/// The face pair of a grain pair's last patch, for temporal coherence (fa < 0: none).
+struct FaceCache {
+  int a = -1, b = -1;  ///< the grain pair it belongs to (the pair index changes at list rebuilds)
+  int fa = -1, fb = -1;
+};
+
 /// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
-/// face angle is in the blend zone).
-void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out);
+/// face angle is in the blend zone). `cache`: when it names a face pair that still makes a patch at full
+/// weight (face angle at most kPatchAngleTol / 2), that patch is the manifold and the search is skipped;
+/// updated to the pair found.
+void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache = nullptr);
 
 /// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;
 /// the tube (curved) gets the vertex contacts alone. `verts`: a's world vertices, `r_s` its sphero-radius.
@@ -82,6 +90,7 @@ class PatchContacts {
   };
 
   std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
+  std::vector<FaceCache> face_cache;  ///< (npair) pair k's last face pair
   std::array<std::vector<double>, 2> wall_energy;  ///< (ngrain) per wall, the same [J]
 
  private:

@@ -125,6 +125,18 @@ struct CullCodes {
     faceCodes(sa, vert_a, face_a);
     faceCodes(sb, vert_b, face_b);
   }
+  /// A face plane of one core with every vertex of the other at least `reach` in front of it (the AND of
+  /// the other core's vertex outcodes is non-zero): the plane separates the cores by the reach, so nothing
+  /// touches (the separating-axis test on face normals, free once the outcodes are known). Neighbouring
+  /// Voronoi cells just apart (coincident faces a little more than 2 r_s apart) are rejected here instead
+  /// of by the exact distances of every feature pair of the shared face.
+  bool separated(const PatchShape& sa, const PatchShape& sb) const {
+    std::uint64_t and_b = ~std::uint64_t{0}, and_a = ~std::uint64_t{0};
+    for (std::size_t v = 0; v < sb.vert.size(); ++v) and_b &= vert_b[v];
+    if (and_b != 0) return true;
+    for (std::size_t v = 0; v < sa.vert.size(); ++v) and_a &= vert_a[v];
+    return and_a != 0;
+  }
   static void faceCodes(const PatchShape& s, const std::array<std::uint64_t, kPatchMaxVerts>& vc,
                         std::array<std::uint64_t, kPatchMaxFaces>& fc) {
     for (std::size_t f = 0; f + 1 < s.face_begin.size(); ++f) {
@@ -244,6 +256,22 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
   out.mean_overlap = sum;
 }
 
+/// The manifold of the face pair (fa, fb) from its clipped polygon.
+void fillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb, const Polygon2& poly,
+                   const PatchFrame& fr, const AreaMoments& mom, PatchManifold& out) {
+  out = PatchManifold{};
+  out.kind = ManifoldKind::kFaceFace;
+  out.face_a = fa;
+  out.face_b = fb;
+  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
+  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
+  out.face_angle_rad = std::atan2(sn, c);
+  out.normal = fr.n;
+  out.area = mom.area;
+  out.centroid = fr.point(mom.centroid);
+  patchPoints(poly, mom, fr, out);
+}
+
 /// Face-face search with reach widened by `extra`; fills `out` for the best pair when `out` is non-null.
 bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& codes, double extra,
                    CandidateCounts* counts, PatchManifold* out, PatchPolygon* polygon) {
@@ -284,19 +312,7 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
     }
   }
   if (best_fa < 0) return false;
-  if (out) {
-    *out = PatchManifold{};
-    out->kind = ManifoldKind::kFaceFace;
-    out->face_a = best_fa;
-    out->face_b = best_fb;
-    const double c = -a.face_normal[best_fa].dot(b.face_normal[best_fb]);
-    const double sn = a.face_normal[best_fa].cross(b.face_normal[best_fb]).norm();
-    out->face_angle_rad = std::atan2(sn, c);
-    out->normal = best_fr.n;
-    out->area = best_mom.area;
-    out->centroid = best_fr.point(best_mom.centroid);
-    patchPoints(best_poly, best_mom, best_fr, *out);
-  }
+  if (out) fillFacePatch(a, best_fa, b, best_fb, best_poly, best_fr, best_mom, *out);
   if (polygon) {
     polygon->count = best_poly.n;
     for (int k = 0; k < best_poly.n; ++k) {
@@ -591,12 +607,25 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, C
   return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
 }
 
+bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
+  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+  Polygon2 poly;
+  PatchFrame fr;
+  AreaMoments mom;
+  const double area = clipFacePair(a, fa, b, fb, 0.0, poly, fr, mom);
+  if (area <= 0.0) return false;
+  if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
+  fillFacePatch(a, fa, b, fb, poly, fr, mom, out);
+  return true;
+}
+
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
   PatchManifold out;
   const double reach = a.r_s + b.r_s;
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
+  if (!counts && codes.separated(*a.shape, *b.shape)) return out;
   ContactBuffer buf;
   gatherFeatures(a, b, codes, 0.0, counts, &buf);
   reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
@@ -610,6 +639,7 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
+  if (!counts && codes.separated(*a.shape, *b.shape)) return out;  // counting runs every level
   if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
   if (polygon) polygon->count = 0;
   ContactBuffer buf;

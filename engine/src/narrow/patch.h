@@ -181,6 +181,11 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
 bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
                    CandidateCounts* counts = nullptr, PatchPolygon* polygon = nullptr);
 
+/// The face-face rule for one given face pair (fa of A, fb of B), without the search or the culls: true and
+/// `out` set when the two faces are opposed within kPatchAngleTol and their clipped patch has positive area
+/// and overlap volume. The contact loop tries the pair of the previous step first (temporal coherence).
+bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out);
+
 /// Only the fallback: the touching vertex-face, face-vertex and edge-edge contacts reduced to at most four
 /// points with overlap-proportional weights. kNone when none touches.
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr);
