@@ -51,7 +51,7 @@ struct FaceCache {
 void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache = nullptr);
 
 /// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;
-/// the tube (curved) gets the vertex contacts alone. `verts`: a's world vertices, `r_s` its sphero-radius.
+/// the tube (curved) gets the vertex contacts alone.
 void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out);
 
 /// The patch law's state for one run: a PatchShape per grain, the world face and edge centres (refreshed
