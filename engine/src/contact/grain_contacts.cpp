@@ -53,7 +53,7 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
   if (ctx.energy) store.energy.resize(np);
   if (ctx.patch) {
     ctx.patch->pair_energy.assign(np, 0.0);  // pairs not evaluated store none
-    ctx.patch->face_cache.resize(np);         // entries are checked against their pair before use
+    ctx.patch->face_cache.resize(np);        // entries are checked against their pair before use
   }
   counts_.assign(nt, PairCounts{});
   parallelRun(nt, [&](int t, int T) {

@@ -90,7 +90,7 @@ class PatchContacts {
   };
 
   std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
-  std::vector<FaceCache> face_cache;  ///< (npair) pair k's last face pair
+  std::vector<FaceCache> face_cache;               ///< (npair) pair k's last face pair
   std::array<std::vector<double>, 2> wall_energy;  ///< (ngrain) per wall, the same [J]
 
  private:
