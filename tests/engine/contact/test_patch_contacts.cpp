@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <vector>
 
 #include "engine/contact/contact_law.h"
 #include "engine/scene/column.h"
@@ -194,6 +195,33 @@ TEST(PatchColumn, AlignedFaceLatticeClosesItsEnergyBudget) {
       100.0 * worst / released);
   ASSERT_GT(released, 0.0);
   EXPECT_LT(worst, 1e-3 * released);
+}
+
+// The patch step writes only its own pair's slot, face cache and energy, and its own grain's centres: a
+// jittered column released from its tube ends bitwise the same on 1 and 2 threads.
+TEST(PatchColumn, SameBitsOnAnyThreadCount) {
+  std::vector<Vec3> x_ref;
+  for (const int threads : {1, 2}) {
+    ColumnDef def;
+    def.model = GrainShape::kSpheroPolyhedron;
+    def.contact_model = ContactModel::kPatch;
+    def.d_m = kD;
+    def.R_i_m = 2.0 * kD;
+    def.H_i_m = 3.0 * kD;
+    def.sphero_radius_m = 0.05 * kD;
+    def.skin_m = 0.05 * kD;
+    def.threads = threads;
+    ColumnScene scene = buildColumn(def);
+    Solver solver(scene.world, scene.params);
+    solver.removeTube();
+    for (int k = 0; k < 2000; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
+    if (x_ref.empty()) {
+      x_ref = scene.world.x;
+      continue;
+    }
+    ASSERT_EQ(x_ref.size(), scene.world.x.size());
+    for (std::size_t i = 0; i < x_ref.size(); ++i) EXPECT_EQ((x_ref[i] - scene.world.x[i]).norm(), 0.0) << i;
+  }
 }
 
 }  // namespace
