@@ -125,6 +125,18 @@ struct CullCodes {
     faceCodes(sa, vert_a, face_a);
     faceCodes(sb, vert_b, face_b);
   }
+  /// A face plane of one core with every vertex of the other at least `reach` in front of it (the AND of
+  /// the other core's vertex outcodes is non-zero): the plane separates the cores by the reach, so nothing
+  /// touches (the separating-axis test on face normals, free once the outcodes are known). Neighbouring
+  /// Voronoi cells just apart (coincident faces a little more than 2 r_s apart) are rejected here instead
+  /// of by the exact distances of every feature pair of the shared face.
+  bool separated(const PatchShape& sa, const PatchShape& sb) const {
+    std::uint64_t and_b = ~std::uint64_t{0}, and_a = ~std::uint64_t{0};
+    for (std::size_t v = 0; v < sb.vert.size(); ++v) and_b &= vert_b[v];
+    if (and_b != 0) return true;
+    for (std::size_t v = 0; v < sa.vert.size(); ++v) and_a &= vert_a[v];
+    return and_a != 0;
+  }
   static void faceCodes(const PatchShape& s, const std::array<std::uint64_t, kPatchMaxVerts>& vc,
                         std::array<std::uint64_t, kPatchMaxFaces>& fc) {
     for (std::size_t f = 0; f + 1 < s.face_begin.size(); ++f) {
@@ -244,6 +256,22 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
   out.mean_overlap = sum;
 }
 
+/// The manifold of the face pair (fa, fb) from its clipped polygon.
+void fillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb, const Polygon2& poly,
+                   const PatchFrame& fr, const AreaMoments& mom, PatchManifold& out) {
+  out = PatchManifold{};
+  out.kind = ManifoldKind::kFaceFace;
+  out.face_a = fa;
+  out.face_b = fb;
+  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
+  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
+  out.face_angle_rad = std::atan2(sn, c);
+  out.normal = fr.n;
+  out.area = mom.area;
+  out.centroid = fr.point(mom.centroid);
+  patchPoints(poly, mom, fr, out);
+}
+
 /// Face-face search with reach widened by `extra`; fills `out` for the best pair when `out` is non-null.
 bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& codes, double extra,
                    CandidateCounts* counts, PatchManifold* out, PatchPolygon* polygon) {
@@ -284,19 +312,7 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
     }
   }
   if (best_fa < 0) return false;
-  if (out) {
-    *out = PatchManifold{};
-    out->kind = ManifoldKind::kFaceFace;
-    out->face_a = best_fa;
-    out->face_b = best_fb;
-    const double c = -a.face_normal[best_fa].dot(b.face_normal[best_fb]);
-    const double sn = a.face_normal[best_fa].cross(b.face_normal[best_fb]).norm();
-    out->face_angle_rad = std::atan2(sn, c);
-    out->normal = best_fr.n;
-    out->area = best_mom.area;
-    out->centroid = best_fr.point(best_mom.centroid);
-    patchPoints(best_poly, best_mom, best_fr, *out);
-  }
+  if (out) fillFacePatch(a, best_fa, b, best_fb, best_poly, best_fr, best_mom, *out);
   if (polygon) {
     polygon->count = best_poly.n;
     for (int k = 0; k < best_poly.n; ++k) {
@@ -591,12 +607,25 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, C
   return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
 }
 
+bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
+  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+  Polygon2 poly;
+  PatchFrame fr;
+  AreaMoments mom;
+  const double area = clipFacePair(a, fa, b, fb, 0.0, poly, fr, mom);
+  if (area <= 0.0) return false;
+  if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
+  fillFacePatch(a, fa, b, fb, poly, fr, mom, out);
+  return true;
+}
+
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
   PatchManifold out;
   const double reach = a.r_s + b.r_s;
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
+  if (!counts && codes.separated(*a.shape, *b.shape)) return out;
   ContactBuffer buf;
   gatherFeatures(a, b, codes, 0.0, counts, &buf);
   reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
@@ -610,11 +639,87 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
+  if (!counts && codes.separated(*a.shape, *b.shape)) return out;  // counting runs every level
   if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
   if (polygon) polygon->count = 0;
   ContactBuffer buf;
   gatherFeatures(a, b, codes, 0.0, counts, &buf);
   reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  return out;
+}
+
+bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out) {
+  const PatchShape& sa = *a.shape;
+  const int nf = static_cast<int>(sa.face_normal.size());
+  const double cos_tol = std::cos(kPatchAngleTol);
+  // u x w = n; any in-plane basis (nothing below depends on which).
+  const Vec3 helper = std::abs(n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
+  const Vec3 u = n.cross(helper).normalized();
+  const Vec3 w = n.cross(u);
+  double best_volume = 0.0;
+  int best_f = -1;
+  Polygon2 best_poly;
+  PatchFrame best_fr;
+  AreaMoments best_mom;
+  for (int f = 0; f < nf; ++f) {
+    const Vec3& nfw = a.face_normal[f];
+    const double c = nfw.dot(n);
+    if (c < cos_tol) continue;
+    const int f0 = sa.face_begin[f], nv = sa.face_begin[f + 1] - f0;
+    // Cheap reject: the face's lowest vertex must be within r_s of the plane.
+    double gmin = 1e300;
+    for (int k = 0; k < nv; ++k) gmin = std::min(gmin, offset_m - n.dot(a.vert[sa.face_vert[f0 + k]]));
+    if (!(gmin < a.r_s)) continue;
+    PatchFrame fr;
+    fr.n = n;
+    fr.u = u;
+    fr.w = w;
+    const double gap_c = offset_m - n.dot(a.face_center[f]);
+    fr.o = a.face_center[f] + gap_c * n;  // the face centre's foot on the plane
+    // The core face above the plane point o + P lies at height h(P) = gap_c + (nf . P) / (nf . n) (on the
+    // grain side, along -n); delta = r_s - h; the contact point is delta / 2 into the wall, where the vertex
+    // rule's base + n (r_s - delta / 2) puts it.
+    fr.d0 = a.r_s - gap_c;
+    fr.dg = Vec2(-nfw.dot(u) / c, -nfw.dot(w) / c);
+    fr.m0 = 0.5 * fr.d0;
+    fr.mg = 0.5 * fr.dg;
+    Polygon2 buf[2];
+    buf[0].n = nv;
+    for (int k = 0; k < nv; ++k) {  // CCW about nf ~ n: CCW in (u, w)
+      const Vec3 d = a.vert[sa.face_vert[f0 + k]] - fr.o;
+      buf[0].p[k] = Vec2(d.dot(u), d.dot(w));
+    }
+    clipHalfPlane(buf[0], fr.d0, fr.dg, buf[1]);  // no tension
+    const AreaMoments mom = areaMoments(buf[1]);
+    const double scale = sa.face_radius[f];
+    if (!(mom.area > 1e-12 * scale * scale)) continue;
+    const double volume = mom.area * std::max(0.0, fr.overlap(mom.centroid));
+    if (!(volume > 0.0)) continue;
+    if (volume > best_volume || best_f < 0) {
+      best_volume = volume;
+      best_f = f;
+      best_poly = buf[1], best_fr = fr, best_mom = mom;
+    }
+  }
+  if (best_f < 0) return false;
+  out = PatchManifold{};
+  out.kind = ManifoldKind::kFaceFace;
+  out.face_a = best_f;
+  out.face_b = -1;
+  const Vec3& nfw = a.face_normal[best_f];
+  out.face_angle_rad = std::atan2(nfw.cross(n).norm(), nfw.dot(n));
+  out.normal = n;
+  out.area = best_mom.area;
+  out.centroid = best_fr.point(best_mom.centroid);
+  patchPoints(best_poly, best_mom, best_fr, out);
+  return true;
+}
+
+PatchManifold reducePointContacts(const ManifoldPoint* contacts, int n, double scale) {
+  ContactBuffer buf;
+  for (int i = 0; i < n; ++i) buf.add({contacts[i].point, contacts[i].normal, contacts[i].overlap});
+  PatchManifold out;
+  reduceFeatures(buf, scale, out);
   return out;
 }
 
