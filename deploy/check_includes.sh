@@ -4,6 +4,7 @@
 #   engine/  may not include nlohmann, zmq, HDF5 (hdf5*, H5*), sqlite3, CLI11, proto/, server/, client/, shared/
 #   proto/   may not include engine/, server/, client/, zmq
 #   shared/  may not include engine/, proto/, server/, client/, zmq; HDF5 only inside shared/.../h5io/
+#   pipeline/ may not include server/, client/, zmq (runoutd's workers, `runout run` and the benches share it)
 # Usage: deploy/check_includes.sh [SOURCE_ROOT]   (default: the repository this script lives in)
 set -euo pipefail
 
@@ -11,16 +12,18 @@ root="${1:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)}"
 cd "${root}"
 
 # module, forbidden include targets (extended regex), reason
-modules=(engine proto shared)
+modules=(engine proto shared pipeline)
 declare -A forbidden=(
   [engine]='^(nlohmann/|zmq|cppzmq|hdf5|H5|sqlite3|CLI/|CLI11|proto/|server/|client/|shared/)'
   [proto]='^(engine/|server/|client/|zmq|cppzmq)'
   [shared]='^(engine/|proto/|server/|client/|zmq|cppzmq)'
+  [pipeline]='^(server/|client/|zmq|cppzmq)'
 )
 declare -A reason=(
   [engine]='engine/ depends on the standard library, Eigen and CGAL only'
   [proto]='proto/ depends on shared/base and nlohmann-json only'
   [shared]='shared/ never depends on engine, proto, server, client or ZeroMQ'
+  [pipeline]='pipeline/ is the job itself (engine, proto, analysis, h5io): no server, client or ZeroMQ'
 )
 
 offenders=0
@@ -67,8 +70,8 @@ while IFS= read -r hit; do
   parse_hit "${hit}"
   if [[ "${target}" =~ ^(hdf5|H5) ]]; then
     report "${file}:${line}: #include <${target}>: client/ reads results through shared/h5io only"
-  elif [[ "${target}" =~ ^(server/|engine/) ]]; then
-    if [[ "${file}" != client/src/run_local.cpp || ! "${target}" =~ ^(server/pipeline/|engine/(scene|world)/) ]]; then
+  elif [[ "${target}" =~ ^(server/|engine/|pipeline/) ]]; then
+    if [[ "${file}" != client/src/run_local.cpp || ! "${target}" =~ ^(pipeline/|engine/(scene|world)/) ]]; then
       report "${file}:${line}: #include <${target}>: client/ uses proto and shared; only run_local.cpp may use the pipeline and the engine's public headers"
     fi
   fi

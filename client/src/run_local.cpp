@@ -1,5 +1,5 @@
 // `runout run CONFIG -o DIR`: one column locally, without a server, through the same pipeline runoutd's
-// workers use (server/pipeline). Output and exit codes as in README.md ("Running: runout run").
+// workers use (pipeline/). Output and exit codes as in README.md ("Running: runout run").
 #include <unistd.h>
 
 #include <cstdio>
@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "client/commands.h"
+#include "pipeline/column_job.h"
 #include "proto/column_config.h"
-#include "server/pipeline/column_job.h"
 
 namespace runout::client {
 

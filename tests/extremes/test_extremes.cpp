@@ -24,8 +24,8 @@
 #include "engine/scene/column.h"
 #include "engine/world/solver.h"
 #include "engine/world/world_builder.h"
+#include "pipeline/column_job.h"
 #include "proto/column_config.h"
-#include "server/pipeline/column_job.h"
 
 namespace runout {
 namespace {

@@ -11,7 +11,7 @@
 #include <thread>
 #include <zmq_addon.hpp>
 
-#include "server/pipeline/column_job.h"
+#include "pipeline/column_job.h"
 #include "server/runoutd/process.h"
 #include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"

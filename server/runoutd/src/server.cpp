@@ -11,7 +11,7 @@
 #include <iostream>
 #include <zmq_addon.hpp>
 
-#include "server/pipeline/column_job.h"
+#include "pipeline/column_job.h"
 #include "server/runoutd/process.h"
 #include "server_impl.h"
 

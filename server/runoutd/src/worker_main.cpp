@@ -16,8 +16,8 @@
 #include <zmq.hpp>
 #include <zmq_addon.hpp>
 
+#include "pipeline/column_job.h"
 #include "proto/column_config.h"
-#include "server/pipeline/column_job.h"
 #include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"
 

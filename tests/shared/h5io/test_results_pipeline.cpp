@@ -11,8 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "pipeline/column_job.h"
 #include "proto/column_config.h"
-#include "server/pipeline/column_job.h"
 #include "shared/h5io/results.h"
 
 namespace runout {

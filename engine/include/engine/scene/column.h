@@ -67,7 +67,7 @@ struct ColumnScene {
 ColumnScene buildColumn(const ColumnDef& def);
 
 /// The part of a run a progress report is about. The engine reports building, settling and collapsing;
-/// kAnalysing is reported by the caller (server/pipeline) after runColumn returns.
+/// kAnalysing is reported by the caller (pipeline/) after runColumn returns.
 enum class RunPhase { kBuilding, kSettling, kCollapsing, kAnalysing };
 
 /// Lower-case name: "building", "settling", "collapsing", "analysing" (PROTOCOL.md 5.12).

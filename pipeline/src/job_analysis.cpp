@@ -1,4 +1,4 @@
-#include "server/pipeline/job_analysis.h"
+#include "pipeline/job_analysis.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "server/pipeline/column_job.h"
+#include "pipeline/column_job.h"
 
 #include <unistd.h>
 
@@ -8,7 +8,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "server/pipeline/results_file.h"
+#include "pipeline/results_file.h"
 #include "shared/analysis/runout.h"
 #include "shared/h5io/results.h"
 #include "shared/h5io/xdmf.h"

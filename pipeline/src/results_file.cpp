@@ -1,4 +1,4 @@
-#include "server/pipeline/results_file.h"
+#include "pipeline/results_file.h"
 
 #include <unistd.h>
 

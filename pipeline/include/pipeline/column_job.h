@@ -9,8 +9,8 @@
 #include <string>
 
 #include "engine/scene/column.h"
+#include "pipeline/job_analysis.h"
 #include "proto/column_config.h"
-#include "server/pipeline/job_analysis.h"
 #include "shared/base/status.h"
 
 namespace runout::pipeline {

@@ -5,8 +5,8 @@
 #include <string>
 
 #include "engine/scene/column.h"
+#include "pipeline/job_analysis.h"
 #include "proto/column_config.h"
-#include "server/pipeline/job_analysis.h"
 #include "shared/h5io/results.h"
 
 namespace runout::pipeline {
