@@ -5,6 +5,7 @@ find_package(nlohmann_json 3.11 REQUIRED)
 add_library(runout_proto
   src/column_config.cpp
   src/envelope.cpp
+  src/job_state.cpp
   src/key_file.cpp
   src/json_fields.cpp
   src/messages.cpp

@@ -19,9 +19,6 @@ constexpr std::array<std::string_view, 10> kRequestTypeNames = {
     "hello", "submit", "sweep", "status", "list", "watch", "cancel", "result", "fetch", "ping"};
 static_assert(kRequestTypeNames.size() == std::variant_size_v<RequestBody>);
 
-constexpr std::array<std::string_view, 5> kJobStateNames = {"PENDING", "RUNNING", "COMPLETED", "FAILED",
-                                                            "CANCELLED"};
-
 // Fields each request type knows besides the common ones (type, request_id, user), by RequestType.
 constexpr std::string_view kCommonKeys[] = {"type", "request_id", "user"};
 const std::array<std::vector<std::string_view>, 10> kRequestKeys = {{
@@ -135,13 +132,8 @@ RequestBody decodeList(Fields& f) {
         break;
       }
       const std::string name = s.get<std::string>();
-      bool known = false;
-      for (std::size_t k = 0; k < kJobStateNames.size() && !known; ++k) {
-        if (kJobStateNames[k] == name) {
-          r.states.push_back(static_cast<JobState>(k));
-          known = true;
-        }
-      }
+      const std::optional<JobState> known = jobStateFromName(name);
+      if (known) r.states.push_back(*known);
       if (!known) {
         f.fail(makeError(ErrorCode::kOutOfRange, path,
                          detail::quoteBytes(name) +
@@ -221,36 +213,6 @@ std::optional<RequestType> requestTypeFromName(std::string_view name) {
     if (kRequestTypeNames[i] == name) return static_cast<RequestType>(i);
   }
   return std::nullopt;
-}
-
-std::string_view jobStateName(JobState state) { return kJobStateNames.at(static_cast<std::size_t>(state)); }
-
-std::optional<JobState> jobStateFromName(std::string_view name) {
-  for (std::size_t i = 0; i < kJobStateNames.size(); ++i) {
-    if (kJobStateNames[i] == name) return static_cast<JobState>(i);
-  }
-  return std::nullopt;
-}
-
-bool isTerminal(JobState state) {
-  return state == JobState::kCompleted || state == JobState::kFailed || state == JobState::kCancelled;
-}
-
-bool isValidTransition(JobState from, JobState to) {
-  switch (from) {
-    case JobState::kPending:
-      // FAILED from PENDING: a job that can never run (its scene does not build, the engine version it
-      // names is gone) fails without a worker.
-      return to == JobState::kRunning || to == JobState::kCancelled || to == JobState::kFailed;
-    case JobState::kRunning:
-      return to == JobState::kCompleted || to == JobState::kFailed || to == JobState::kCancelled ||
-             to == JobState::kPending;
-    case JobState::kCompleted:
-    case JobState::kFailed:
-    case JobState::kCancelled:
-      return false;
-  }
-  return false;
 }
 
 // ---------------------------------------------------------------------------------------------------

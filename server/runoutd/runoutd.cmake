@@ -11,7 +11,12 @@ add_library(runout_runoutd STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/server_auth.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/settle.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/worker_auth.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/src/fair_queue.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/attempts.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/backends.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/command.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/local_backend.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/slurm_backend.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/slurm_state.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/inbound.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/options.cpp

@@ -625,6 +625,8 @@ TEST(JobStates, NamesAndTransitions) {
   EXPECT_TRUE(isValidTransition(JobState::kRunning, JobState::kCompleted));
   EXPECT_TRUE(isValidTransition(JobState::kRunning, JobState::kPending));  // requeued after a lost worker
   EXPECT_FALSE(isValidTransition(JobState::kPending, JobState::kCompleted));
+  // One table for wire and store: a job fails in an attempt, never straight from PENDING.
+  EXPECT_FALSE(isValidTransition(JobState::kPending, JobState::kFailed));
   EXPECT_FALSE(isValidTransition(JobState::kRunning, JobState::kRunning));
   for (JobState to : {JobState::kPending, JobState::kRunning, JobState::kCompleted, JobState::kFailed,
                       JobState::kCancelled}) {

@@ -11,6 +11,8 @@ add_executable(test_server
   ${CMAKE_CURRENT_LIST_DIR}/test_server_auth_units.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_store_safety.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_server_limits.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_worker_protocol.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_backend_units.cpp
 )
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")
@@ -21,3 +23,8 @@ add_test(NAME test_python_client
          COMMAND bash ${CMAKE_CURRENT_LIST_DIR}/test_python_client.sh $<TARGET_FILE:runoutd>
                  ${CMAKE_SOURCE_DIR}/examples/python_client.py)
 set_tests_properties(test_python_client PROPERTIES TIMEOUT 120)
+
+# The Slurm backend against a real one-node Slurm (tests/slurm/cluster.sh): skipped (77) only where Slurm
+# cannot start; RUNOUT_SLURM_REQUIRED=1 makes that a failure. Alone: it loads both cores for minutes.
+add_test(NAME slurm_backend COMMAND bash ${CMAKE_SOURCE_DIR}/tests/slurm/backend_test.sh $<TARGET_FILE:runoutd>)
+set_tests_properties(slurm_backend PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

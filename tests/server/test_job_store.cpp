@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <set>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "server/store/job_store.h"
@@ -74,13 +75,16 @@ TEST(ConfigHash, Fnv1a64KnownVectors) {
 TEST(JobStateNames, RoundTripAndTransitionTable) {
   for (int i = 0; i < kJobStateCount; ++i) {
     const auto s = static_cast<JobState>(i);
-    EXPECT_EQ(parseJobState(jobStateName(s)), s);
+    EXPECT_EQ(jobStateFromName(jobStateName(s)), s);
   }
-  EXPECT_FALSE(parseJobState("pending").has_value());
-  EXPECT_TRUE(isAllowedTransition(JobState::kPending, JobState::kRunning));
-  EXPECT_FALSE(isAllowedTransition(JobState::kCompleted, JobState::kRunning));
-  EXPECT_FALSE(isAllowedTransition(JobState::kCancelled, JobState::kPending));
-  EXPECT_FALSE(isAllowedTransition(JobState::kPending, JobState::kCompleted));
+  EXPECT_FALSE(jobStateFromName("pending").has_value());
+  EXPECT_TRUE(isValidTransition(JobState::kPending, JobState::kRunning));
+  EXPECT_FALSE(isValidTransition(JobState::kCompleted, JobState::kRunning));
+  EXPECT_FALSE(isValidTransition(JobState::kCancelled, JobState::kPending));
+  EXPECT_FALSE(isValidTransition(JobState::kPending, JobState::kCompleted));
+  EXPECT_FALSE(isValidTransition(JobState::kPending, JobState::kFailed));
+  // The store's enum is the wire's (one enum, one table): no name conversion in between.
+  static_assert(std::is_same_v<JobState, proto::JobState>);
 }
 
 TEST_F(JobStoreTest, OpenUsesWalAndMigratesSchema) {
@@ -277,6 +281,10 @@ TEST_F(JobStoreTest, InvalidTransitionsRefused) {
   EXPECT_FALSE(isNotFound(cancel.error()));
   EXPECT_FALSE(store.markCancelled(j.id).ok());
   EXPECT_TRUE(isNotFound(store.markFailed("j-12345678", "x").error()));
+  // Recognised by its code, not its words: a message that reads like one is not a not-found error.
+  EXPECT_FALSE(isNotFound(Error{ErrorCode::kInvalidArgument, "no job j-1 for this user", "/id"}));
+  EXPECT_TRUE(isConflict(cancel.error()));
+  EXPECT_FALSE(isConflict(store.markFailed("j-12345678", "x").error()));
 
   // COMPLETED -> RUNNING: a completed job is never claimed again.
   auto claim = store.claimNext();
@@ -341,6 +349,32 @@ TEST_F(JobStoreTest, RecoveryFailsAfterMaxAttemptsAndHonoursCancel) {
   EXPECT_EQ(j1->error, "interrupted 3 times");
   EXPECT_EQ(j1->attempts, 3);
   EXPECT_EQ(store.get("j-00000002", "alice")->state, JobState::kCancelled);
+}
+
+TEST_F(JobStoreTest, RequeueAttemptWithinTheAttemptLimitThenFails) {
+  JobStore store = openStore();  // max_attempts 3
+  submitOk(store, job("alice", "{\"seed\":1}"));
+  for (int attempt = 1; attempt <= 2; ++attempt) {
+    EXPECT_EQ(claimOk(store).attempts, attempt);
+    auto back = store.requeueAttempt("j-00000001", "node failed");
+    ASSERT_TRUE(back.ok()) << back.error().describe();
+    EXPECT_EQ(back->state, JobState::kPending);
+    EXPECT_FALSE(back->worker);
+  }
+  EXPECT_EQ(claimOk(store).attempts, 3);
+  auto failed = store.requeueAttempt("j-00000001", "node failed");
+  ASSERT_TRUE(failed.ok());
+  EXPECT_EQ(failed->state, JobState::kFailed);
+  EXPECT_EQ(failed->error, "node failed (attempt 3 of 3, none left)");
+  // Not RUNNING any more: a conflict, nothing changes.
+  auto again = store.requeueAttempt("j-00000001", "node failed");
+  ASSERT_FALSE(again.ok());
+  EXPECT_TRUE(isConflict(again.error()));
+  // A cancel asked while the attempt was lost ends it CANCELLED, not requeued.
+  submitOk(store, job("alice", "{\"seed\":2}"));
+  claimOk(store);
+  ASSERT_EQ(store.requestCancel("j-00000002", "alice")->outcome, CancelOutcome::kRunning);
+  EXPECT_EQ(store.requeueAttempt("j-00000002", "preempted")->state, JobState::kCancelled);
 }
 
 TEST_F(JobStoreTest, RecoveryReportsCancelledJobs) {

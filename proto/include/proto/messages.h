@@ -19,6 +19,7 @@
 
 #include "proto/column_config.h"
 #include "proto/envelope.h"
+#include "proto/job_state.h"
 #include "shared/base/status.h"
 
 namespace runout::proto {
@@ -55,24 +56,7 @@ Result<UnixMillis> parseTimestamp(std::string_view text);
 // ---------------------------------------------------------------------------------------------------
 // Jobs
 
-/// The life of a job (PROTOCOL.md, "Job states"). JSON: the upper-case name.
-enum class JobState {
-  kPending,    ///< "PENDING": accepted and stored, waiting for a worker
-  kRunning,    ///< "RUNNING": a worker is simulating it
-  kCompleted,  ///< "COMPLETED": finished; its result and files are available (terminal)
-  kFailed,     ///< "FAILED": stopped with an error, see the status's error (terminal)
-  kCancelled,  ///< "CANCELLED": stopped on request (terminal)
-};
-
-/// "PENDING", "RUNNING", ...
-std::string_view jobStateName(JobState state);
-/// The state of a name, or nullopt.
-std::optional<JobState> jobStateFromName(std::string_view name);
-/// COMPLETED, FAILED and CANCELLED: no transition leaves them.
-bool isTerminal(JobState state);
-/// Whether the server may move a job from `from` to `to`: PENDING -> RUNNING | CANCELLED | FAILED,
-/// RUNNING -> COMPLETED | FAILED | CANCELLED | PENDING (requeued after a lost worker).
-bool isValidTransition(JobState from, JobState to);
+// JobState, its names and transitions: proto/job_state.h.
 
 /// How far a job has got. JSON object "progress".
 struct Progress {

@@ -98,11 +98,21 @@ void JobBook::setProgress(const std::string& job_id, const proto::Progress& prog
 
 void JobBook::clearProgress(const std::string& job_id) { progress_.erase(job_id); }
 
+void JobBook::setQueued(const std::string& job_id, bool queued) {
+  if (queued) {
+    queued_.insert(job_id);
+  } else {
+    queued_.erase(job_id);
+  }
+}
+
 proto::JobStatus toJobStatus(const store::JobRecord& job, JobBook& book) {
   proto::JobStatus s;
   s.job_id = job.id;
   s.user = job.user;
-  s.state = proto::jobStateFromName(store::jobStateName(job.state)).value_or(proto::JobState::kFailed);
+  // Claimed, but still in the backend's queue (Slurm PENDING): the user sees PENDING.
+  s.state =
+      job.state == store::JobState::kRunning && book.queued(job.id) ? store::JobState::kPending : job.state;
   s.sweep_id = job.sweep_id;
   s.created_at_ms = job.created_ms;
   s.started_at_ms = job.started_ms;
@@ -256,10 +266,7 @@ HandlerOutcome RequestHandler::list(const proto::Request& r, const proto::ListRe
     }
     before = std::stoll(c.substr(1));
   }
-  std::vector<store::JobState> states;
-  for (proto::JobState st : b.states) {
-    if (auto parsed = store::parseJobState(proto::jobStateName(st))) states.push_back(*parsed);
-  }
+  const std::vector<store::JobState>& states = b.states;  // one enum: proto::JobState
   // One row more than the page tells whether there is a next page without a count.
   auto page = store_.listNewest(owner, states, b.sweep_id, before, static_cast<int>(b.limit) + 1);
   if (!page) return failStore(r.request_id, page.error(), "");

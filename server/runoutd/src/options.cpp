@@ -1,7 +1,9 @@
 #include "server/runoutd/options.h"
 
 #include <cstdlib>
+#include <fstream>
 #include <functional>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -28,6 +30,11 @@ constexpr const char* kHelp =
     "reloads\n"
     "  --insecure           allow a non-loopback --bind without --users (every request's user is trusted)\n"
     "  --init               start a new store although job folders exist and the database is missing\n"
+    "backends (docs/server.md, \"Backends\"):\n"
+    "  --backend NAME       where workers run: local (default: processes here) or slurm (sbatch)\n"
+    "  --config FILE        JSON: \"backend\", \"worker_bind\", \"worker_endpoint\", \"slurm\": {...}\n"
+    "  --worker-bind E      the worker channel's endpoint (default tcp://127.0.0.1:0)\n"
+    "  --worker-endpoint E  what workers connect to (default: the bound --worker-bind)\n"
 
     "limits (docs/server.md, \"Limits\"; 0 = no limit where marked *):\n"
     "  --max-clients N            client connections (routing ids) served at once (default 1000)\n"
@@ -101,6 +108,101 @@ std::optional<Result<bool>> parseLimitOption(const std::string& flag, const std:
   return std::nullopt;
 }
 
+// Reads the --config file into `o`: {"backend", "worker_bind", "worker_endpoint", "slurm": {...}}. An
+// unknown key is an error naming it (a typo must not silently fall back to a default), as is a value of
+// the wrong type or out of its range. `backend_given`: --backend on the command line wins over the file.
+Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool backend_given) {
+  std::ifstream in(path);
+  if (!in) return bad("--config " + path + ": cannot read the file");
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  if (!j.is_object()) return bad("--config " + path + ": not a JSON object");
+  auto where = [&](const std::string& p) { return "--config " + path + ": " + p; };
+  auto text = [&](const nlohmann::json& obj, const char* key, std::string& out, const std::string& at) {
+    const auto it = obj.find(key);
+    if (it == obj.end()) return Result<bool>(true);
+    if (!it->is_string()) return Result<bool>(bad(where(at + "/" + key) + " must be a string"));
+    out = it->get<std::string>();
+    return Result<bool>(true);
+  };
+  for (const auto& [key, value] : j.items()) {
+    if (key != "backend" && key != "worker_bind" && key != "worker_endpoint" && key != "slurm") {
+      return bad(where("/" + key) + " is not a known key (backend, worker_bind, worker_endpoint, slurm)");
+    }
+  }
+  std::string backend = o.backend;
+  if (auto r = text(j, "backend", backend, ""); !r) return r;
+  if (!backend_given) o.backend = backend;
+  if (auto r = text(j, "worker_bind", o.worker_bind, ""); !r) return r;
+  if (auto r = text(j, "worker_endpoint", o.worker_endpoint, ""); !r) return r;
+  const auto slurm = j.find("slurm");
+  if (slurm == j.end()) return true;
+  if (!slurm->is_object()) return bad(where("/slurm") + " must be an object");
+  SlurmOptions& so = o.slurm;
+  struct Num {
+    const char* key;
+    double lo, hi;
+    bool integer;
+    std::function<void(double)> set;
+  };
+  const Num nums[] = {
+      {"poll_interval_s", 0.2, 600, false, [&](double v) { so.poll_interval_s = v; }},
+      {"max_jobs", 1, 100000, true, [&](double v) { so.max_jobs = static_cast<int>(v); }},
+      {"time_limit_factor", 1, 1000, false, [&](double v) { so.time_limit_factor = v; }},
+      {"min_time_limit_min", 1, 525600, false, [&](double v) { so.min_time_limit_min = v; }},
+      {"grain_step_s", 1e-12, 1, false, [&](double v) { so.grain_step_s = v; }},
+  };
+  std::pair<const char*, std::string*> texts[] = {
+      {"partition", &so.partition}, {"account", &so.account}, {"qos", &so.qos},
+      {"sbatch", &so.sbatch},       {"squeue", &so.squeue},   {"scontrol", &so.scontrol},
+      {"scancel", &so.scancel},     {"sacct", &so.sacct},
+  };
+  for (const auto& [key, value] : slurm->items()) {
+    const std::string at = "/slurm/" + key;
+    bool known = false;
+    for (const Num& n : nums) {
+      if (key != n.key) continue;
+      known = true;
+      const bool ok = value.is_number() && value.get<double>() >= n.lo && value.get<double>() <= n.hi &&
+                      (!n.integer || value.is_number_integer());
+      if (!ok) {
+        std::ostringstream msg;
+        msg << where(at) << " must be " << (n.integer ? "an integer " : "a number ") << "in [" << n.lo << ", "
+            << n.hi << "]";
+        return bad(msg.str());
+      }
+      n.set(value.get<double>());
+    }
+    for (auto& [name, out] : texts) {
+      if (key != name) continue;
+      known = true;
+      if (!value.is_string()) return bad(where(at) + " must be a string");
+      *out = value.get<std::string>();
+    }
+    if (key == "use_sacct") {
+      known = true;
+      if (!value.is_boolean()) return bad(where(at) + " must be true or false");
+      so.use_sacct = value.get<bool>();
+    }
+    if (key == "extra_args") {
+      known = true;
+      if (!value.is_array()) return bad(where(at) + " must be an array of strings");
+      so.extra_args.clear();
+      for (const auto& a : value) {
+        if (!a.is_string()) return bad(where(at) + " must be an array of strings");
+        so.extra_args.push_back(a.get<std::string>());
+      }
+    }
+    if (!known) {
+      return bad(
+          where(at) +
+          " is not a known key (partition, account, qos, extra_args, sbatch, squeue, scontrol, scancel, "
+          "sacct, use_sacct, poll_interval_s, max_jobs, time_limit_factor, min_time_limit_min, "
+          "grain_step_s)");
+    }
+  }
+  return true;
+}
+
 }  // namespace
 
 std::string defaultDataDir() {
@@ -118,6 +220,7 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
   ServerOptions& o = parsed.options;
   o.jobs = static_cast<int>(std::thread::hardware_concurrency());
   if (o.jobs <= 0) o.jobs = 1;
+  bool backend_given = false;
   for (std::size_t i = 1; i < args.size(); ++i) {
     const std::string& flag = args[i];
     if (flag == "--help" || flag == "-h") {
@@ -166,11 +269,26 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
       o.max_attempts = static_cast<int>(number);
     } else if (flag == "--admin") {
       o.admins.push_back(value);
+    } else if (flag == "--backend") {
+      o.backend = value;
+      backend_given = true;
+    } else if (flag == "--config") {
+      o.config_file = value;
+    } else if (flag == "--worker-bind") {
+      o.worker_bind = value;
+    } else if (flag == "--worker-endpoint") {
+      o.worker_endpoint = value;
     } else if (auto limited = parseLimitOption(flag, value, numeric, number, o)) {
       if (!*limited) return limited->error();
     } else {
       return bad("unknown option " + flag + " (see --help)");
     }
+  }
+  if (!o.config_file.empty()) {
+    if (auto loaded = loadConfigFile(o.config_file, o, backend_given); !loaded) return loaded.error();
+  }
+  if (o.backend != "local" && o.backend != "slurm") {
+    return bad("--backend must be local or slurm, not " + o.backend);
   }
   if (o.data_dir.empty()) o.data_dir = defaultDataDir();
   if (o.users_file.empty() && !o.insecure && !isLocalOnlyEndpoint(o.bind)) {

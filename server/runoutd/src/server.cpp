@@ -63,6 +63,7 @@ Result<bool> ServerImpl::start() {
   hc.quotas.cores_per_job = options_.cores_per_job;
   hc.quotas.admins = {options_.admins.begin(), options_.admins.end()};
   handler_ = std::make_unique<RequestHandler>(store_, book_, hc);
+  scheduler_ = std::make_unique<Scheduler>(store_, handler_->config().quotas);
   if (options_.worker_exe.empty()) options_.worker_exe = selfDir() + "/runout-worker";
 
   try {
@@ -83,10 +84,17 @@ Result<bool> ServerImpl::start() {
     workers_.set(zmq::sockopt::router_mandatory, 1);
     workers_.set(zmq::sockopt::linger, 0);
     workers_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(64u << 20));
-    workers_.bind("tcp://127.0.0.1:0");
-    worker_endpoint_ = workers_.get(zmq::sockopt::last_endpoint);
   } catch (const zmq::error_t& e) {
     return Error{ErrorCode::kInvalidArgument, "cannot bind " + options_.bind + ": " + e.what(), ""};
+  }
+  try {
+    // Workers of every backend connect here; each message is checked against its attempt's token.
+    workers_.bind(options_.worker_bind);
+    worker_endpoint_ = options_.worker_endpoint.empty() ? workers_.get(zmq::sockopt::last_endpoint)
+                                                        : options_.worker_endpoint;
+  } catch (const zmq::error_t& e) {
+    return Error{ErrorCode::kInvalidArgument,
+                 "cannot bind the worker channel " + options_.worker_bind + ": " + e.what(), ""};
   }
   std::error_code ec;
   fs::create_directories(fs::path(options_.data_dir) / "runs", ec);
@@ -102,7 +110,8 @@ int ServerImpl::run() {
   // The endpoint goes to stdout first and alone, so a parent can read one line to learn it.
   std::cout << endpoint_ << std::endl;
   std::cerr << "runoutd: serving on " << endpoint_ << ", data in " << options_.data_dir << ", "
-            << options_.jobs << " concurrent jobs" << std::endl;
+            << backend_->slots() << " concurrent jobs, backend " << backend_->name()
+            << ", workers connect to " << worker_endpoint_ << std::endl;
   bool stop = false;
   while (!stop) {
     if (Clock::now() >= next_periodic_) {
@@ -115,7 +124,7 @@ int ServerImpl::run() {
     }
     if (schedule_needed_) schedule();
     long timeout_ms = 500;
-    for (const auto& [pid, w] : workers_by_pid_) {
+    for (const auto& [id, w] : attempts_) {
       for (const auto& at : {w.kill_at, w.wall_deadline}) {
         if (!at) continue;
         const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(*at - Clock::now()).count();
@@ -260,11 +269,11 @@ void ServerImpl::onClientMessage(InboundMessage& in) {
 void ServerImpl::applyEffects(const Effects& effects) {
   for (const auto& job : effects.changed) emitEvent(job, proto::EventKind::kState);
   for (const auto& id : effects.stop_jobs) {
-    for (auto& [pid, w] : workers_by_pid_) {
+    for (auto& [identity, w] : attempts_) {
       if (w.job_id != id || w.finalized || w.cancel_requested) continue;
       w.cancel_requested = true;
       w.kill_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.cancel_grace_s * 1000));
-      const std::string body = nlohmann::json{{"type", "cancel"}}.dump();
+      const std::string body = encodeWorkerCommand(WorkerCommand::kCancel);
       try {
         if (!w.peer.empty() &&
             workers_.send(zmq::buffer(w.peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
@@ -274,6 +283,7 @@ void ServerImpl::applyEffects(const Effects& effects) {
       } catch (const zmq::error_t&) {
         // not connected yet: the kill deadline stops it
       }
+      backend_->cancel(identity, !w.peer.empty());
     }
   }
   if (effects.schedule) schedule_needed_ = true;
@@ -287,7 +297,8 @@ void ServerImpl::emitEvent(const store::JobRecord& job, proto::EventKind kind) {
   ev.seq = book_.seq(job);
   ev.at_ms = unixMs();
   ev.kind = kind;
-  ev.state = proto::jobStateFromName(store::jobStateName(job.state)).value_or(proto::JobState::kFailed);
+  ev.state =
+      job.state == store::JobState::kRunning && book_.queued(job.id) ? store::JobState::kPending : job.state;
   ev.progress = book_.progress(job);
   ev.error = job.error;
   for (std::uint64_t id : ids) {
@@ -316,13 +327,8 @@ void ServerImpl::shutdown() {
   // its attempts kept, or CANCELLED when its cancel was recorded, in one transaction. A kill -9 skips
   // this; the next start's recoverAfterRestart() does the same then. None lost, none doubled.
   clients_.close();
-  for (auto& [pid, w] : workers_by_pid_) ::kill(pid, SIGKILL);
-  for (auto& [pid, w] : workers_by_pid_) {
-    int status = 0;
-    while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
-    }
-  }
-  workers_by_pid_.clear();
+  backend_->shutdown();
+  attempts_.clear();
   workers_.close();
   auto requeued = store_.recoverAfterRestart();
   if (!requeued) {
@@ -352,7 +358,9 @@ Result<std::unique_ptr<Server>> Server::create(const ServerOptions& options) {
   }
   // Before the ZeroMQ context (a member of ServerImpl) starts threads: they inherit the signal mask.
   if (auto blocked = blockServerSignals(); !blocked) return blocked.error();
-  auto impl = std::make_unique<ServerImpl>(options, std::move(*store));
+  auto backend = makeBackend(options);
+  if (!backend) return backend.error();
+  auto impl = std::make_unique<ServerImpl>(options, std::move(*store), std::move(*backend));
   if (auto started = impl->start(); !started) return started.error();
   return std::unique_ptr<Server>(new Server(std::move(impl)));
 }

@@ -108,7 +108,7 @@ void ServerImpl::dropWorkerMessage(const std::string& peer, const WorkerMessage&
   }
 }
 
-bool ServerImpl::acceptWorkerPeer(Worker& w, const std::string& peer, const WorkerMessage& msg) {
+bool ServerImpl::acceptWorkerPeer(Attempt& w, const std::string& peer, const WorkerMessage& msg) {
   if (!secretsEqual(msg.token, w.secret)) {
     dropWorkerMessage(peer, msg, "wrong token");
     return false;

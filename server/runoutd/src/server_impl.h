@@ -1,6 +1,8 @@
 // Internal to runoutd: the state of one server, shared by the transport (server.cpp: the poll loop, client
-// messages, events, shutdown) and the scheduler (scheduler.cpp: claiming jobs, worker processes and their
-// messages, job completion). Not installed; include only from server/runoutd/src.
+// messages, events, shutdown) and the attempts' life (attempts.cpp: starting attempts through the
+// backend, worker messages, their ends, job completion). Which job runs next is the Scheduler's
+// (scheduler.h), where it runs the Backend's (backend.h). Not installed; include only from
+// server/runoutd/src.
 #pragma once
 
 #include <unistd.h>
@@ -17,9 +19,11 @@
 #include <zmq.hpp>
 
 #include "auth/zap_handler.h"
+#include "backend.h"
 #include "inbound.h"
 #include "outbound.h"
 #include "peers.h"
+#include "scheduler.h"
 #include "server/runoutd/handlers.h"
 #include "server/runoutd/options.h"
 #include "server/runoutd/worker_protocol.h"
@@ -57,21 +61,30 @@ inline std::string sendable(const zmq::message_t& m) {
   return std::string(static_cast<const char*>(m.data()), m.size());
 }
 
-/// A worker process and the job attempt it runs.
-struct Worker {
+/// One job attempt and its worker, whichever backend runs it.
+struct Attempt {
   std::string job_id;
   std::string user;
   std::int64_t attempt = 0;
-  pid_t pid = -1;
   std::string identity;         ///< workerIdentity(job_id, attempt): the key of this attempt
-  std::string secret;           ///< the attempt's token (worker_auth.h), handed over in the environment
+  std::string secret;           ///< the attempt's token (worker_auth.h), handed over by the backend
   std::string peer;             ///< routing id of the connection that proved the token first
+  std::string handle;           ///< the backend's name for it: "pid 4242", "slurm 17"
+  std::string out_dir;          ///< its folder: runs/<job> (local) or runs/<job>/attempt-<n> (Slurm)
   std::int64_t started_ms = 0;  ///< [unix ms]
-  bool finalized = false;       ///< its job reached a terminal state already
+  // What complete() writes into the manifest, taken from the claimed record and the config decoded once
+  // at launch: the stored config is not parsed again at the end.
+  std::string config_hash;
+  std::int64_t created_ms = 0;    ///< [unix ms]
+  nlohmann::json seed = nullptr;  ///< the config's seed
+  std::int64_t worker_pid = 0;    ///< the worker's pid on its host (ready message; local: spawn)
+  std::string worker_host;        ///< the worker's host (ready message); empty: not said yet
+  bool connected = false;         ///< a message with the right token came (the worker runs)
+  bool finalized = false;         ///< its job reached a terminal state already
   bool cancel_requested = false;
-  std::optional<Clock::time_point> kill_at;        ///< SIGKILL it then if still alive
+  std::optional<Clock::time_point> kill_at;        ///< kill it then if still alive
   std::optional<Clock::time_point> last_event;     ///< last progress event sent to watchers
-  std::optional<Clock::time_point> wall_deadline;  ///< --max-job-wall-s: SIGKILL it then
+  std::optional<Clock::time_point> wall_deadline;  ///< --max-job-wall-s: kill it then
   std::string limit_reason;                        ///< set when a limit killed it: the job's error
   std::uint64_t memory_limit_bytes = 0;            ///< its RLIMIT_AS (0: none)
 };
@@ -83,21 +96,19 @@ enum class SendResult {
   kGone,  ///< the peer is not connected (EHOSTUNREACH with ZMQ_ROUTER_MANDATORY)
 };
 
-/// The RLIMIT_AS of a worker for a job [bytes]: 4 GiB (thread stacks, malloc arenas, libraries are
-/// address space, not memory) plus 32 KiB per grain the config is estimated at, at most `cap` (0: none).
-std::uint64_t workerMemoryLimit(const std::string& config_json, std::uint64_t cap);
-
 /// Everything one runoutd holds; used from the poll-loop thread only.
 class ServerImpl {
  public:
-  ServerImpl(ServerOptions options, store::JobStore store)
+  ServerImpl(ServerOptions options, store::JobStore store, std::unique_ptr<Backend> backend)
       : options_(std::move(options)),
         store_(std::move(store)),
         watchers_(WatcherLimits{options_.max_watchers, options_.max_watchers_per_user,
                                 options_.max_watchers_per_job}),
         peers_(options_.max_clients,
                std::chrono::milliseconds(static_cast<std::int64_t>(options_.client_idle_s * 1000))),
-        outbound_(options_.max_peer_queued_bytes, options_.max_queued_bytes) {}
+        outbound_(options_.max_peer_queued_bytes, options_.max_queued_bytes) {
+    backend_ = std::move(backend);
+  }
 
   Result<bool> start();
   int run();
@@ -107,18 +118,20 @@ class ServerImpl {
   void onClientMessage(InboundMessage& in);
   void forgetPeer(const std::string& routing_id);
   void expireIdlePeers();
-  std::optional<store::JobRecord> claimFair();
   void onWorkerMessage(std::vector<zmq::message_t>& parts);
   void applyEffects(const Effects& effects);
   void schedule();
   void launch(const store::JobRecord& job);
   void reap();
+  void drainWorkerMessages();
   void killOverdue();
-  void finishFromDone(Worker& w, const WorkerMessage& done);
-  void finishFromExit(Worker& w, int wait_status);
-  void complete(Worker& w, const nlohmann::json& summary);
-  void failJob(Worker& w, const std::string& reason);
-  void cancelJob(Worker& w);
+  int activeAttempts() const;
+  void finishFromDone(Attempt& w, const WorkerMessage& done);
+  void finishFromEnd(Attempt& w, const AttemptEnd& end);
+  void complete(Attempt& w, const nlohmann::json& summary);
+  void failJob(Attempt& w, const std::string& reason);
+  void requeueJob(Attempt& w, const std::string& reason);
+  void cancelJob(Attempt& w);
   void emitState(const store::JobRecord& job);
   void emitEvent(const store::JobRecord& job, proto::EventKind kind);
   SendResult sendToClient(const std::string& routing_id, bool delimiter, const proto::Reply& reply);
@@ -128,7 +141,7 @@ class ServerImpl {
   Result<bool> setUpClientAuth();
   HandlerOutcome handleClient(const zmq::message_t& last_part, const proto::Frames& frames,
                               std::size_t reply_room_bytes);
-  bool acceptWorkerPeer(Worker& w, const std::string& peer, const WorkerMessage& msg);
+  bool acceptWorkerPeer(Attempt& w, const std::string& peer, const WorkerMessage& msg);
   void dropWorkerMessage(const std::string& peer, const WorkerMessage& msg, const char* why);
   // Store failures (settle.cpp): a job end the store could not record is retried, then failed.
   void settleLater(const std::string& job_id, std::function<Result<store::JobRecord>()> record,
@@ -151,12 +164,12 @@ class ServerImpl {
   zmq::socket_t clients_{ctx_, zmq::socket_type::router};
   zmq::socket_t workers_{ctx_, zmq::socket_type::router};
   std::string worker_endpoint_;
-  std::map<pid_t, Worker> workers_by_pid_;
-  std::map<std::string, pid_t> pid_by_identity_;
+  std::unique_ptr<Backend> backend_;
+  std::unique_ptr<Scheduler> scheduler_;
+  std::map<std::string, Attempt> attempts_;  ///< by identity; erased when the backend reports the end
   WatcherRegistry watchers_;
   PeerTable peers_;
   OutboundLedger outbound_;
-  std::string last_claimed_user_;  ///< round-robin position of the fair scheduler (fair_queue.cpp)
   Clock::time_point next_expiry_ = Clock::now();
   bool schedule_needed_ = true;
   std::uint64_t worker_drops_ = 0;  ///< worker messages dropped (bad token, wrong peer)

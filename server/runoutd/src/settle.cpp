@@ -70,7 +70,7 @@ void ServerImpl::retrySettlements() {
       continue;
     }
     // Already ended another way (a conflict: the job is terminal): nothing left to record.
-    if (done.error().code == ErrorCode::kConflict) {
+    if (store::isConflict(done.error())) {
       settlements_.erase(settlements_.begin() + static_cast<std::ptrdiff_t>(i));
       continue;
     }

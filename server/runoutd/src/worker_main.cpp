@@ -28,6 +28,8 @@ using Clock = std::chrono::steady_clock;
 
 struct Args {
   std::string endpoint, job_id, config, out_dir;
+  std::string secret_file;  ///< --secret-file: the attempt's secret in a file (a Slurm job's environment
+                            ///< is kept by slurmctld and shown by `scontrol show job --details`)
   std::int64_t attempt = 0;
   double progress_interval_s = 1.0;
   int max_threads = 0;  ///< the job's share of the server's cores (jobs x threads <= cores); 0: no cap
@@ -50,16 +52,26 @@ bool parseArgs(int argc, char** argv, Args& a) {
       a.progress_interval_s = std::stod(value);
     else if (flag == "--max-threads")
       a.max_threads = std::stoi(value);
+    else if (flag == "--secret-file")
+      a.secret_file = value;
     else
       return false;
   }
   return !a.endpoint.empty() && !a.job_id.empty() && !a.config.empty() && !a.out_dir.empty();
 }
 
-void send(zmq::socket_t& s, const json& body) {
-  const std::string text = body.dump(-1, ' ', false, json::error_handler_t::replace);
+void send(zmq::socket_t& s, const runout::runoutd::WorkerMessage& m) {
+  const std::string text = runout::runoutd::encodeWorkerMessage(m);
   s.send(zmq::buffer(runout::runoutd::kWorkerSignature), zmq::send_flags::sndmore);
   s.send(zmq::buffer(text), zmq::send_flags::none);
+}
+
+// The secret from --secret-file (its first line), or nullopt when it cannot be read.
+std::optional<std::string> secretFromFile(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  if (!in || !std::getline(in, line) || line.empty()) return std::nullopt;
+  return line;
 }
 
 }  // namespace
@@ -69,7 +81,7 @@ int main(int argc, char** argv) {
   try {
     if (!parseArgs(argc, argv, a)) {
       std::cerr << "usage: runout-worker --endpoint E --job-id J --attempt N --config FILE --out-dir DIR"
-                   " [--progress-interval-s S] [--max-threads N]\n";
+                   " [--progress-interval-s S] [--max-threads N] [--secret-file FILE]\n";
       return 2;
     }
   } catch (const std::exception&) {
@@ -78,9 +90,12 @@ int main(int argc, char** argv) {
   }
   // The attempt's secret comes in the environment (not argv, which `ps` shows); without it the server
   // would drop every message, so say why and stop.
-  const auto token = runout::runoutd::takeWorkerSecretFromEnv();
+  // Under Slurm it comes in a file of the job folder instead (mode 0600, the service user's).
+  const auto token =
+      a.secret_file.empty() ? runout::runoutd::takeWorkerSecretFromEnv() : secretFromFile(a.secret_file);
   if (!token) {
-    std::cerr << "runout-worker: " << runout::runoutd::kWorkerSecretEnv << " is not set (runoutd sets it)\n";
+    std::cerr << "runout-worker: " << runout::runoutd::kWorkerSecretEnv << " is not set and no readable"
+              << " --secret-file was given (runoutd provides one)\n";
     return 2;
   }
   zmq::context_t ctx(1);
@@ -88,21 +103,25 @@ int main(int argc, char** argv) {
   // No fixed routing id: a peer that connected first with "<job>/<attempt>" could otherwise take it.
   sock.set(zmq::sockopt::linger, 5000);  // the done message must get out before exit
   sock.connect(a.endpoint);
-  const json base = {{"job_id", a.job_id}, {"attempt", a.attempt}, {"token", *token}};
-  auto message = [&](const char* type) {
-    json m = base;
-    m["type"] = type;
+  using runout::runoutd::WorkerMessage;
+  auto message = [&](WorkerMessage::Kind kind) {
+    WorkerMessage m;
+    m.kind = kind;
+    m.job_id = a.job_id;
+    m.attempt = a.attempt;
+    m.token = *token;
     return m;
   };
-  json ready = message("ready");
-  ready["pid"] = static_cast<std::int64_t>(::getpid());
+  WorkerMessage ready = message(WorkerMessage::Kind::kReady);
+  ready.pid = static_cast<std::int64_t>(::getpid());
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) == 0) ready.host = host;
   send(sock, ready);
 
   auto fail = [&](const std::string& why) {
-    json done = message("done");
-    done["status"] = "error";
-    done["message"] = why;
-    done["summary"] = nullptr;
+    WorkerMessage done = message(WorkerMessage::Kind::kDone);
+    done.status = "error";
+    done.message = why;
     send(sock, done);
     std::cerr << "runout-worker " << a.job_id << ": " << why << "\n";
     return 3;
@@ -128,7 +147,10 @@ int main(int argc, char** argv) {
     for (;;) {
       std::vector<zmq::message_t> parts;
       if (!zmq::recv_multipart(sock, std::back_inserter(parts), zmq::recv_flags::dontwait)) break;
-      if (parts.size() == 2 && parts[1].to_string().find("\"cancel\"") != std::string::npos) cancelled = true;
+      if (parts.size() == 2 && runout::runoutd::decodeWorkerCommand(parts[1].to_string_view()) ==
+                                   runout::runoutd::WorkerCommand::kCancel) {
+        cancelled = true;
+      }
     }
     if (cancelled) return false;
     const auto now = Clock::now();
@@ -138,18 +160,17 @@ int main(int argc, char** argv) {
         now - *last_sent >= std::chrono::duration<double>(a.progress_interval_s)) {
       last_sent = now;
       last_phase = p.phase;
-      auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
-      json m = message("progress");
-      m["fraction"] = p.fraction;
-      m["time_s"] = p.time_s;
-      m["kinetic_energy_J"] = p.kinetic_energy_J;
-      m["steps"] = p.steps;
-      m["eta_s"] = opt(p.eta_s);
-      m["phase"] = runout::engine::runPhaseName(p.phase);
-      m["phase_fraction"] = opt(p.phase_fraction);
-      m["phase_eta_s"] = opt(p.phase_eta_s);
-      m["phase_time_s"] = p.phase_time_s;
-      m["phase_estimate"] = p.estimate;
+      WorkerMessage m = message(WorkerMessage::Kind::kProgress);
+      m.progress.fraction = p.fraction;
+      m.progress.time_s = p.time_s;
+      m.progress.kinetic_energy_J = p.kinetic_energy_J;
+      m.steps = static_cast<std::int64_t>(p.steps);
+      m.progress.eta_s = p.eta_s;
+      m.progress.phase = std::string(runout::engine::runPhaseName(p.phase));
+      m.progress.phase_fraction = p.phase_fraction;
+      m.progress.phase_eta_s = p.phase_eta_s;
+      m.progress.phase_time_s = p.phase_time_s;
+      m.progress.phase_estimate = std::string(p.estimate);
       send(sock, m);
     }
     return true;
@@ -177,10 +198,10 @@ int main(int argc, char** argv) {
   }
   if (!summary && summary.error().message.find("bad_alloc") != std::string::npos) return outOfMemory();
   if (!summary) return fail(summary.error().describe());
-  json done = message("done");
-  done["status"] = summary->value("status", "failed");
-  done["message"] = summary->value("message", "");
-  done["summary"] = *summary;
+  WorkerMessage done = message(WorkerMessage::Kind::kDone);
+  done.status = summary->value("status", "failed");
+  done.message = summary->value("message", "");
+  done.summary = *summary;
   send(sock, done);
   return 0;
 }

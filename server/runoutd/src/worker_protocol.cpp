@@ -32,11 +32,18 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
   };
   if (t == "ready") {
     m.kind = WorkerMessage::Kind::kReady;
+    if (const auto pid = j.find("pid"); pid != j.end() && pid->is_number_integer())
+      m.pid = pid->get<std::int64_t>();
+    if (const auto host = j.find("host"); host != j.end() && host->is_string())
+      m.host = host->get<std::string>();
   } else if (t == "progress") {
     m.kind = WorkerMessage::Kind::kProgress;
     m.progress.fraction = std::clamp(number("fraction"), 0.0, 1.0);
     m.progress.time_s = std::max(0.0, number("time_s"));
     m.progress.kinetic_energy_J = std::max(0.0, number("kinetic_energy_J"));
+    if (const auto steps = j.find("steps"); steps != j.end() && steps->is_number_integer()) {
+      m.steps = std::max<std::int64_t>(0, steps->get<std::int64_t>());
+    }
     if (const auto eta = j.find("eta_s"); eta != j.end() && eta->is_number()) {
       m.progress.eta_s = std::max(0.0, eta->get<double>());
     }
@@ -75,6 +82,60 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
     return std::nullopt;
   }
   return m;
+}
+
+std::string encodeWorkerMessage(const WorkerMessage& m) {
+  using nlohmann::json;
+  auto opt = [](const std::optional<double>& v) { return v ? json(*v) : json(nullptr); };
+  json j = {{"job_id", m.job_id}, {"attempt", m.attempt}, {"token", m.token}};
+  switch (m.kind) {
+    case WorkerMessage::Kind::kReady:
+      j["type"] = "ready";
+      j["pid"] = m.pid;
+      j["host"] = m.host;
+      break;
+    case WorkerMessage::Kind::kProgress: {
+      const proto::Progress& p = m.progress;
+      j["type"] = "progress";
+      j["fraction"] = p.fraction;
+      j["time_s"] = p.time_s;
+      j["kinetic_energy_J"] = p.kinetic_energy_J;
+      j["steps"] = m.steps;
+      j["eta_s"] = opt(p.eta_s);
+      if (p.phase) {
+        j["phase"] = *p.phase;
+        j["phase_fraction"] = opt(p.phase_fraction);
+        j["phase_eta_s"] = opt(p.phase_eta_s);
+        j["phase_time_s"] = p.phase_time_s.value_or(0.0);
+        if (p.phase_estimate) j["phase_estimate"] = *p.phase_estimate;
+      }
+      break;
+    }
+    case WorkerMessage::Kind::kDone:
+      j["type"] = "done";
+      j["status"] = m.status;
+      j["message"] = m.message;
+      j["summary"] = m.summary.is_object() ? m.summary : json(nullptr);
+      break;
+  }
+  return j.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+std::string encodeWorkerCommand(WorkerCommand command) {
+  switch (command) {
+    case WorkerCommand::kCancel:
+      break;
+  }
+  return nlohmann::json{{"type", "cancel"}}.dump();
+}
+
+std::optional<WorkerCommand> decodeWorkerCommand(std::string_view json_frame) {
+  const nlohmann::json j = nlohmann::json::parse(json_frame, nullptr, /*allow_exceptions=*/false);
+  if (!j.is_object()) return std::nullopt;
+  const auto type = j.find("type");
+  if (type == j.end() || !type->is_string()) return std::nullopt;
+  if (type->get<std::string>() == "cancel") return WorkerCommand::kCancel;
+  return std::nullopt;
 }
 
 }  // namespace runout::runoutd

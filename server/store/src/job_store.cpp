@@ -18,43 +18,16 @@
 namespace runout::store {
 namespace {
 
-// The service codes kNotFound and kConflict are being added to shared/base (status.h); until they are
-// there these fall back to kInvalidArgument. The requires-expression is evaluated on the template
-// parameter, so this compiles either way and picks the new codes up without an edit here.
-template <class E>
-constexpr E notFoundCodeOf() {
-  if constexpr (requires { E::kNotFound; }) {
-    return E::kNotFound;
-  } else {
-    return E::kInvalidArgument;
-  }
-}
-template <class E>
-constexpr E conflictCodeOf() {
-  if constexpr (requires { E::kConflict; }) {
-    return E::kConflict;
-  } else {
-    return E::kInvalidArgument;
-  }
-}
-constexpr ErrorCode kNotFoundCode = notFoundCodeOf<ErrorCode>();
+constexpr ErrorCode kNotFoundCode = ErrorCode::kNotFound;
 // Not possible in the job's current state, or an idempotency key reused with another request.
-constexpr ErrorCode kConflictCode = conflictCodeOf<ErrorCode>();
-
-// Indexed by JobState; the schema's CHECK constraint lists the same names.
-constexpr std::string_view kStateNames[kJobStateCount] = {"PENDING", "RUNNING", "COMPLETED", "FAILED",
-                                                          "CANCELLED"};
-
-constexpr std::string_view kJobNotFoundPrefix = "no job ";
-constexpr std::string_view kSweepNotFoundPrefix = "no sweep ";
+constexpr ErrorCode kConflictCode = ErrorCode::kConflict;
 
 // One message for "absent" and "another user's", so ids do not leak.
 Error jobNotFound(std::string_view id) {
-  return Error{kNotFoundCode, std::string(kJobNotFoundPrefix) + std::string(id) + " for this user", "/id"};
+  return Error{kNotFoundCode, "no job " + std::string(id) + " for this user", "/id"};
 }
 Error sweepNotFound(std::string_view id) {
-  return Error{kNotFoundCode, std::string(kSweepNotFoundPrefix) + std::string(id) + " for this user",
-               "/sweep_id"};
+  return Error{kNotFoundCode, "no sweep " + std::string(id) + " for this user", "/sweep_id"};
 }
 Error invalid(std::string message, std::string path = {}) {
   return Error{ErrorCode::kInvalidArgument, std::move(message), std::move(path)};
@@ -158,7 +131,7 @@ JobRecord readJob(const Stmt& s) {
   j.id = s.str(0);
   j.user = s.str(1);
   // The CHECK constraint keeps state within the five names.
-  j.state = parseJobState(s.str(2)).value_or(JobState::kFailed);
+  j.state = jobStateFromName(s.str(2)).value_or(JobState::kFailed);
   j.config_json = s.str(3);
   j.config_hash = s.str(4);
   j.engine_version = s.str(5);
@@ -411,7 +384,7 @@ Result<JobRecord> transition(sqlite3* db, std::string_view id, JobState to, cons
                              const Args& args) {
   auto j = loadJob(db, id, std::nullopt);
   if (!j) return j.error();
-  if (!isAllowedTransition(j->state, to)) return refusedTransition(*j, to);
+  if (!isValidTransition(j->state, to)) return refusedTransition(*j, to);
   Args all{id};
   all.insert(all.end(), args.begin(), args.end());
   auto r = jobRows(db,
@@ -424,31 +397,6 @@ Result<JobRecord> transition(sqlite3* db, std::string_view id, JobState to, cons
 }
 
 }  // namespace
-
-std::string_view jobStateName(JobState state) { return kStateNames[static_cast<int>(state)]; }
-
-std::optional<JobState> parseJobState(std::string_view name) {
-  for (int i = 0; i < kJobStateCount; ++i) {
-    if (kStateNames[i] == name) return static_cast<JobState>(i);
-  }
-  return std::nullopt;
-}
-
-bool isTerminal(JobState state) {
-  return state == JobState::kCompleted || state == JobState::kFailed || state == JobState::kCancelled;
-}
-
-bool isAllowedTransition(JobState from, JobState to) {
-  using S = JobState;
-  switch (from) {
-    case S::kPending:
-      return to == S::kRunning || to == S::kCancelled;
-    case S::kRunning:
-      return to == S::kCompleted || to == S::kFailed || to == S::kCancelled || to == S::kPending;
-    default:
-      return false;
-  }
-}
 
 std::string fnv1a64Hex(std::string_view bytes) {
   std::uint64_t h = 0xcbf29ce484222325ULL;
@@ -469,11 +417,9 @@ std::int64_t StateCounts::total() const {
   return t;
 }
 
-bool isNotFound(const Error& error) {
-  const std::string_view m = error.message;
-  return error.code == kNotFoundCode &&
-         (m.starts_with(kJobNotFoundPrefix) || m.starts_with(kSweepNotFoundPrefix));
-}
+bool isNotFound(const Error& error) { return error.code == kNotFoundCode; }
+
+bool isConflict(const Error& error) { return error.code == kConflictCode; }
 
 // ---------------------------------------------------------------------------------------------------
 // Lifetime
@@ -788,6 +734,25 @@ Result<JobRecord> JobStore::markCancelled(std::string_view job_id) {
   });
 }
 
+Result<JobRecord> JobStore::requeueAttempt(std::string_view job_id, std::string_view reason) {
+  const std::int64_t now = nowMs();
+  const std::int64_t max_attempts = options_.max_attempts;
+  return transaction(db_, [&]() -> Result<JobRecord> {
+    auto j = loadJob(db_, job_id, std::nullopt);
+    if (!j) return j.error();
+    if (j->state == JobState::kRunning && j->cancel_requested_ms) {
+      return transition(db_, job_id, JobState::kCancelled, ", finished_ms = ?2, worker = NULL", {now});
+    }
+    if (j->state == JobState::kRunning && j->attempts >= max_attempts) {
+      const std::string error = std::string(reason) + " (attempt " + std::to_string(j->attempts) + " of " +
+                                std::to_string(max_attempts) + ", none left)";
+      return transition(db_, job_id, JobState::kFailed, ", error = ?2, finished_ms = ?3, worker = NULL",
+                        {std::string_view(error), now});
+    }
+    return transition(db_, job_id, JobState::kPending, ", worker = NULL", {});
+  });
+}
+
 Result<RecoveryReport> JobStore::recoverAfterRestart() {
   const std::int64_t now = nowMs();
   const std::int64_t max_attempts = options_.max_attempts;
@@ -850,7 +815,7 @@ Result<StateCounts> JobStore::counts(std::optional<std::string_view> user) {
   if (!r) return r.error();
   StateCounts c;
   for (const Row& row : *r) {
-    if (auto s = parseJobState(row.state)) c.by_state[static_cast<int>(*s)] = row.n;
+    if (auto s = jobStateFromName(row.state)) c.by_state[static_cast<int>(*s)] = row.n;
   }
   return c;
 }

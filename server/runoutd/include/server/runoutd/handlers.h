@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <map>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -31,8 +32,14 @@ class JobBook {
   void setProgress(const std::string& job_id, const proto::Progress& progress);
   /// Forgets the progress of a job that left RUNNING (its seq is kept).
   void clearProgress(const std::string& job_id);
+  /// Marks a RUNNING job as waiting in its backend's queue (a Slurm job not started yet): its status
+  /// shows PENDING until its worker reports.
+  void setQueued(const std::string& job_id, bool queued);
+  /// Whether setQueued(job_id, true) holds.
+  bool queued(const std::string& job_id) const { return queued_.count(job_id) != 0; }
 
  private:
+  std::set<std::string> queued_;
   std::map<std::string, std::uint64_t> seq_;
   std::map<std::string, proto::Progress> progress_;
 };

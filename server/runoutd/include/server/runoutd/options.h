@@ -11,6 +11,25 @@
 namespace runout::runoutd {
 
 /// How runoutd was asked to run (docs/server.md lists the flags).
+/// The Slurm backend's settings (docs/server.md "Backends"; the "slurm" object of the --config file).
+struct SlurmOptions {
+  std::string partition;                ///< sbatch --partition; empty: the cluster's default
+  std::string account;                  ///< sbatch --account; empty: the user's default
+  std::string qos;                      ///< sbatch --qos; empty: the default
+  std::vector<std::string> extra_args;  ///< more sbatch arguments, each one word ("--mem=4G")
+  std::string sbatch = "sbatch";        ///< the commands (a PATH name or a full path)
+  std::string squeue = "squeue";
+  std::string scontrol = "scontrol";
+  std::string scancel = "scancel";
+  std::string sacct = "sacct";
+  bool use_sacct = false;          ///< ask sacct for jobs scontrol no longer knows (accounting configured)
+  double poll_interval_s = 5;      ///< how often squeue is asked about our jobs [s], [0.2, 600]
+  int max_jobs = 100;              ///< attempts submitted to Slurm at once, [1, 100000]
+  double time_limit_factor = 4;    ///< --time = this x the job's estimated wall time, [1, 1000]
+  double min_time_limit_min = 10;  ///< ... at least this many minutes, [1, 525600]
+  double grain_step_s = 2e-6;      ///< the estimate's cost of one grain for one step on one core [s]
+};
+
 struct ServerOptions {
   std::string bind = "tcp://127.0.0.1:5555";  ///< client ROUTER endpoint; port 0 picks a free port
   std::string endpoint_file;                  ///< when set: the bound endpoint is written here (atomically)
@@ -44,6 +63,13 @@ struct ServerOptions {
   double quota_core_hours = 0;            ///< core-hours per user (all time); 0: no limit
   int cores_per_job = 1;                  ///< cores one job counts for in core-hours
   std::vector<std::string> admins;        ///< users exempt from quotas (until roles come from the users file)
+
+  // Backends (docs/server.md "Backends").
+  std::string backend = "local";                  ///< "local" (worker processes here) or "slurm"
+  std::string config_file;                        ///< --config: JSON with "backend", "worker_bind", "slurm"
+  std::string worker_bind = "tcp://127.0.0.1:0";  ///< the worker channel's ROUTER endpoint
+  std::string worker_endpoint;                    ///< what workers connect to; empty: the bound worker_bind
+  SlurmOptions slurm;                             ///< the "slurm" object of the config file
 };
 
 /// True when `endpoint` can be reached from this machine only: tcp:// on 127.0.0.0/8, [::1] or

@@ -3,6 +3,10 @@
 // every message is two frames: kWorkerSignature, then one JSON object. Every worker message carries
 // "token", the attempt's secret (worker_auth.h); the server drops a message whose token is wrong.
 //
+// encodeWorkerMessage / decodeWorkerMessage are the pair for worker -> server, encodeWorkerCommand /
+// decodeWorkerCommand for server -> worker; both sides use them, so the format lives here only (a round
+// trip of every kind is tested in tests/server/test_worker_protocol.cpp).
+//
 //   worker -> server  {"type":"ready",    "job_id", "attempt", "token", "pid", "host"}
 //                     {"type":"progress", "job_id", "attempt", "fraction", "time_s", "kinetic_energy_J",
 //                                         "eta_s" (null when unknown), "steps", and optionally "phase",
@@ -39,6 +43,9 @@ struct WorkerMessage {
   std::string job_id;
   std::int64_t attempt = 0;
   std::string token;                 ///< the attempt's secret as the sender gave it ("" when absent)
+  std::int64_t pid = 0;              ///< kReady: the worker's process id on its host
+  std::string host;                  ///< kReady: the worker's host name ("" when not given)
+  std::int64_t steps = 0;            ///< kProgress: engine steps taken
   proto::Progress progress;          ///< kProgress
   std::string status;                ///< kDone
   std::string message;               ///< kDone: the run's message or the error
@@ -47,5 +54,20 @@ struct WorkerMessage {
 
 /// Parses the JSON frame of a worker message; nullopt for anything malformed (the server drops it).
 std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame);
+
+/// The JSON frame of a worker message (the inverse of decodeWorkerMessage for every field it keeps;
+/// invalid UTF-8 in a message is replaced, never thrown on).
+std::string encodeWorkerMessage(const WorkerMessage& message);
+
+/// What the server tells a worker.
+enum class WorkerCommand {
+  kCancel,  ///< stop at the next progress check and report "cancelled"
+};
+
+/// The JSON frame of a server -> worker command.
+std::string encodeWorkerCommand(WorkerCommand command);
+
+/// Parses a server -> worker frame; nullopt for anything else (the worker ignores it).
+std::optional<WorkerCommand> decodeWorkerCommand(std::string_view json_frame);
 
 }  // namespace runout::runoutd

@@ -20,31 +20,21 @@
 #include <string_view>
 #include <vector>
 
+#include "proto/job_state.h"
 #include "shared/base/status.h"
 
 struct sqlite3;
 
 namespace runout::store {
 
-/// Lifecycle of a job (service.md section 8). Terminal: kCompleted, kFailed, kCancelled.
-enum class JobState { kPending, kRunning, kCompleted, kFailed, kCancelled };
-
-/// Number of JobState values.
-inline constexpr int kJobStateCount = 5;
-
-/// Upper-case name as stored and shown: "PENDING", "RUNNING", "COMPLETED", "FAILED", "CANCELLED".
-std::string_view jobStateName(JobState state);
-
-/// Inverse of jobStateName (exact, upper case); nullopt for anything else.
-std::optional<JobState> parseJobState(std::string_view name);
-
-/// True for COMPLETED, FAILED and CANCELLED.
-bool isTerminal(JobState state);
-
-/// Whether the store allows a job to move from `from` to `to`: PENDING->RUNNING (claim),
-/// PENDING->CANCELLED, RUNNING->COMPLETED, RUNNING->FAILED, RUNNING->CANCELLED and RUNNING->PENDING
-/// (requeue after a restart). Nothing leaves a terminal state.
-bool isAllowedTransition(JobState from, JobState to);
+// The job's state is proto::JobState (proto/job_state.h): one enum and one transition table for the wire,
+// the store and the scheduler. Stored as its upper-case name (the schema's CHECK constraint).
+using proto::isTerminal;
+using proto::isValidTransition;
+using proto::JobState;
+using proto::jobStateFromName;
+using proto::jobStateName;
+using proto::kJobStateCount;
 
 /// FNV-1a 64-bit hash of bytes (offset basis 0xcbf29ce484222325, prime 0x100000001b3), as 16 lower-case
 /// hex digits. Fowler, Noll, Vo, "FNV hash", IETF draft-eastlake-fnv.
@@ -200,11 +190,12 @@ inline constexpr std::string_view kDatabaseFileName = "runout.sqlite";
 /// newer ones.
 inline constexpr int kSchemaVersion = 1;
 
-/// The job store. Not-found errors: a job id that does not exist and a job of another user give the same
-/// error (code, message, path), so ids of other users' jobs cannot be probed; isNotFound() recognises it.
-/// Error codes: not found is ErrorCode::kNotFound and a refused transition or reused idempotency key
-/// ErrorCode::kConflict where shared/base defines them, kInvalidArgument otherwise; SQLite I/O trouble
-/// is kIo, any other SQLite failure kInternal.
+/// The job store. Errors are typed by their code, never by their message: a job or sweep that does not
+/// exist and one of another user give the same error (ErrorCode::kNotFound, same message and path), so
+/// ids of other users' jobs cannot be probed, and kNotFound means exactly that (isNotFound()); a refused
+/// transition or a reused idempotency key is kConflict (isConflict()), a quota kQuotaExceeded, bad input
+/// kInvalidArgument or kOutOfRange with its path; SQLite I/O trouble (full disk, busy, corrupt) is kIo,
+/// any other SQLite failure kInternal.
 class JobStore {
  public:
   /// Opens (creating DATA_DIR and the database when absent), runs PRAGMA quick_check (an error unless
@@ -295,6 +286,12 @@ class JobStore {
   Result<std::vector<JobRecord>> list(std::string_view user, const JobFilter& filter = {}, int limit = 100,
                                       int offset = 0);
 
+  /// A RUNNING job whose attempt the backend lost through no fault of the job (a Slurm node failure or
+  /// preemption, a vanished worker): PENDING again with its attempts kept, so it is claimed anew; FAILED
+  /// with `reason` and the attempt count once attempts >= max_attempts; CANCELLED when its cancel was
+  /// requested. Not RUNNING: a conflict. One transaction.
+  Result<JobRecord> requeueAttempt(std::string_view job_id, std::string_view reason);
+
   /// Call once after open(), before serving: every RUNNING job (its worker died with the previous
   /// server) is requeued to PENDING keeping its attempt count, or FAILED with "interrupted N times"
   /// once attempts >= max_attempts, or CANCELLED when its cancel had been requested. One transaction.
@@ -318,7 +315,11 @@ class JobStore {
   JobStoreOptions options_;
 };
 
-/// True when `error` is the store's "no such job/sweep (for this user)" error.
+/// True when `error` is the store's "no such job/sweep (for this user)" error (its code, kNotFound).
 bool isNotFound(const Error& error);
+
+/// True when `error` is a refused transition or a reused idempotency key (its code, kConflict): the job
+/// is already in another state, which a retry does not change.
+bool isConflict(const Error& error);
 
 }  // namespace runout::store
