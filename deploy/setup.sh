@@ -58,6 +58,32 @@ else
   echo "setup.sh: all ${#packages[@]} packages already installed"
 fi
 
+# Slurm and munge for the Slurm backend's test cluster (tests/slurm/, docs/slurm-test-cluster.md). Their
+# postinst scripts start the system daemons through invoke-rc.d unless /usr/sbin/policy-rc.d forbids it;
+# runout's tests run daemons of their own (tests/slurm/cluster.sh) and must not leave system ones
+# running, so one that exits 101 is in place for this install only, as cluster.sh does.
+slurm_packages=(slurmctld slurmd slurm-client munge)
+slurm_missing=()
+for p in "${slurm_packages[@]}"; do
+  status="$(dpkg-query -W -f='${db:Status-Status}' "$p" 2>/dev/null || true)"
+  if [[ "${status}" != "installed" ]]; then slurm_missing+=("$p"); fi
+done
+if ((${#slurm_missing[@]})); then
+  echo "setup.sh: installing ${slurm_missing[*]} (system daemons not started)"
+  own_policy=0
+  if [[ ! -e /usr/sbin/policy-rc.d ]]; then
+    printf '#!/bin/sh\nexit 101\n' | "${as_root[@]}" tee /usr/sbin/policy-rc.d >/dev/null
+    "${as_root[@]}" chmod 755 /usr/sbin/policy-rc.d
+    own_policy=1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  ((${#missing[@]})) || "${as_root[@]}" apt-get update
+  slurm_rc=0
+  "${as_root[@]}" apt-get install -y --no-install-recommends "${slurm_missing[@]}" || slurm_rc=$?
+  ((own_policy)) && "${as_root[@]}" rm -f /usr/sbin/policy-rc.d
+  ((slurm_rc == 0)) || { echo "setup.sh: installing ${slurm_missing[*]} failed" >&2; exit 1; }
+fi
+
 if ((build)); then
   cd "$(dirname "${BASH_SOURCE[0]}")/.."
   cmake --preset "${preset}"
