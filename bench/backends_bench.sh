@@ -13,11 +13,12 @@ n=${2:-100}
 here=$(cd "$(dirname "$0")" && pwd)
 runoutd=$build/server/runoutd
 dir=$(mktemp -d /tmp/runout-backends-bench.XXXXXX)
+sdir=$(mktemp -d /tmp/runout-slurm-bench.XXXXXX)  # a folder of its own: munged checks its parents' modes
 pid=
 cleanup() {
   [[ -n $pid ]] && kill -TERM "$pid" 2>/dev/null && wait "$pid" 2>/dev/null
-  "$here/../tests/slurm/cluster.sh" stop --dir "$dir/slurm" >/dev/null 2>&1
-  rm -rf "$dir"
+  "$here/../tests/slurm/cluster.sh" stop --dir "$sdir" >/dev/null 2>&1
+  rm -rf "$dir" "$sdir"
 }
 trap cleanup EXIT
 start() {  # start LABEL ARGS...: runoutd in the background, its endpoint in $endpoint
@@ -38,12 +39,11 @@ start local --jobs "$cores"
 stop
 
 export RUNOUT_SLURM_SCHEDULER_PARAMETERS=${RUNOUT_SLURM_SCHEDULER_PARAMETERS-batch_sched_delay=0,sched_min_interval=0}
-mkdir -p "$dir/slurm"
-if ! "$here/../tests/slurm/cluster.sh" start --dir "$dir/slurm" >"$dir/cluster.log" 2>&1; then
+if ! "$here/../tests/slurm/cluster.sh" start --dir "$sdir" >"$dir/cluster.log" 2>&1; then
   echo "backends_bench: Slurm cannot start here ($(grep -m1 'cannot start' "$dir/cluster.log"))"
   exit 77
 fi
-export SLURM_CONF=$dir/slurm/slurm.conf
+export SLURM_CONF=$sdir/slurm.conf
 printf '{"backend": "slurm", "slurm": {"poll_interval_s": 1, "max_jobs": 200, "min_time_limit_min": 5}}\n' \
   >"$dir/slurm.json"
 start slurm --config "$dir/slurm.json"

@@ -130,6 +130,9 @@ check("killed slurmd: NODE_FAIL detected and the job requeued as attempt 2", boo
       "%s after %.0f s" % (st, time.time() - t_kill) if st else str(c.status(j)))
 if st:
     check("killed slurmd: the requeued job is not terminal", st["state"] in ("PENDING", "RUNNING"), st["state"])
+    log = open(os.path.join(cluster_dir, "runoutd.log")).read()
+    lost = [line for line in log.splitlines() if j in line and "lost:" in line]
+    check("killed slurmd: runoutd saw Slurm's NODE_FAIL", any("NODE_FAIL" in line for line in lost), str(lost))
 subprocess.run(["slurmd", "-f", os.environ["SLURM_CONF"]], capture_output=True)
 for p in worker:
     try:

@@ -33,7 +33,15 @@ void ServerImpl::schedule() {
   schedule_needed_ = false;
   const int slots = backend_->slots();                     // local: --jobs; Slurm: max_jobs of its config
   if (activeAttempts() < slots && !diskHasRoom()) return;  // settle.cpp; retried once a second
+  // A backend whose launch is a command (sbatch: tens to hundreds of ms) starts a few per loop turn, so
+  // worker messages and client requests are served in between: 100 sbatch calls in one go held the loop
+  // for 30 s on the test machine (bench/backends_bench.sh) and delayed every first progress report by it.
+  int budget = backend_->name() == "local" ? slots : 4;
   while (activeAttempts() < slots) {
+    if (budget-- == 0) {
+      schedule_needed_ = true;
+      return;
+    }
     std::unordered_map<std::string, int> running;
     for (const auto& [id, w] : attempts_) running[w.user] += w.finalized ? 0 : 1;
     auto claimed = scheduler_->claim(running, std::string(backend_->name()) + "@" + host_);
