@@ -3,6 +3,7 @@
 
 Checks, each against the real runoutd, sbatch, squeue, scontrol and scancel:
   sweep     a sweep of 20 small jobs completes; every job ran as a Slurm job (manifest backend "slurm")
+  queued    with the node held, a claimed job waiting in Slurm's queue shows PENDING; its cancel scancels it
   cancel    `runout cancel` of a running job: CANCELLED, and Slurm no longer runs it
   scancel   an outside `scancel`: the job FAILED with Slurm's state and "cancelled outside runoutd"
   slurmd    kill -9 of slurmd (and SIGSTOP of the job's worker, as a node that vanished): NODE_FAIL is
@@ -60,19 +61,6 @@ c = runout.Client(endpoint=endpoint, user="tester", server_key=False, timeout_s=
 t0 = time.time()
 sw = c.sweep(small(1), {"seed": list(range(1, 21))})
 ids = [j["job_id"] for j in sw["jobs"]]
-# 20 jobs, max_jobs 50: all are claimed and submitted at once, and Slurm runs as many as it has cores. The
-# others wait in Slurm's queue: claimed (attempts 1) but shown PENDING.
-
-
-def queued_in_slurm():
-    for i in ids:
-        s = c.status(i)
-        if s["state"] == "PENDING" and s["attempts"] == 1:
-            return s
-    return None
-
-
-seen_queued = wait_for(queued_in_slurm, 20, 0.2)
 states = {}
 
 
@@ -95,7 +83,24 @@ for i in completed:
     if "runout" not in r["summary"] and "R_inf_m" not in r["summary"]:
         check("sweep: result has a summary", False, i)
 check("sweep: every job ran as a Slurm job", backends == {("slurm", "slurm")}, str(backends))
-check("sweep: a job claimed but waiting in Slurm's queue shows PENDING", bool(seen_queued), str(seen_queued))
+
+# -- a job waiting in Slurm's queue -----------------------------------------------------------------
+# One long job per core holds the node; one more is claimed and submitted (attempts 1) but waits in
+# Slurm's queue, and shows PENDING; its cancel is an scancel of a job that never started.
+cores = int(subprocess.run(["sinfo", "-h", "-o", "%c"], capture_output=True, text=True).stdout.split()[0])
+holders = [c.submit(long_job(200 + k))["job_id"] for k in range(cores)]
+wait_for(lambda: all(c.status(h)["state"] == "RUNNING" for h in holders), 180)
+q = c.submit(long_job(300))["job_id"]
+seen = wait_for(lambda: slurm_ids(q) and c.status(q)["attempts"] == 1 and c.status(q), 60, 0.2)
+check("queued in Slurm: claimed (attempt 1, a Slurm job) but shown PENDING", bool(seen) and seen["state"] == "PENDING",
+      str(seen))
+c.cancel(job_id=q)
+st = wait_for(lambda: c.status(q)["state"] in ("CANCELLED", "FAILED", "COMPLETED") and c.status(q), 60)
+check("queued in Slurm: cancel gives CANCELLED and no Slurm job", bool(st) and st["state"] == "CANCELLED"
+      and bool(wait_for(lambda: not slurm_ids(q), 30)), str(st))
+for h in holders:
+    c.cancel(job_id=h)
+wait_for(lambda: all(c.status(h)["state"] == "CANCELLED" for h in holders), 60)
 
 # -- cancel -----------------------------------------------------------------------------------------
 j = c.submit(long_job(101))["job_id"]
