@@ -173,6 +173,45 @@ TEST_F(RunoutdAuth, UsersFileReloadsOnSighupAndOnChange) {
   EXPECT_TRUE(forbidden);
 }
 
+// Issue 13: quotas exempt admins, and an admin is whoever the users file says is one (no --admin here).
+TEST_F(RunoutdAuth, UsersFileAdminsAreExemptFromQuotas) {
+  TempDir dir;
+  ServerProcess server(dir.path(), {"--jobs", "0", "--users", users_path_, "--quota-queued-jobs", "2"});
+  zmq::context_t ctx;
+  const ClientCurve alice_keys = curveOf(alice_, dir.path());
+  const ClientCurve carol_keys = curveOf(carol_, dir.path());
+  TestClient alice(ctx, server.endpoint(), "alice", &alice_keys);
+  TestClient carol(ctx, server.endpoint(), "carol", &carol_keys);
+  const auto submitAs = [](TestClient& c, int i) {
+    return c.request({{"type", "submit"},
+                      {"idempotency_key", numbered("q", i)},
+                      {"config", tinySphere(static_cast<std::uint64_t>(i))}});
+  };
+  // Alice (role user) is held to 2 queued jobs.
+  for (int i = 0; i < 2; ++i) ASSERT_TRUE(submitAs(alice, i).value("ok", false));
+  json over = submitAs(alice, 2);
+  EXPECT_EQ(over["error"]["code"], "quota_exceeded") << over.dump();
+  // Carol (role admin) is not: 4 queued jobs with a quota of 2.
+  for (int i = 0; i < 4; ++i) {
+    json r = submitAs(carol, i);
+    EXPECT_TRUE(r.value("ok", false)) << r.dump();
+  }
+  // Carol acting as alice is served as alice, whose quota it is (the exemption is the user's, not the key's).
+  json as_alice = carol.request(
+      {{"type", "submit"}, {"idempotency_key", "q9"}, {"config", tinySphere(9)}, {"user", "alice"}});
+  EXPECT_EQ(as_alice["error"]["code"], "quota_exceeded") << as_alice.dump();
+
+  // Demoted by a reload, carol has the quota like anyone: her next submit is refused.
+  writeUsers(users_path_, {{"alice", alice_, "user"}, {"carol", carol_, "user"}});
+  ::kill(server.pid(), SIGHUP);
+  bool refused_now = false;
+  for (int i = 10; i < 50 && !refused_now; ++i) {
+    json r = submitAs(carol, i);
+    refused_now = r.contains("error") && r["error"]["code"] == "quota_exceeded";
+    if (!refused_now) std::this_thread::sleep_for(100ms);
+  }
+  EXPECT_TRUE(refused_now);
+}
 TEST_F(RunoutdAuth, NonLoopbackBindNeedsUsersOrInsecure) {
   TempDir dir;
   auto [code, err] = runToExit({"--bind", "tcp://0.0.0.0:0", "--data-dir", dir.path()});

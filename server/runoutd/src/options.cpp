@@ -45,7 +45,8 @@ constexpr const char* kHelp =
     "  --quota-running-jobs N     * RUNNING jobs (default 0: only --jobs limits)\n"
     "  --quota-core-hours H       * core-hours used, all time (default 0)\n"
     "  --cores-per-job N          cores a job counts for in core-hours (default 1)\n"
-    "  --admin USER               exempt USER from quotas (repeatable)\n";
+    "  --admin USER               exempt USER from quotas (repeatable; the users file's admins are\n"
+    "                             exempt too)\n";
 
 Error bad(const std::string& message) { return Error{ErrorCode::kInvalidArgument, message, ""}; }
 

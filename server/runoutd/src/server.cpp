@@ -62,6 +62,10 @@ Result<bool> ServerImpl::start() {
   hc.quotas.core_hours = options_.quota_core_hours;
   hc.quotas.cores_per_job = options_.cores_per_job;
   hc.quotas.admins = {options_.admins.begin(), options_.admins.end()};
+  // The users file's admins are exempt too; zap_ is made below (setUpClientAuth) and read at each call.
+  hc.quotas.is_admin_role = [this](const std::string& user) {
+    return zap_ != nullptr && zap_->roleOf(user) == Role::kAdmin;
+  };
   handler_ = std::make_unique<RequestHandler>(store_, book_, hc);
   if (options_.worker_exe.empty()) options_.worker_exe = selfDir() + "/runout-worker";
 

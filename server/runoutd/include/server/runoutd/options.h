@@ -43,7 +43,7 @@ struct ServerOptions {
   int quota_running_jobs = 0;             ///< RUNNING jobs per user; 0: only --jobs limits
   double quota_core_hours = 0;            ///< core-hours per user (all time); 0: no limit
   int cores_per_job = 1;                  ///< cores one job counts for in core-hours
-  std::vector<std::string> admins;        ///< users exempt from quotas (until roles come from the users file)
+  std::vector<std::string> admins;        ///< users exempt from quotas (besides the users file's admins)
 };
 
 /// True when `endpoint` can be reached from this machine only: tcp:// on 127.0.0.0/8, [::1] or
