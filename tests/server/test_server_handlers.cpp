@@ -86,6 +86,43 @@ TEST_F(Handlers, ResultOfAPendingJobIsAConflict) {
   EXPECT_NE(r["error"]["message"].get<std::string>().find("PENDING"), std::string::npos);
 }
 
+// The JobBook forgets finished jobs beyond its bound (a slow leak otherwise: an entry per job ever run),
+// keeps running and recent ones exact, and answers a forgotten one as a restarted server would.
+TEST(JobBook, KeepsRecentTerminalJobsOnlyAndLiveOnesAlways) {
+  runoutd::JobBook book;
+  const auto record = [](long long i, store::JobState state) {
+    store::JobRecord j;
+    j.id = numbered("j-", i);
+    j.state = state;
+    j.attempts = state == store::JobState::kPending ? 0 : 1;
+    return j;
+  };
+  store::JobRecord live = record(0, store::JobState::kRunning);
+  for (int k = 0; k < 5; ++k) book.bump(live);  // progress events
+  const std::size_t n = 3 * runoutd::JobBook::kTerminalKept;
+  for (std::size_t i = 1; i <= n; ++i) {
+    store::JobRecord j = record(static_cast<long long>(i), store::JobState::kRunning);
+    book.bump(j);  // a progress event while it runs
+    j.state = store::JobState::kCompleted;
+    book.bump(j);  // the state change to COMPLETED
+    proto::Progress p;
+    p.fraction = 1.0;
+    p.time_s = 0.5;
+    book.setProgress(j.id, p);
+  }
+  // The running job and the newest kTerminalKept finished ones; the older finished ones are gone.
+  EXPECT_EQ(book.size(), runoutd::JobBook::kTerminalKept + 1);
+  EXPECT_EQ(book.seq(live), 2u + 5u);
+  const store::JobRecord newest = record(static_cast<long long>(n), store::JobState::kCompleted);
+  EXPECT_EQ(book.seq(newest), 2u + 2u);  // exact: derived 3 would miss the progress event
+  EXPECT_EQ(book.progress(newest).time_s, 0.5);
+  const store::JobRecord oldest = record(1, store::JobState::kCompleted);
+  EXPECT_EQ(book.seq(oldest), 3u);  // as after a restart: 1 + attempts + 1
+  EXPECT_EQ(book.progress(oldest).fraction, 1.0);
+  EXPECT_EQ(book.progress(oldest).time_s, 0.0);
+  EXPECT_EQ(book.size(), runoutd::JobBook::kTerminalKept + 1);  // seeing it again evicted another
+}
+
 TEST(RunoutdOptions, ParsesFlagsAndRejectsBadOnes) {
   auto o = runoutd::parseOptions({"runoutd", "--bind", "tcp://127.0.0.1:0", "--jobs", "3", "--data-dir",
                                   "/tmp/x", "--max-message-bytes", "65536"});

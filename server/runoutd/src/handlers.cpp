@@ -69,14 +69,24 @@ std::uint64_t JobBook::seq(const store::JobRecord& job) {
     // value the job would have had without progress events.
     const std::uint64_t start =
         1 + static_cast<std::uint64_t>(job.attempts) + (store::isTerminal(job.state) ? 1 : 0);
-    it = seq_.emplace(job.id, start).first;
+    it = seq_.emplace(job.id, SeqEntry{start, false}).first;
   }
-  return it->second;
+  if (store::isTerminal(job.state) && !it->second.terminal) {
+    it->second.terminal = true;
+    terminal_order_.push_back(job.id);
+    // The job just listed is the newest, never the one evicted (kTerminalKept >= 1), so `it` stays valid.
+    while (terminal_order_.size() > kTerminalKept) {
+      seq_.erase(terminal_order_.front());
+      progress_.erase(terminal_order_.front());
+      terminal_order_.pop_front();
+    }
+  }
+  return it->second.seq;
 }
 
 std::uint64_t JobBook::bump(const store::JobRecord& job) {
   seq(job);
-  return ++seq_[job.id];
+  return ++seq_[job.id].seq;
 }
 
 proto::Progress JobBook::progress(const store::JobRecord& job) const {
@@ -236,7 +246,7 @@ HandlerOutcome RequestHandler::status(const proto::Request& r, const proto::Stat
 
 HandlerOutcome RequestHandler::list(const proto::Request& r, const proto::ListRequest& b) {
   const std::string owner = b.owner.value_or(r.user);
-  if (owner != r.user && config_.quotas.admins.count(r.user) == 0) {
+  if (owner != r.user && !config_.quotas.isAdmin(r.user)) {
     return fail(r.request_id, ErrorCode::kForbidden, "only an admin may list another user's jobs", "/owner");
   }
   if (b.limit > config_.limits.max_list_limit) {

@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <optional>
 #include <string>
@@ -19,8 +20,16 @@ namespace runout::runoutd {
 
 /// What the store does not keep: each job's event sequence number and last progress (lost at a restart;
 /// a restarted server starts a job's seq again from a value derived from its record).
+///
+/// Bounded: a job's entries stay while it is queued or running, and for the newest kTerminalKept jobs
+/// seen in a terminal state; older terminal jobs are forgotten and answer as after a restart (seq derived
+/// from the record, progress fraction 1 for COMPLETED). Keeping every job's entries was a slow leak (about
+/// 400 bytes per finished job, for the server's lifetime: the soak's RSS grew with the jobs it ran).
 class JobBook {
  public:
+  /// Terminal jobs whose seq and progress are kept exact (about 0.4 MB at most).
+  static constexpr std::size_t kTerminalKept = 1024;
+
   /// The job's current seq (initialised from the record the first time the job is seen).
   std::uint64_t seq(const store::JobRecord& job);
   /// Bumps the job's seq by one (a state change or a progress report) and returns the new value.
@@ -31,10 +40,17 @@ class JobBook {
   void setProgress(const std::string& job_id, const proto::Progress& progress);
   /// Forgets the progress of a job that left RUNNING (its seq is kept).
   void clearProgress(const std::string& job_id);
+  /// Jobs with a seq entry (for the tests of the bound).
+  std::size_t size() const { return seq_.size(); }
 
  private:
-  std::map<std::string, std::uint64_t> seq_;
+  struct SeqEntry {
+    std::uint64_t seq = 0;
+    bool terminal = false;  ///< listed in terminal_order_
+  };
+  std::map<std::string, SeqEntry> seq_;
   std::map<std::string, proto::Progress> progress_;
+  std::deque<std::string> terminal_order_;  ///< terminal jobs, oldest first: evicted beyond kTerminalKept
 };
 
 /// The job status record of the protocol for a stored job.
