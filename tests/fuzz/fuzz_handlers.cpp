@@ -1,6 +1,14 @@
 // libFuzzer harness: runoutd's request handlers (server/runoutd handlers.h, RequestHandler) against a
 // real JobStore, a SQLite file in a temporary folder (on /dev/shm where it exists: the store fsyncs every
-// change, and on tmpfs that costs nothing, so the fuzzer runs at thousands of inputs per second).
+// change, and on tmpfs that costs nothing).
+//
+// One JobStore serves every input: an input that may have written to it is undone before the next one
+// by copying the fixture's pages back into the live database with SQLite's online backup API (a raw
+// connection beside the store's, see World::reset). Reopening the store per input instead (copy the
+// file, JobStore::open with its quick_check, schema load and index checks, close) took about 45 % of the
+// harness's time under ASan and ran a few inputs per CPU millisecond at best; an in-memory database was
+// rejected because JobStore opens a file in a data directory (its lock, WAL mode, permissions), which is
+// the code the fuzzer should exercise. JobStore::open itself still runs at every "!restart".
 //
 // An input is a session: lines separated by '\n', run in order against one store.
 //   a line with kFrameSeparator    the raw frames of one message (the fuzzer supplies the signature)
@@ -20,6 +28,7 @@
 //   - every job status record in a reply belongs to the requesting user (no other user's job leaks);
 //   - effects: a watch is registered only on an ok reply for a non-terminal job of the requester, and
 //     stop_jobs names only RUNNING jobs of the requester whose cancel is recorded.
+#include <sqlite3.h>
 #include <unistd.h>
 
 #include <cstddef>
@@ -93,6 +102,8 @@ struct World {
   std::optional<store::JobStore> store;
   std::optional<runoutd::JobBook> book;
   std::optional<runoutd::RequestHandler> handler;
+  sqlite3* fixture_db = nullptr;       ///< the template database, read-only: the pages a reset copies
+  sqlite3* live_db = nullptr;          ///< a second connection to the live database, the backup's target
   std::vector<std::string> stop_jobs;  ///< the last reply's stop_jobs, for "!stopped"
   /// Whether the live store may differ from the fixture: the next input then starts from a fresh copy.
   /// Copying and opening a store costs milliseconds, far more than most inputs, so inputs that only read
@@ -103,6 +114,8 @@ struct World {
   ~World() {
     handler.reset();
     store.reset();
+    sqlite3_close_v2(live_db);
+    sqlite3_close_v2(fixture_db);
     std::error_code ec;
     fs::remove_all(root, ec);
   }
@@ -186,17 +199,39 @@ struct World {
     must(s.checkpoint(), "checkpoint the fixture");
   }
 
-  /// A fresh copy of the fixture store as the live store.
+  /// The live store back to the fixture: the fixture's pages copied over the live database by the
+  /// store's own rules (a write transaction on the live file, in WAL mode, with the store's connection
+  /// idle between inputs, so it sees the new content at its next read like any other writer's). The
+  /// JobBook and the handler are made anew, as a fresh server would.
   void reset() {
-    closeLive();
-    std::error_code ec;
-    fs::remove_all(live_dir, ec);
+    handler.reset();
+    book.reset();
+    sqlite3_backup* backup = sqlite3_backup_init(live_db, "main", fixture_db, "main");
+    if (backup == nullptr) fail("sqlite3_backup_init", sqlite3_errmsg(live_db));
+    const int step = sqlite3_backup_step(backup, -1);
+    const int done = sqlite3_backup_finish(backup);
+    if (step != SQLITE_DONE || done != SQLITE_OK)
+      fail("restoring the fixture failed", sqlite3_errmsg(live_db));
+    stop_jobs.clear();
+    book.emplace();
+    handler.emplace(*store, *book, handlerConfig());
+    dirty = false;
+  }
+
+  /// The live store, once per process: a copy of the fixture opened by JobStore::open, and the two
+  /// connections reset() copies with.
+  void makeLive() {
     fs::create_directories(live_dir);
     const auto db = std::string(store::kDatabaseFileName);
     fs::copy_file(template_dir / db, live_dir / db);
-    stop_jobs.clear();
     openLive();
-    dirty = false;
+    // Read-write only so that SQLite may open the WAL files beside it; nothing writes to it.
+    if (sqlite3_open_v2((template_dir / db).c_str(), &fixture_db, SQLITE_OPEN_READWRITE, nullptr) !=
+        SQLITE_OK)
+      fail("open the fixture database", sqlite3_errmsg(fixture_db));
+    if (sqlite3_open_v2((live_dir / db).c_str(), &live_db, SQLITE_OPEN_READWRITE, nullptr) != SQLITE_OK)
+      fail("open the live database", sqlite3_errmsg(live_db));
+    sqlite3_busy_timeout(live_db, 5000);
   }
 
   World() : root(makeTempDir()) {
@@ -204,6 +239,7 @@ struct World {
     results_dir = root / "results";
     live_dir = root / "live";
     makeFixture();
+    makeLive();
   }
 };
 
