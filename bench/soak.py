@@ -7,6 +7,7 @@ reply was an error and every job COMPLETED (the load phase is followed by a drai
 
     bench/soak.py [--minutes 30] [--jobs 1000] [--pollers 50] [--watchers 20] [--sample-s 10]
                   [--warmup-s S] [--tolerance 0.10] [--runoutd build/ci/server/runoutd] [--workers 2]
+                  [--prefill-jobs 3000]
 
 The full soak of issue 13 is `--minutes 30` (1,000 jobs); CTest runs a 2-minute one (soak_short, 20 jobs).
 The jobs are submitted at an even pace over the first 90 % of the run, so the server holds queued, running
@@ -219,6 +220,51 @@ class Soak:
                 return counts
 
 
+# The store's SQLite page cache cap (server/store job_store.cpp, kPageCacheKiB): the prefill must make the
+# database larger than this, or the cache still grows during the soak.
+PAGE_CACHE_BYTES = 2048 * 1024
+
+
+def prefill(endpoint, n, timeout_s):
+    """n finished jobs of user "history" (see the module doc): one real run, then n - 1 cache hits of it.
+    Returns the seconds it took."""
+    stats = Stats()
+    c = Client(zmq.Context.instance(), endpoint, "history", "prefill", stats, timeout_s)
+    start = time.monotonic()
+    config = tiny_sphere(10 ** 9)
+    first = c.request({"type": "submit", "config": config, "idempotency_key": "history-0"})
+    if first is None:
+        raise RuntimeError("prefill: submit failed: %s" % stats.errors[:1])
+    job_id = first["job"]["job_id"]
+    deadline = time.monotonic() + 600.0
+    while True:
+        st = c.request({"type": "status", "job_id": job_id})
+        if st is None or st["job"]["state"] in TERMINAL:
+            break
+        if time.monotonic() > deadline:
+            raise RuntimeError("prefill: the first job did not finish in 600 s")
+        time.sleep(0.5)
+    if st is None or st["job"]["state"] != "COMPLETED":
+        raise RuntimeError("prefill: the first job ended %s" % (st and st["job"]["state"]))
+    for i in range(1, n):
+        r = c.request({"type": "submit", "config": config, "idempotency_key": "history-%d" % i})
+        if r is None or r["job"]["state"] != "COMPLETED":
+            raise RuntimeError("prefill: resubmit %d was not a cache hit: %s" % (i, r or stats.errors[:1]))
+    c.close()
+    return time.monotonic() - start
+
+
+def store_bytes(data_dir):
+    """Size of the store's database and its WAL [bytes]."""
+    total = 0
+    for name in ("runout.sqlite", "runout.sqlite-wal"):
+        try:
+            total += os.path.getsize(os.path.join(data_dir, name))
+        except OSError:
+            pass
+    return total
+
+
 def rss_kb(pid):
     with open("/proc/%d/status" % pid) as f:
         for line in f:
@@ -256,6 +302,8 @@ def main():
     ap.add_argument("--runoutd", default=os.path.join(ROOT, "build", "ci", "server", "runoutd"))
     ap.add_argument("--workers", type=int, default=2, help="runoutd --jobs (concurrent worker processes)")
     ap.add_argument("--progress-interval-s", type=float, default=0.2, help="runoutd --progress-interval-s")
+    ap.add_argument("--prefill-jobs", type=int, default=3000, help="finished jobs of another user stored "
+                    "before the clock starts, so that the server's bounded caches are full (0: none; see above)")
     ap.add_argument("--keep", action="store_true", help="keep the temporary data dir")
     args = ap.parse_args()
     if args.jobs is None:
@@ -279,6 +327,15 @@ def main():
         print("soak: runoutd pid %d at %s, %d workers; %d jobs over %.1f min, %d pollers, %d watchers, RSS every "
               "%.0f s, warm-up %.0f s" % (proc.pid, endpoint, args.workers, args.jobs, args.minutes, args.pollers,
                                           args.watchers, args.sample_s, args.warmup_s), flush=True)
+        if args.prefill_jobs > 0:
+            secs = prefill(endpoint, args.prefill_jobs, args.timeout_s)
+            size = store_bytes(data_dir)
+            print("soak: prefill: %d finished jobs of user history in %.0f s; store %.1f MB (page cache cap "
+                  "%.1f MB); RSS %.1f MB" % (args.prefill_jobs, secs, size / 1e6, PAGE_CACHE_BYTES / 1e6,
+                                             rss_kb(proc.pid) / 1024.0), flush=True)
+            if size <= PAGE_CACHE_BYTES:
+                raise RuntimeError("prefill left the store at %d bytes, not above the page cache cap %d: raise "
+                                   "--prefill-jobs" % (size, PAGE_CACHE_BYTES))
         soak = Soak(args, endpoint)
         threads = [threading.Thread(target=soak.submitter, daemon=True)]
         threads += [threading.Thread(target=soak.poller, args=(k,), daemon=True) for k in range(args.pollers)]

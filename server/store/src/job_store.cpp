@@ -513,6 +513,13 @@ std::int64_t JobStore::nowMs() const {
   return duration_cast<milliseconds>(system_clock::now().time_since_epoch()).count();
 }
 
+namespace {
+/// SQLite's page cache per store connection [KiB] (PRAGMA cache_size = -N): the cap of the store's memory
+/// that grows with the database. 2 MiB is SQLite's usual default; a status or list touches a few pages of
+/// the indexes and rows, so a larger cache buys little for a server that must stay small.
+constexpr int kPageCacheKiB = 2048;
+}  // namespace
+
 Result<JobStore> JobStore::open(const std::filesystem::path& data_dir, JobStoreOptions options) {
   if (options.max_attempts < 1) return Error{ErrorCode::kOutOfRange, "max_attempts must be at least 1", {}};
   std::error_code ec;
@@ -553,7 +560,11 @@ Result<JobStore> JobStore::open(const std::filesystem::path& data_dir, JobStoreO
         "job store: the file system refused WAL mode (got '" + *mode + "'); use a local disk, not NFS",
         {}};
   }
-  for (const char* pragma : {"PRAGMA synchronous = FULL", "PRAGMA foreign_keys = ON"}) {
+  // The page cache is the store's only memory that grows with the jobs stored: set here rather than left
+  // to the build's default (SQLITE_DEFAULT_CACHE_SIZE, which a distribution may change), so runoutd's RSS
+  // has a known cap (docs/job-store.md, "Files and settings"; bench/soak.py fills it before measuring).
+  const std::string cache_size = "PRAGMA cache_size = -" + std::to_string(kPageCacheKiB);
+  for (const char* pragma : {"PRAGMA synchronous = FULL", "PRAGMA foreign_keys = ON", cache_size.c_str()}) {
     if (auto p = exec(db, pragma); !p) return p.error();
   }
   // foreign_keys is silently ignored when unsupported; check that it took.
