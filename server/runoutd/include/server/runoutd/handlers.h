@@ -23,8 +23,9 @@ namespace runout::runoutd {
 ///
 /// Bounded: a job's entries stay while it is queued or running, and for the newest kTerminalKept jobs
 /// seen in a terminal state; older terminal jobs are forgotten and answer as after a restart (seq derived
-/// from the record, progress fraction 1 for COMPLETED). Keeping every job's entries was a slow leak (about
-/// 400 bytes per finished job, for the server's lifetime: the soak's RSS grew with the jobs it ran).
+/// from the record, progress fraction 1 for COMPLETED). Keeping every job's entries was a slow leak (an
+/// estimated 400 bytes per finished job, for the server's lifetime: the soak's RSS grew with the jobs it
+/// ran).
 class JobBook {
  public:
   /// Terminal jobs whose seq and progress are kept exact (about 0.4 MB at most).
