@@ -25,7 +25,9 @@ set_tests_properties(fuzz_smoke PROPERTIES TIMEOUT 1800 SKIP_RETURN_CODE 77)
 
 # 20 jobs in 2 minutes (the full soak's pace, 1,000 in 30 minutes, would be 67) and up to 5 minutes to
 # finish them: its verdict includes every job completing, and a loaded machine ran these jobs at 28 s
-# each. Alone (RUN_SERIAL): its 70 clients load both cores.
+# each. Before the clock starts it stores 3,000 finished cache-hit jobs (--prefill-jobs, about 40 s on the
+# loaded VM) so that the server's bounded caches are full (docs/fuzzing.md, "The soak"). Alone
+# (RUN_SERIAL): its 70 clients load both cores.
 add_test(NAME soak_short COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/bench/soak.py --minutes 2 --jobs 20
                                  --drain-s 300 --runoutd $<TARGET_FILE:runoutd>)
 set_tests_properties(soak_short PROPERTIES TIMEOUT 600 RUN_SERIAL TRUE)
