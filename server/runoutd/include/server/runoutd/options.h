@@ -62,7 +62,7 @@ struct ServerOptions {
   int quota_running_jobs = 0;             ///< RUNNING jobs per user; 0: only --jobs limits
   double quota_core_hours = 0;            ///< core-hours per user (all time); 0: no limit
   int cores_per_job = 1;                  ///< cores one job counts for in core-hours
-  std::vector<std::string> admins;        ///< users exempt from quotas (until roles come from the users file)
+  std::vector<std::string> admins;        ///< users exempt from quotas (besides the users file's admins)
 
   // Backends (docs/server.md "Backends").
   std::string backend = "local";                  ///< "local" (worker processes here) or "slurm"
