@@ -135,10 +135,20 @@ void Solver::Impl::computeForces() {
   }
   {
     StageTimer t(stats.stage_s[SolverStats::kBroad]);
-    if (need_rebuild || list.needsRebuild(w, params.skin_m, threads)) {
+    // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
+    // moved past half the skin are re-listed (broad/verlet_list.h).
+    const bool full = need_rebuild;
+    if (full || list.needsRebuild(w, params.skin_m, threads)) {
+      StageTimer tr(stats.rebuild_s);
       ++stats.rebuilds;
       need_rebuild = false;
-      list.rebuild(w, params.skin_m, threads);
+      int relisted = w.size();
+      if (full)
+        list.rebuild(w, params.skin_m, threads);
+      else
+        relisted = list.rebuildMoved(w, params.skin_m, threads);
+      if (relisted < w.size()) ++stats.partial_rebuilds;
+      stats.relisted_grains += relisted;
       const ContactMaterial& m = params.grain_grain;
       store.adopt(w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); });
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
