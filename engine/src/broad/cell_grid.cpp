@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "base/parallel.h"
+#include "base/release.h"
 
 namespace runout::engine {
 
@@ -75,8 +76,16 @@ void CellGrid::join(std::vector<std::pair<int, int>>& out) {
   std::size_t total = 0;
   for (const auto& c : per_thread_) total += c.size();
   out.reserve(total);
-  for (const auto& c : per_thread_) out.insert(out.end(), c.begin(), c.end());
+  for (auto& c : per_thread_) {
+    out.insert(out.end(), c.begin(), c.end());
+    release(c);
+  }
   std::sort(out.begin(), out.end());
+  // The bins are rebuilt at each rebuild: not held in between (up to 4 n + 64 cells, ~40 bytes a grain).
+  release(cell_start_);
+  release(cell_grain_);
+  release(grain_cell_);
+  release(fill_);
 }
 
 void CellGrid::allPairs(const World& w, const std::vector<Vec3>& x, int threads,

@@ -15,7 +15,7 @@ namespace runout::engine {
 /// what lets one grain be re-listed alone (broad/verlet_list.h).
 class CellGrid {
  public:
-  /// Bin `x` (one reference centre per grain of `w`).
+  /// Bin `x` (one reference centre per grain of `w`) for the next search; a search frees the bins.
   void build(const World& w, const std::vector<Vec3>& x, double skin_m);
 
   /// Every grain pair (i < j) with |x_i - x_j| < bound_i + bound_j + skin, sorted. `threads` for the search.

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "narrow/feature_key.h"
 #include "narrow/feature_pair.h"
 
@@ -188,17 +189,19 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
       pairs.push_back(p);
     }
     feats.insert(feats.end(), sc.features.begin(), sc.features.end());
-    sc.pairs.clear();
-    sc.features.clear();
+    release(sc.pairs);  // the rebuild's scratch: not held between rebuilds (base/release.h)
+    release(sc.features);
   }
 }
 
 void VerletList::rebuild(const World& w, double skin, int threads) {
   const int n = w.size();
   x_ref_ = w.x;
-  q_ref_ = w.q;
-  dx_.assign(n, Vec3::Zero());
-  rot_.assign(n, 0.0);
+  if (w.shape == GrainShape::kSpheroPolyhedron) {
+    q_ref_ = w.q;
+    dx_.assign(n, Vec3::Zero());
+    rot_.assign(n, 0.0);
+  }  // spheres: the trigger and the ball test need x_ref only
   pairs_.clear();
   features_.clear();
   if (n == 0) return;
@@ -207,9 +210,10 @@ void VerletList::rebuild(const World& w, double skin, int threads) {
   if (w.shape != GrainShape::kSpheroPolyhedron) {
     pairs_.reserve(cand_.size());
     for (const auto& [a, b] : cand_) pairs_.push_back({a, b, 0, 0, 0.0});
-    return;
+  } else {
+    candidateFeatures(w, skin, threads, nullptr, pairs_, features_);
   }
-  candidateFeatures(w, skin, threads, nullptr, pairs_, features_);
+  release(cand_);
 }
 
 int VerletList::rebuildMoved(const World& w, double skin, int threads) {
@@ -231,10 +235,9 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
     rebuild(w, skin, threads);
     return n;
   }
-  for (int i : relist_) {
-    x_ref_[i] = w.x[i];
-    q_ref_[i] = w.q[i];
-  }
+  for (int i : relist_) x_ref_[i] = w.x[i];
+  if (!sphere)
+    for (int i : relist_) q_ref_[i] = w.q[i];
   grid_.build(w, x_ref_, skin);
   grid_.pairsOf(w, x_ref_, relist_, relist_flag_, threads, cand_);
   new_pairs_.clear();
@@ -247,10 +250,11 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
   } else {
     candidateFeatures(w, skin, threads, &relist_flag_, fresh, fresh_feat);
   }
-  for (int i : relist_) {
-    dx_[i].setZero();
-    rot_[i] = 0.0;
-  }
+  if (!sphere)
+    for (int i : relist_) {
+      dx_[i].setZero();
+      rot_[i] = 0.0;
+    }
   // Merge the kept pairs (neither grain re-listed; their references and features are unchanged) with the
   // fresh ones, both sorted by (a, b).
   new_pairs_.reserve(pairs_.size());
@@ -272,6 +276,11 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
   while (k < fresh.size()) copy(fresh[k++], fresh_feat);
   pairs_.swap(new_pairs_);
   features_.swap(new_features_);
+  release(new_pairs_);
+  release(new_features_);
+  release(fresh);
+  release(fresh_feat);
+  release(cand_);
   return static_cast<int>(relist_.size());
 }
 

@@ -150,7 +150,9 @@ void Solver::Impl::computeForces() {
       if (relisted < w.size()) ++stats.partial_rebuilds;
       stats.relisted_grains += relisted;
       const ContactMaterial& m = params.grain_grain;
-      store.adopt(w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); });
+      store.adopt(
+          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); },
+          threads > 1);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
@@ -160,7 +162,7 @@ void Solver::Impl::computeForces() {
   FailureNote pair_failure, wall_failure;
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, pair_failure);
+    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure);
     pairs.gather(w, store, params.grain_grain, ctx, parts);
     stats.active_contacts = c.active;
     stats.max_springs_per_pair = c.max_springs;
