@@ -102,6 +102,23 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       const Body B{w.x[b], w.v[b], w.omega[b]};
       PairForce local;
       PairForce& pf = direct ? local : store.force[k];
+      // Without slots, whatever path below marks the pair active (and fills pf) has it applied when the
+      // iteration ends, by every exit (`continue` included): a contact path added later cannot forget it.
+      // Rejected: a call before each `continue`, which a new path could miss and lose its forces silently.
+      struct ApplyAtEnd {
+        bool on;
+        const long k;
+        World& w;
+        const ContactStore& store;
+        const PairForce& pf;
+        bool rolling;
+        const ContactContext& ctx;
+        GrainEnergy* energy;
+        ~ApplyAtEnd() {
+          if (on && store.active[k])
+            applyPair(w, store.pairs[k], pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+        }
+      } apply_at_end{direct, k, w, store, pf, rolling, ctx, energy};
       if (sphere) {
         ContactGap gap;
         if (!sphereGap(w.x[a], w.x[b], r_sum, gap.n, gap.overlap)) {
@@ -143,7 +160,6 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
         }
         if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
         store.active[k] = 1;
-        if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
         continue;
       }
       // Polyhedra. Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b
@@ -238,7 +254,6 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       pf.t_b = tb_sum;
       if (ctx.energy) store.energy[k] = e;
       store.active[k] = 1;
-      if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, false, ctx, energy);
     }
     counts_[t] = {active, max_springs, evals};
   });
