@@ -25,6 +25,7 @@ add_library(runout_engine STATIC
   src/step/sleep.cpp
   src/step/solver.cpp
   src/scene/column.cpp
+  src/scene/poured_column.cpp
   src/scene/run_recorder.cpp
 )
 target_include_directories(runout_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

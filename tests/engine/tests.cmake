@@ -4,6 +4,7 @@
 # same bits on any thread count, the numerical guard and the records of a column run.
 add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_damping.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_mechsys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_tangential.cpp
   ${CMAKE_CURRENT_LIST_DIR}/narrow/test_feature_pair.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_integrate_energy.cpp
@@ -13,7 +14,10 @@ add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/step/test_solver_threads.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene/test_column.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene/test_column_progress.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/scene/test_poured_column.cpp
   ${CMAKE_CURRENT_LIST_DIR}/scene/test_record.cpp)
+# engine/src: the law tests call the law slots (private headers) directly.
+target_include_directories(test_engine PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_link_libraries(test_engine PRIVATE runout_engine GTest::gtest_main)
 # The prefix lets `ctest -R test_engine` select this suite.
 gtest_discover_tests(test_engine TEST_PREFIX "test_engine." PROPERTIES TIMEOUT 600)

@@ -7,9 +7,11 @@
 #include <random>
 #include <utility>
 
+#include "contact/law/mechsys.h"
 #include "engine/shape/polyhedron_ops.h"
 #include "engine/shape/voronoi_column.h"
 #include "engine/world/world_builder.h"
+#include "poured_column.h"
 #include "run_recorder.h"
 
 namespace runout::engine {
@@ -163,31 +165,30 @@ const char* runStatusName(RunStatus s) {
   return "failed";
 }
 
-ColumnScene buildColumn(const ColumnDef& def) {
-  ColumnScene scene;
-  if (def.model == GrainShape::kSpheroPolyhedron)
-    buildVoronoi(def, scene);
-  else
-    buildSpheres(def, scene);
-  World& w = scene.world;
-  ColumnBuildInfo& info = scene.info;
-  info.n_grains = w.size();
-  info.m_min_kg = w.size() > 0 ? *std::min_element(w.mass.begin(), w.mass.end()) : 0.0;
-  info.grains_volume_m3 = std::accumulate(w.volume.begin(), w.volume.end(), 0.0);
-  info.solid_fraction = info.grains_volume_m3 / (kPi * def.R_i_m * def.R_i_m * def.H_i_m);
+namespace {
 
-  SolverParams& p = scene.params;
-  p.dt_s = info.m_min_kg > 0.0 ? def.dt_safety * std::sqrt(info.m_min_kg / def.k_n_N_m) : 1e-6;
+SolverParams sceneParams(const ColumnDef& def, double m_min_kg) {
+  SolverParams p;
+  p.dt_s = m_min_kg > 0.0 ? def.dt_safety * std::sqrt(m_min_kg / def.k_n_N_m) : 1e-6;
   p.skin_m = def.skin_m;
   p.sleep_speed_m_s = def.sleep_speed_m_s;
   p.sleep_time_s = def.sleep_hold_s;
   p.tube_radius_m = def.R_i_m;
   p.threads = def.threads;
-  const double zeta = dampingRatioForRestitution(def.restitution);
+  const bool mechsys = def.conventions == LawConventions::kMechsys;
+  // MechSys reads e as the linear damping ratio (no cut-off) and pairs the particle values; every grain
+  // and wall here has the same k_n and k_t, so the pair values equal them (docs/engine.md 11.1).
+  const double zeta =
+      mechsys ? linearDampingRatio(def.restitution) : dampingRatioForRestitution(def.restitution);
   auto material = [&](double mu, double mu_roll) {
     ContactMaterial m;
     m.k_n = def.k_n_N_m;
     m.k_t = def.k_t_ratio * def.k_n_N_m;
+    if (mechsys) {
+      m.k_n = law::mechsysPairStiffness(def.k_n_N_m, def.k_n_N_m);
+      m.k_t = law::mechsysPairValue(m.k_t, m.k_t);
+      m.conventions = LawConventions::kMechsys;
+    }
     m.zeta = zeta;
     m.mu = mu;
     m.mu_roll = def.model == GrainShape::kSphere ? mu_roll : 0.0;
@@ -196,6 +197,29 @@ ColumnScene buildColumn(const ColumnDef& def) {
   p.grain_grain = material(def.mu_p, def.mu_roll);
   p.grain_floor = material(def.mu_w, def.mu_roll);
   p.grain_tube = material(def.mu_tube, 0.0);
+  return p;
+}
+
+}  // namespace
+
+ColumnScene buildColumn(const ColumnDef& def) {
+  ColumnScene scene;
+  scene.info.H_i_m = def.H_i_m;
+  if (def.model == GrainShape::kSpheroPolyhedron)
+    buildVoronoi(def, scene);
+  else if (def.sphere_build == SphereBuild::kPoured)
+    pourSpheres(
+        def, [&def](double m_min) { return sceneParams(def, m_min); }, scene);
+  else
+    buildSpheres(def, scene);
+  World& w = scene.world;
+  ColumnBuildInfo& info = scene.info;
+  info.n_grains = w.size();
+  info.m_min_kg = w.size() > 0 ? *std::min_element(w.mass.begin(), w.mass.end()) : 0.0;
+  info.grains_volume_m3 = std::accumulate(w.volume.begin(), w.volume.end(), 0.0);
+  info.solid_fraction =
+      info.H_i_m > 0.0 ? info.grains_volume_m3 / (kPi * def.R_i_m * def.R_i_m * info.H_i_m) : 0.0;
+  scene.params = sceneParams(def, info.m_min_kg);
   return scene;
 }
 
@@ -216,6 +240,12 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   const auto wall0 = Clock::now();
   ColumnRun run;
   World& w = scene.world;
+  if (!scene.info.build_error.empty()) {
+    run.status = RunStatus::kFailed;
+    run.message = scene.info.build_error;
+    run.scene = std::move(scene);
+    return run;
+  }
   if (w.size() == 0) {
     // Nothing to simulate: say so instead of stepping an empty world to t_max.
     run.status = RunStatus::kFailed;
@@ -240,10 +270,11 @@ ColumnRun runScene(ColumnScene scene, const ColumnDef& def, const ColumnProgress
   const double settle_total_s = static_cast<double>(settle_steps) * dt;
   CollapseEstimate est;
   est.stop_hold_s = def.stop_hold_s;
-  est.t_arm_s = std::sqrt(2.0 * def.H_i_m / kGravity);
+  const double H_i = scene.info.H_i_m > 0.0 ? scene.info.H_i_m : def.H_i_m;  // the built height
+  est.t_arm_s = std::sqrt(2.0 * H_i / kGravity);
   // Halt times measured on this engine's sphere and Voronoi columns (R_i/d 4-5, alpha 1-3, PROTOCOL.md
   // 5.12) are 9-10 sqrt(H_i / g); the old 3 sqrt(H_i / g) + t_arm was half of that.
-  est.t_free_s = 9.5 * std::sqrt(def.H_i_m / kGravity) + def.stop_hold_s;
+  est.t_free_s = 9.5 * std::sqrt(H_i / kGravity) + def.stop_hold_s;
   est.t_max_s = def.t_max_s;
   auto phase0 = wall0;  // wall clock when the current phase started
 

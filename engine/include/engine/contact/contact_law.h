@@ -10,6 +10,12 @@
 
 namespace runout::engine {
 
+/// Which conventions the contact law follows (docs/engine.md 11.1).
+enum class LawConventions {
+  kRunout,   ///< restitution exact for any number of feature springs, history rotated (section 5)
+  kMechsys,  ///< the paper's MechSys: full damping on every feature spring, projected history
+};
+
 /// Contact parameters of one pair of surfaces (grain-grain, grain-floor, grain-tube).
 struct ContactMaterial {
   double k_n = 4e3;      ///< normal stiffness per contact (per feature pair) [N/m]
@@ -17,6 +23,8 @@ struct ContactMaterial {
   double zeta = 0.0;     ///< damping ratio of the normal dashpot (see dampingRatioForRestitution)
   double mu = 0.4;       ///< Coulomb friction coefficient
   double mu_roll = 0.0;  ///< rolling-resistance coefficient (spheres only; 0 = off)
+  /// kMechsys: the law of engine/src/contact/law/mechsys.h (zeta is then the linear ratio of e).
+  LawConventions conventions = LawConventions::kRunout;
 };
 
 /// Damping ratio zeta that gives restitution `e` for a head-on impact under the law as integrated:

@@ -14,16 +14,28 @@
 
 namespace runout::engine {
 
+/// How a sphere column is built (docs/engine.md 10.1).
+enum class SphereBuild {
+  /// FCC lattice with kept_fraction of the sites: fast, but loose (solid fraction 0.32-0.42 at R_i/d = 5)
+  /// and it compacts at release. The engine's default, so hand-built scenes and the golden runs keep
+  /// their bits; the config's default is kPoured.
+  kLattice,
+  /// A random loose cloud settles in the tube, the grains above H_i are trimmed and the rest settles
+  /// again: the settled column is H_i high to within a grain (the LIGGGHTS/Yade protocol).
+  kPoured,
+};
+
 /// What the user asked for, in SI units, already validated (ranges are checked by the config layer).
 struct ColumnDef {
   GrainShape model = GrainShape::kSpheroPolyhedron;
-  double d_m = 0.002;             ///< Voronoi lattice spacing / sphere diameter [m]
-  double R_i_m = 0.01;            ///< column radius [m]
-  double H_i_m = 0.02;            ///< column height [m]
-  double kept_fraction = 0.8;     ///< fraction of cells (or lattice sites) kept
-  double regularity = 0.5;        ///< Voronoi seed regularity q in [0, 1]
-  double sphero_radius_m = 1e-4;  ///< r_s [m]
-  double polydispersity = 0.0;    ///< spheres: diameters uniform in d (1 +- p/2)
+  double d_m = 0.002;                                ///< Voronoi lattice spacing / sphere diameter [m]
+  double R_i_m = 0.01;                               ///< column radius [m]
+  double H_i_m = 0.02;                               ///< column height [m]
+  double kept_fraction = 0.8;                        ///< fraction of cells (or lattice sites) kept
+  double regularity = 0.5;                           ///< Voronoi seed regularity q in [0, 1]
+  double sphero_radius_m = 1e-4;                     ///< r_s [m]
+  double polydispersity = 0.0;                       ///< spheres: diameters uniform in d (1 +- p/2)
+  SphereBuild sphere_build = SphereBuild::kLattice;  ///< spheres only
   double density_kg_m3 = 2650.0;
   double restitution = 0.1;
   double k_n_N_m = 4e3;
@@ -31,7 +43,10 @@ struct ColumnDef {
   double mu_p = 0.4;
   double mu_w = 0.4;
   double mu_tube = 0.0;
-  double mu_roll = 0.1;     ///< spheres only
+  double mu_roll = 0.1;  ///< spheres only
+  /// The contact law's conventions (docs/engine.md 11.1): kMechsys takes the linear zeta of e, the full
+  /// damping coefficient on every feature spring, MechSys's pair stiffness and the projected history.
+  LawConventions conventions = LawConventions::kRunout;
   double dt_safety = 0.05;  ///< dt = dt_safety sqrt(m_min / k_n)
   double skin_m = 1e-4;
   double stop_ke_fraction = 1e-5;  ///< at rest when KE < this * potential energy at release
@@ -51,9 +66,18 @@ struct ColumnBuildInfo {
   int n_seeds_inside = 0;         ///< Voronoi: seeds inside the column
   int n_deleted = 0;              ///< cells or lattice sites deleted at random
   int n_rejected_degenerate = 0;  ///< Voronoi cells rejected because their core degenerated
-  double solid_fraction = 0.0;    ///< grain volume / (pi R_i^2 H_i)
+  double solid_fraction = 0.0;    ///< grain volume / (pi R_i^2 H_i), H_i the built height below
   double m_min_kg = 0.0;          ///< lightest grain
   double grains_volume_m3 = 0.0;
+  /// Height of the built column [m]: the asked H_i for the lattice and Voronoi builds, the settled top
+  /// (highest grain point) of a poured column. Its alpha = H_i_m / R_i is the alpha released.
+  double H_i_m = 0.0;
+  int n_poured = 0;             ///< poured: grains in the cloud
+  int n_trimmed = 0;            ///< poured: grains above the asked height removed after the first settle
+  double poured_top_m = 0.0;    ///< poured: top of the column after the first settle, before the trim [m]
+  double pour_time_s = 0.0;     ///< poured: simulated time of both settles [s]
+  std::int64_t pour_steps = 0;  ///< poured: steps of both settles
+  std::string build_error;      ///< non-empty: the build failed (the run reports it and does not start)
 };
 
 /// A built scene: the world and the solver parameters derived from the definition.

@@ -8,6 +8,7 @@
 
 #include "contact/law/damping.h"
 #include "contact/law/geometry.h"
+#include "contact/law/mechsys.h"
 #include "contact/law/normal.h"
 #include "contact/law/rolling.h"
 #include "contact/law/tangential.h"
@@ -68,7 +69,44 @@ struct ContactLawOf {
   }
 };
 
-/// The law of every contact of the engine (docs/engine.md, section 5).
-using ContactLaw = ContactLawOf<HookeNormal, ViscousDamping, CoulombSpring, ElasticPlasticRolling>;
+/// The runout law (docs/engine.md, section 5).
+using RunoutLaw = ContactLawOf<HookeNormal, ViscousDamping, CoulombSpring, ElasticPlasticRolling>;
+
+/// The law of every contact of the engine: the runout law, or the paper's MechSys conventions where the
+/// material asks for them (ContactMaterial::conventions, law/mechsys.h, docs/engine.md 11.1). One branch
+/// on a field of the material the contact already reads; the runout path is the expression it was.
+/// Rejected: templating every contact loop on the law (a second copy of each loop for a study option).
+struct ContactLaw {
+  using RollingSlot = ElasticPlasticRolling;  // the same slot in both conventions
+
+  static bool mechsys(const ContactMaterial& m) { return m.conventions == LawConventions::kMechsys; }
+
+  static double dampingCoefficient(const ContactMaterial& m, double m_eff, int springs) {
+    return mechsys(m) ? MechsysLaw::dampingCoefficient(m, m_eff, springs)
+                      : RunoutLaw::dampingCoefficient(m, m_eff, springs);
+  }
+  [[gnu::always_inline]] static LawForce force(const ContactMaterial& m, const ContactGeom& g,
+                                               const Vec3& vrel, double g_n, double dt, bool first_step,
+                                               Vec3& xi) {
+    if (mechsys(m)) [[unlikely]] {
+      const MechsysForce r = MechsysLaw::force(m, g, vrel, g_n, dt, first_step, xi);
+      return {r.f, r.fn, r.fn_elastic, r.ft};
+    }
+    return RunoutLaw::force(m, g, vrel, g_n, dt, first_step, xi);
+  }
+  [[gnu::always_inline]] static Vec3 rolling(const ContactMaterial& m, double r_eff, double fn,
+                                             const Vec3& wrel, double dt, Vec3& theta) {
+    return RunoutLaw::rolling(m, r_eff, fn, wrel, dt, theta);
+  }
+  static double normalEnergy(const ContactMaterial& m, const ContactGeom& g) {
+    return RunoutLaw::normalEnergy(m, g);
+  }
+  static double tangentialEnergy(const ContactMaterial& m, const Vec3& xi) {
+    return RunoutLaw::tangentialEnergy(m, xi);
+  }
+  static double rollingEnergy(const ContactMaterial& m, double r_eff, const Vec3& theta) {
+    return RunoutLaw::rollingEnergy(m, r_eff, theta);
+  }
+};
 
 }  // namespace runout::engine::law
