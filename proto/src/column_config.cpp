@@ -14,6 +14,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstddef>
+#include <initializer_list>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -139,6 +140,8 @@ const std::vector<std::string_view>& knownKeys() {
     k.push_back("seed");
     k.push_back("max_grains");
     k.push_back("threads");
+    k.push_back("sphere_build");
+    k.push_back("conventions");
     for (std::string_view key :
          {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s", "correlation_t_s",
           "runout_bin_rel", "runout_threshold", "alpha_eff_beta", "results_h5"}) {
@@ -296,6 +299,20 @@ std::string integerRange(Int lo, Int hi) {
   out += std::to_string(hi);
   out += "]";
   return out;
+}
+
+/// A string naming one of `names` (allowed values in the error as "a" | "b"); returns its index.
+Result<int> readChoice(std::string_view key, const Json& v, std::initializer_list<const char*> names) {
+  std::string allowed;
+  for (const char* n : names) allowed += std::string(allowed.empty() ? "" : " | ") + "\"" + n + "\"";
+  if (!v.is_string()) return wrongType(key, "a string: " + allowed, v);
+  const std::string name = v.get<std::string>();
+  int k = 0;
+  for (const char* n : names) {
+    if (name == n) return k;
+    ++k;
+  }
+  return outOfRange(key, "\"" + name + "\"", allowed);
 }
 
 Result<std::uint64_t> readSeed(std::string_view key, const Json& v) {
@@ -562,6 +579,16 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     if (!threads) return threads.error();
     config.threads = *threads;
   }
+  if (const Json* v = member(doc, "sphere_build")) {
+    Result<int> k = readChoice("sphere_build", *v, {"poured", "lattice"});
+    if (!k) return k.error();
+    config.sphere_build = *k == 0 ? SphereBuild::kPoured : SphereBuild::kLattice;
+  }
+  if (const Json* v = member(doc, "conventions")) {
+    Result<int> k = readChoice("conventions", *v, {"runout", "mechsys"});
+    if (!k) return k.error();
+    config.conventions = *k == 0 ? Conventions::kRunout : Conventions::kMechsys;
+  }
 
   // Recording and analysis, in the order of the struct; t_max_s is known by now.
   if (const Json* v = member(doc, "series_interval_s")) {
@@ -715,6 +742,9 @@ double estimatedGrains(const ColumnConfig& config) {
                                                     : kSpherePacking * volume / (std::numbers::pi * d3 / 6.0);
 }
 
+const char* sphereBuildName(SphereBuild b) { return b == SphereBuild::kLattice ? "lattice" : "poured"; }
+const char* conventionsName(Conventions c) { return c == Conventions::kMechsys ? "mechsys" : "runout"; }
+
 const char* presetName(Preset preset) {
   switch (preset) {
     case Preset::kDraft:
@@ -739,6 +769,11 @@ std::string encodeColumnConfig(const ColumnConfig& config) {
   j["max_grains"] = config.max_grains;
   if (config.threads != 1)
     j["threads"] = config.threads;  // 1 (the default) keeps older encodings as they were
+  // The sphere build changed the physics of every sphere config (the default is now poured), so a sphere
+  // config always names it and no older sphere key matches; Voronoi keys are unchanged. The conventions are
+  // named when not the default, which keeps every older encoding as it was.
+  if (config.grain_model == GrainModel::kSphere) j["sphere_build"] = sphereBuildName(config.sphere_build);
+  if (config.conventions != Conventions::kRunout) j["conventions"] = conventionsName(config.conventions);
   j["series_interval_s"] = config.series_interval_s;
   j["snapshot_times_s"] = config.snapshot_times_s;
   j["final_snapshot"] = config.final_snapshot;

@@ -191,6 +191,10 @@ import json, sys
 with open(sys.argv[1]) as f:
     c = json.load(f)
 c["t_max_s"] = 0.005
+# The sphere example pours its ~900 grains first (about a minute, docs/engine.md 10.1, tested in
+# test_engine): here the lattice build, which checks the same CLI path in a second.
+if c["grain_model"] == "sphere":
+    c["sphere_build"] = "lattice"
 with open(sys.argv[2], "w") as f:
     json.dump(c, f)
 EOF

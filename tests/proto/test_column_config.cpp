@@ -97,6 +97,8 @@ void expectSameConfig(const ColumnConfig& a, const ColumnConfig& b) {
   EXPECT_EQ(a.runout_threshold, b.runout_threshold);
   EXPECT_EQ(a.alpha_eff_beta, b.alpha_eff_beta);
   EXPECT_EQ(a.results_h5, b.results_h5);
+  EXPECT_EQ(a.sphere_build, b.sphere_build);
+  EXPECT_EQ(a.conventions, b.conventions);
 }
 
 std::string readFile(const std::string& path) {
@@ -369,6 +371,53 @@ TEST(ColumnConfigErrors, UnknownGrainModel) {
   EXPECT_NE(e.message.find("\"voronoi\" | \"sphere\""), std::string::npos) << e.message;
 }
 
+// The build and conventions choices (docs/engine.md 10.1, 11.1): defaults, each allowed
+// value, and an error naming the field and the allowed values for anything else.
+TEST(ColumnConfigChoices, DefaultsValuesAndErrors) {
+  const ColumnConfig d = expectOk(Doc::minimal().text());
+  EXPECT_EQ(d.sphere_build, SphereBuild::kPoured);
+  EXPECT_EQ(d.conventions, Conventions::kRunout);
+  EXPECT_EQ(expectOk(Doc::minimal().set("sphere_build", "\"lattice\"").text()).sphere_build,
+            SphereBuild::kLattice);
+  EXPECT_EQ(expectOk(Doc::minimal().set("sphere_build", "\"poured\"").text()).sphere_build,
+            SphereBuild::kPoured);
+  EXPECT_EQ(expectOk(Doc::minimal().set("conventions", "\"mechsys\"").text()).conventions,
+            Conventions::kMechsys);
+  struct Bad {
+    const char* key;
+    const char* allowed;
+  };
+  for (const Bad& b :
+       {Bad{"sphere_build", "\"poured\" | \"lattice\""}, Bad{"conventions", "\"runout\" | \"mechsys\""}}) {
+    const Error e = expectError(Doc::minimal().set(b.key, "\"other\"").text(), ErrorCode::kOutOfRange,
+                                std::string("/") + b.key);
+    EXPECT_NE(e.message.find(b.allowed), std::string::npos) << e.message;
+    EXPECT_NE(e.message.find("\"other\""), std::string::npos) << e.message;
+    const Error t =
+        expectError(Doc::minimal().set(b.key, "1").text(), ErrorCode::kWrongType, std::string("/") + b.key);
+    EXPECT_NE(t.message.find(b.allowed), std::string::npos) << t.message;
+  }
+}
+
+// The canonical form (the cache key): a sphere config names its build, because the default build changed
+// what a sphere config runs; Voronoi keys and the default conventions stay as they were.
+TEST(ColumnConfigChoices, CanonicalFormNamesWhatChangesTheRun) {
+  const std::string voronoi = encodeColumnConfig(expectOk(Doc::minimal().text()));
+  EXPECT_EQ(voronoi.find("sphere_build"), std::string::npos) << voronoi;
+  EXPECT_EQ(voronoi.find("conventions"), std::string::npos) << voronoi;
+  const ColumnConfig sphere = expectOk(Doc::minimal().set("grain_model", "\"sphere\"").text());
+  const std::string poured = encodeColumnConfig(sphere);
+  EXPECT_NE(poured.find("\"sphere_build\":\"poured\""), std::string::npos) << poured;
+  ColumnConfig lattice = sphere;
+  lattice.sphere_build = SphereBuild::kLattice;
+  EXPECT_NE(encodeColumnConfig(lattice), poured);
+  ColumnConfig mechsys = sphere;
+  mechsys.conventions = Conventions::kMechsys;
+  const std::string m = encodeColumnConfig(mechsys);
+  EXPECT_NE(m.find("\"conventions\":\"mechsys\""), std::string::npos) << m;
+  expectSameConfig(expectOk(m), mechsys);
+}
+
 TEST(ColumnConfigErrors, OverMaxGrains) {
   // Voronoi: 0.8 * pi * R^2 H / d^3 with R = 50 d, H = 100 d -> 628319 grains.
   Doc voronoi = Doc::minimal().erase("R_i_m").erase("H_i_m").set("R_i_over_d", "50").set("alpha", "2");
@@ -420,6 +469,8 @@ TEST(ColumnConfigEncode, RoundTripIsExact) {
   c.runout_threshold = 0.1;
   c.alpha_eff_beta = 1.5;
   c.results_h5 = false;
+  c.sphere_build = SphereBuild::kLattice;
+  c.conventions = Conventions::kMechsys;
   const std::string text = encodeColumnConfig(c);
   const ColumnConfig back = expectOk(text);
   expectSameConfig(back, c);

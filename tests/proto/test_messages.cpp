@@ -889,6 +889,9 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
   std::set<std::string> expected = keysOf(Json::parse(encodeColumnConfig(ColumnConfig{})));
   expected.insert("R_i_over_d");
   expected.insert("alpha");
+  // Written only where they apply: sphere_build for spheres, conventions when not "runout".
+  expected.insert("sphere_build");
+  expected.insert("conventions");
   EXPECT_EQ(keysOf(props), expected);
   // The schema's bounds are the decoder's: an inclusive bound decodes, an exclusive one and a value just
   // past an inclusive one do not. The radius and height pairs, d_m and max_grains also have derived bounds
@@ -907,6 +910,10 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
       EXPECT_TRUE(decodes(prop["minimum"])) << key;
       EXPECT_FALSE(decodes(lo - 1e-9)) << key;
       ++checked;
+    }
+    if (prop.contains("enum")) {  // every listed value decodes, an unlisted one does not
+      for (const Json& v : prop["enum"]) EXPECT_TRUE(decodes(v)) << key << " = " << v.dump();
+      EXPECT_FALSE(decodes("not-a-listed-value")) << key;
     }
     if (prop.contains("exclusiveMinimum")) {
       EXPECT_FALSE(decodes(prop["exclusiveMinimum"])) << key;

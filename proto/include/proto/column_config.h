@@ -16,6 +16,22 @@ enum class GrainModel {
   kSphere,   ///< spheres
 };
 
+/// How a sphere column is built (docs/engine.md 10.1). JSON: "poured" | "lattice".
+enum class SphereBuild {
+  kPoured,   ///< a random cloud settles in the tube, trimmed to H_i: the paper's protocol (default)
+  kLattice,  ///< FCC lattice with kept_fraction of the sites: faster, loose (solid fraction 0.3-0.45)
+};
+
+/// Contact-law conventions (docs/engine.md 11.1). JSON: "runout" | "mechsys".
+enum class Conventions {
+  kRunout,   ///< restitution exact for any number of feature springs (default)
+  kMechsys,  ///< the paper's MechSys: linear zeta, full damping on every feature spring, projected history
+};
+
+/// "poured" | "lattice", "runout" | "mechsys".
+const char* sphereBuildName(SphereBuild b);
+const char* conventionsName(Conventions c);
+
 /// Fidelity presets (docs/speed-accuracy.md measures them). A preset sets the defaults of the speed knobs
 /// (dt_safety, skin_rel, stop_ke_fraction, stop_hold_s, series_interval_s); a field given explicitly
 /// overrides its preset value. JSON: "draft" | "standard" | "reference".
@@ -45,20 +61,22 @@ struct ColumnConfig {
   double regularity = 0.5;          ///< seed regularity q in [0, 1]: 1 = cubic lattice, 0 = fully jittered
   double sphero_radius_rel = 0.05;  ///< sphero-radius r_s / d, (0, 0.25]
   double polydispersity = 0.0;      ///< spheres: diameters uniform in d*(1 +- p/2), p in [0, 0.5]
-  double density_kg_m3 = 2650.0;    ///< grain density [kg/m^3], [1, 1e5]
-  double restitution = 0.1;         ///< normal coefficient of restitution e, (0, 1]
-  double k_n_N_m = 4.0e3;           ///< normal contact stiffness per contact [N/m], (0, 1e12]
-  double k_t_ratio = 0.5;           ///< k_t / k_n, [0, 1]
-  double mu_p = 0.4;                ///< grain-grain friction coefficient, [0, 2]
-  double mu_w = 0.4;                ///< grain-floor friction coefficient, [0, 2]
-  double mu_tube = 0.0;             ///< grain-tube friction coefficient, [0, 2]
-  double mu_roll = 0.1;             ///< spheres only: rolling-resistance coefficient, [0, 1]
-  double dt_safety = 0.05;          ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
-  double skin_rel = 0.05;           ///< Verlet skin / d, (0, 1]
-  double stop_ke_fraction = 1e-5;   ///< at rest when KE < this * released potential energy, (0, 0.1]
-  double stop_hold_s = 0.05;        ///< ... held for this long [s], [0, 10]
-  double t_max_s = 5.0;             ///< hard stop in simulated time [s], (0, 1000]
-  double settle_s = 0.0;            ///< settle inside the tube before release [s], [0, 10]
+  SphereBuild sphere_build = SphereBuild::kPoured;  ///< spheres only: "poured" (default) | "lattice"
+  Conventions conventions = Conventions::kRunout;   ///< "runout" (default) | "mechsys"
+  double density_kg_m3 = 2650.0;                    ///< grain density [kg/m^3], [1, 1e5]
+  double restitution = 0.1;                         ///< normal coefficient of restitution e, (0, 1]
+  double k_n_N_m = 4.0e3;                           ///< normal contact stiffness per contact [N/m], (0, 1e12]
+  double k_t_ratio = 0.5;                           ///< k_t / k_n, [0, 1]
+  double mu_p = 0.4;                                ///< grain-grain friction coefficient, [0, 2]
+  double mu_w = 0.4;                                ///< grain-floor friction coefficient, [0, 2]
+  double mu_tube = 0.0;                             ///< grain-tube friction coefficient, [0, 2]
+  double mu_roll = 0.1;                             ///< spheres only: rolling-resistance coefficient, [0, 1]
+  double dt_safety = 0.05;                          ///< dt = dt_safety * sqrt(m_min / k_n), (0, 0.3]
+  double skin_rel = 0.05;                           ///< Verlet skin / d, (0, 1]
+  double stop_ke_fraction = 1e-5;  ///< at rest when KE < this * released potential energy, (0, 0.1]
+  double stop_hold_s = 0.05;       ///< ... held for this long [s], [0, 10]
+  double t_max_s = 5.0;            ///< hard stop in simulated time [s], (0, 1000]
+  double settle_s = 0.0;           ///< settle inside the tube before release [s], [0, 10]
   /// grain sleeping: a grain slower than this * sqrt(g d) for sleep_hold_s is frozen until a moving
   /// neighbour touches it (docs/engine.md 14), [0, 0.1]; 0 = off (every preset)
   double sleep_speed_rel = 0.0;

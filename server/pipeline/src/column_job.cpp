@@ -28,6 +28,8 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.regularity = c.regularity;
   d.sphero_radius_m = c.sphero_radius_rel * c.d_m;
   d.polydispersity = c.polydispersity;
+  d.sphere_build = c.sphere_build == proto::SphereBuild::kLattice ? engine::SphereBuild::kLattice
+                                                                  : engine::SphereBuild::kPoured;
   d.density_kg_m3 = c.density_kg_m3;
   d.restitution = c.restitution;
   d.k_n_N_m = c.k_n_N_m;
@@ -36,6 +38,8 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.mu_w = c.mu_w;
   d.mu_tube = c.mu_tube;
   d.mu_roll = c.mu_roll;
+  d.conventions = c.conventions == proto::Conventions::kMechsys ? engine::LawConventions::kMechsys
+                                                                : engine::LawConventions::kRunout;
   d.dt_safety = c.dt_safety;
   d.skin_m = c.skin_rel * c.d_m;
   d.stop_ke_fraction = c.stop_ke_fraction;
@@ -129,7 +133,10 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   const analysis::RunoutSettings& rs = a.runout_settings;
   const analysis::RunoutHistogram& hist = a.runout;
   const double h_inf = a.H_inf_m;
-  const double alpha = c.H_i_m / c.R_i_m;
+  // The column released is the one built: a poured column settles to within a grain of the asked H_i,
+  // and the alpha that the run-out is reported against (and alpha_eff) is the settled one.
+  const double H_i = run.scene.info.H_i_m > 0.0 ? run.scene.info.H_i_m : c.H_i_m;
+  const double alpha = H_i / c.R_i_m;
   json s;
   s["version"] = RUNOUT_VERSION;
   s["status"] = engine::runStatusName(run.status);
@@ -139,7 +146,9 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["seed"] = c.seed;
   s["d_m"] = c.d_m;
   s["R_i_m"] = c.R_i_m;
-  s["H_i_m"] = c.H_i_m;
+  s["H_i_m"] = H_i;
+  s["H_i_asked_m"] = c.H_i_m;
+  s["alpha_asked"] = c.H_i_m / c.R_i_m;
   s["R_i_over_d"] = c.R_i_m / c.d_m;
   s["alpha"] = alpha;
   s["alpha_eff"] = analysis::effectiveAspectRatio(alpha, c.mu_w, c.mu_p, c.alpha_eff_beta);
@@ -147,6 +156,7 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["mu_p"] = c.mu_p;
   s["mu_w"] = c.mu_w;
   s["restitution"] = c.restitution;
+  s["conventions"] = proto::conventionsName(c.conventions);
   s["R_inf_m"] = hist.R_inf_m;
   s["runout"] = analysis::normalisedRunout(hist.R_inf_m, c.R_i_m);
   s["runout_rule"] = {{"bin_width_m", rs.bin_width_m}, {"threshold", rs.threshold}};
@@ -163,7 +173,18 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
                 {"n_deleted", info.n_deleted},
                 {"n_rejected_degenerate", info.n_rejected_degenerate},
                 {"solid_fraction", info.solid_fraction},
-                {"m_min_kg", info.m_min_kg}};
+                {"m_min_kg", info.m_min_kg},
+                {"H_i_m", info.H_i_m}};
+  if (c.grain_model == proto::GrainModel::kSphere) {
+    s["build"]["sphere_build"] = proto::sphereBuildName(c.sphere_build);
+    if (c.sphere_build == proto::SphereBuild::kPoured) {
+      s["build"]["n_poured"] = info.n_poured;
+      s["build"]["n_trimmed"] = info.n_trimmed;
+      s["build"]["poured_top_m"] = info.poured_top_m;
+      s["build"]["pour_time_s"] = info.pour_time_s;
+      s["build"]["pour_steps"] = info.pour_steps;
+    }
+  }
   s["contacts"] = {{"rebuilds", run.stats.rebuilds},
                    {"grain_pairs", run.stats.grain_pairs},
                    {"feature_pairs", run.stats.feature_pairs},
