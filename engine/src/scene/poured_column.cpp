@@ -28,8 +28,10 @@ constexpr double kCloudGap = 0.02;
 /// At rest: kinetic energy below this fraction of the potential energy (m g z), held kRestHold_s.
 constexpr double kRestKeFraction = 1e-6;
 constexpr double kRestHold_s = 0.01;
-/// The settles give up after this long (simulated) and keep the state they reached (reported).
-constexpr double kPourMax_s = 3.0;
+/// The settles give up after this long (simulated; the deposit's after the cloud top's fall) and keep the
+/// state they reached (reported as pour_time_s). A frictionless deposit has no tangential damping and
+/// creeps long below any speed that matters for its height; the re-settle with friction stops it.
+constexpr double kPourMax_s = 0.3;
 constexpr double kResettleMin_s = 0.01;
 constexpr double kResettleMax_s = 0.5;
 

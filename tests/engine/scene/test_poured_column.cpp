@@ -44,9 +44,9 @@ TEST(PouredColumn, SettlesToTheAskedHeightDenserThanTheLattice) {
   // Within one grain diameter of the asked height, and never above it (the trim cuts at H_i).
   EXPECT_LE(info.H_i_m, def.H_i_m + 1e-4 * def.d_m);
   EXPECT_GT(info.H_i_m, def.H_i_m - def.d_m);
-  // A tube 5 grains wide is wall-dominated: measured 0.45 poured (0.23 for the lattice build); the
+  // A tube 5 grains wide is wall-dominated: measured 0.51 poured (0.23 for the lattice build); the
   // R_i/d = 5 acceptance column reaches more (docs/engine.md 10.1).
-  EXPECT_GT(info.solid_fraction, 0.40);
+  EXPECT_GT(info.solid_fraction, 0.45);
   EXPECT_LT(info.solid_fraction, 0.66);
   ColumnDef lattice = def;
   lattice.sphere_build = SphereBuild::kLattice;
