@@ -10,6 +10,7 @@
 #include <iostream>
 #include <map>
 #include <sstream>
+#include <utility>
 
 #include "client/commands.h"
 #include "client/printing.h"
@@ -270,6 +271,12 @@ std::string replicateKeyFromSummary(const nlohmann::json& summary) {
   if (summary.is_object()) {
     for (const char* key : kSummaryKeyFields) {
       auto it = summary.find(key);
+      if (it != summary.end()) k[key] = *it;
+    }
+    // A poured column's settled height differs from seed to seed; the point is the height asked for
+    // (the summary's H_i_m and alpha are the settled ones, docs/results-format.md).
+    for (const auto& [asked, key] : {std::pair{"H_i_asked_m", "H_i_m"}, std::pair{"alpha_asked", "alpha"}}) {
+      auto it = summary.find(asked);
       if (it != summary.end()) k[key] = *it;
     }
   }

@@ -162,6 +162,17 @@ TEST(Replicates, TheKeyIgnoresTheSeedButNothingElse) {
   EXPECT_EQ(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
   t["mu_p"] = 0.41;
   EXPECT_NE(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
+  // Poured columns: two seeds settle to different heights; the point is the height asked for.
+  nlohmann::json p1 = s, p2 = s;
+  p1["H_i_asked_m"] = p2["H_i_asked_m"] = 0.02;
+  p1["alpha_asked"] = p2["alpha_asked"] = 2.0;
+  p1["H_i_m"] = 0.0199;
+  p1["alpha"] = 1.99;
+  p2["H_i_m"] = 0.0197;
+  p2["alpha"] = 1.97;
+  EXPECT_EQ(replicateKeyFromSummary(p1), replicateKeyFromSummary(p2));
+  p2["alpha_asked"] = 2.5;
+  EXPECT_NE(replicateKeyFromSummary(p1), replicateKeyFromSummary(p2));
 }
 
 /// A replicate of the planted two-slope law: config with a seed, R with 5 % noise of its own.
