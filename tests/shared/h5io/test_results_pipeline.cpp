@@ -64,7 +64,11 @@ void runAndCheck(const std::string& model) {
     EXPECT_TRUE(s.contains(k)) << k;
   }
   EXPECT_EQ(s["alpha_eff_beta"], 1.5);
-  EXPECT_DOUBLE_EQ(s["alpha_eff"].get<double>(), 1.5 / std::sqrt(0.4 + 1.5 * 0.4));
+  // alpha is the column released: the asked 1.5 for Voronoi, the settled height of a poured sphere column.
+  EXPECT_DOUBLE_EQ(s["alpha_eff"].get<double>(), s["alpha"].get<double>() / std::sqrt(0.4 + 1.5 * 0.4));
+  if (model == "voronoi") {
+    EXPECT_DOUBLE_EQ(s["alpha"].get<double>(), 1.5);
+  }
   EXPECT_DOUBLE_EQ(s["runout_rule"]["bin_width_m"].get<double>(), 0.001);
   EXPECT_DOUBLE_EQ(s["runout_rule"]["threshold"].get<double>(), 0.1);
   ASSERT_TRUE(s["diagnostics"].is_object());
