@@ -12,6 +12,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(runout_engine STATIC
   src/world/world.cpp
   src/world/world_builder.cpp
+  src/world/rough_floor.cpp
   src/broad/cell_grid.cpp
   src/broad/verlet_list.cpp
   src/contact/contact_law.cpp
@@ -19,6 +20,7 @@ add_library(runout_engine STATIC
   src/contact/overlap_message.cpp
   src/contact/patch_contacts.cpp
   src/contact/wall_contacts.cpp
+  src/contact/rough_floor_contacts.cpp
   src/diagnostics/energy_account.cpp
   src/narrow/patch.cpp
   src/step/checks.cpp

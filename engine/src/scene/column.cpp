@@ -198,14 +198,44 @@ SolverParams sceneParams(const ColumnDef& def, double m_min_kg) {
   p.grain_grain = material(def.mu_p, def.mu_roll);
   p.grain_floor = material(def.mu_w, def.mu_roll);
   p.grain_tube = material(def.mu_tube, 0.0);
+  if (def.floor == FloorKind::kRough)
+    p.rough_floor = {0.5 * def.d_m, roughFloorExtent(def.R_i_m, def.H_i_m, def.d_m)};
   return p;
 }
 
 }  // namespace
 
+double roughFloorExtent(double R_i_m, double H_i_m, double d_m) {
+  // The paper's transition laws (Man et al., the laws restated in docs/engine.md 7.1): below alpha_c the
+  // run-out grows linearly with alpha, above it as alpha^(1/2), R_c at alpha_c.
+  const double size = R_i_m / d_m;
+  const double alpha = H_i_m / R_i_m;
+  const double alpha_c = 0.2 + 16.0 * std::pow(size, -0.75);
+  const double R_c = 0.732 + 5.4 * std::pow(size, -0.3);
+  const double R = alpha <= alpha_c ? R_c * alpha / alpha_c : R_c * std::sqrt(alpha / alpha_c);
+  return R_i_m * (1.0 + 2.0 * R) + 10.0 * d_m;
+}
+
 ColumnScene buildColumn(const ColumnDef& def) {
   ColumnScene scene;
   scene.info.H_i_m = def.H_i_m;
+  if (def.floor == FloorKind::kRough) {
+    if (def.model != GrainShape::kSphere) {
+      scene.info.build_error =
+          "floor \"rough\" is built for sphere columns only (a fixed layer of spheres; docs/engine.md 7.1)";
+      return scene;
+    }
+    const RoughFloorDef rf{0.5 * def.d_m, roughFloorExtent(def.R_i_m, def.H_i_m, def.d_m)};
+    const std::int64_t n_fixed = RoughFloorLattice::siteCount(rf);
+    if (n_fixed > kMaxRoughFloorSites) {
+      scene.info.build_error = "floor \"rough\": the fixed layer out to " + std::to_string(rf.extent_m) +
+                               " m would hold " + std::to_string(n_fixed) + " spheres, more than " +
+                               std::to_string(kMaxRoughFloorSites) + " (a smaller R_i / d or alpha)";
+      return scene;
+    }
+    scene.info.n_fixed = static_cast<int>(n_fixed);
+    scene.info.floor_extent_m = rf.extent_m;
+  }
   if (def.model == GrainShape::kSpheroPolyhedron)
     buildVoronoi(def, scene);
   else if (def.sphere_build == SphereBuild::kPoured)

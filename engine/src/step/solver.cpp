@@ -70,6 +70,8 @@ const char* failureKindName(FailureKind k) {
       return "fell_through_floor";
     case FailureKind::kShapeTooLarge:
       return "shape_too_large";
+    case FailureKind::kLeftFloor:
+      return "left_floor";
   }
   return "none";
 }
@@ -86,7 +88,16 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   }
   list.init(w);
   walls.init(w);
-  if (params.floor) walls.set(WallContacts::kFloor, floorWall(params));
+  // The rough floor replaces the plane (the layer's tops are at z = 0): a grain between two fixed
+  // spheres sits lower than on the plane, and the plane would hold it up.
+  const bool rough_floor = params.floor && params.rough_floor.sphere_radius_m > 0.0;
+  if (params.floor && !rough_floor) walls.set(WallContacts::kFloor, floorWall(params));
+  if (rough_floor) {
+    // A precondition, not a run-time failure: buildColumn and the config refuse rough with polyhedra.
+    RUNOUT_ASSERT(w.shape == GrainShape::kSphere);
+    rough.init(w, params.rough_floor, params.grain_floor);
+    stats.fixed_grains = static_cast<std::int64_t>(rough.lattice().sites().size());
+  }
   if (params.tube_radius_m > 0.0) walls.set(WallContacts::kTube, tubeWall(params));
   if (params.track_energy) energy.resize(n);
   sleep.init(w, params.sleep_speed_m_s, params.sleep_time_s, list.reach());
@@ -100,6 +111,15 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
       failure.message = err;
     }
   }
+}
+
+std::array<double, 3> Solver::Impl::elastic() const {
+  std::array<double, 3> e = elasticParts(w, store, walls, params.grain_grain, patchState());
+  if (rough.present()) {
+    const std::array<double, 3> f = rough.elasticParts(w);
+    for (int c = 0; c < 3; ++c) e[c] += f[c];
+  }
+  return e;
 }
 
 ContactContext Solver::Impl::context() {
@@ -173,6 +193,8 @@ void Solver::Impl::computeForces() {
   }
   {
     StageTimer t(stats.stage_s[SolverStats::kWalls]);
+    // The rough floor first: it is the floor, and the serial order is floor, then tube.
+    if (rough.present()) stats.floor_site_evals += rough.evaluate(w, ctx, parts, wall_failure);
     walls.evaluate(w, list.reach(), params.skin_m, ctx, parts, wall_failure);
   }
   // The serial loops ran grain pairs before walls: a pair's failure is reported first.
@@ -207,6 +229,8 @@ void Solver::removeTube() {
   impl_->primed = false;  // forces must be re-evaluated without the tube
 }
 
+const RoughFloorLattice& Solver::roughFloor() const { return impl_->rough.lattice(); }
+
 void Solver::primeForces() {
   if (!impl_->primed && !impl_->failure.failed) impl_->computeForces();
 }
@@ -237,15 +261,16 @@ bool Solver::step() {
   ++s.stats.steps;
   {
     StageTimer t(s.stats.stage_s[SolverStats::kChecks]);
-    if ((s.stats.steps & 15) == 0 || s.failure.failed)
+    if ((s.stats.steps & 15) == 0 || s.failure.failed) {
       s.fail(checkState(s.w, s.params.floor, s.params.floor_escape_m), false);
+      if (s.rough.present()) s.fail(s.rough.checkExtent(s.w), false);
+    }
   }
   return !s.failure.failed;
 }
 
 double Solver::elasticEnergy() const {
-  const std::array<double, 3> e =
-      elasticParts(impl_->w, impl_->store, impl_->walls, impl_->params.grain_grain, impl_->patchState());
+  const std::array<double, 3> e = impl_->elastic();
   return e[0] + e[1] + e[2];
 }
 
@@ -256,7 +281,7 @@ void Solver::startEnergyAccount() {
   s.energy.power_first = dissipativePower(s.w, s.energy.parts);
   s.energy.power_last = s.energy.power_first;
   s.energy.work = {};
-  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain, s.patchState());
+  const std::array<double, 3> el = s.elastic();
   s.energy.elastic_t0 = el[1];
   s.energy.elastic_r0 = el[2];
   s.energy.started = true;
@@ -270,7 +295,7 @@ EnergyBudget Solver::energyBudget() const {
   b.ke_trans = ke.translational;
   b.ke_rot = ke.rotational;
   for (int i = 0; i < s.w.size(); ++i) b.potential -= s.w.mass[i] * s.params.gravity.dot(s.w.x[i]);
-  const std::array<double, 3> el = elasticParts(s.w, s.store, s.walls, s.params.grain_grain, s.patchState());
+  const std::array<double, 3> el = s.elastic();
   b.elastic_normal = el[0];
   b.elastic_tangential = el[1];
   b.elastic_rolling = el[2];

@@ -2,6 +2,7 @@
 // only orchestrates them.
 #pragma once
 
+#include <array>
 #include <vector>
 
 #include "broad/verlet_list.h"
@@ -9,6 +10,7 @@
 #include "contact/contact_store.h"
 #include "contact/grain_contacts.h"
 #include "contact/patch_contacts.h"
+#include "contact/rough_floor_contacts.h"
 #include "contact/wall_contacts.h"
 #include "diagnostics/energy_account.h"
 #include "engine/world/solver.h"
@@ -32,6 +34,7 @@ struct Solver::Impl {
   ContactStore store;                             ///< contact/
   GrainContacts pairs;                            ///< contact/
   WallContacts walls;                             ///< contact/
+  RoughFloorContacts rough;                       ///< contact/: the rough floor (present() when asked)
   PatchContacts patch;                            ///< contact/: the patch law's state (kPatch only)
   Sleep sleep;                                    ///< step/
   EnergyAccount energy;                           ///< diagnostics/
@@ -40,6 +43,8 @@ struct Solver::Impl {
   void computeForces();
   const PatchContacts* patchState() const { return patch.ready() ? &patch : nullptr; }
   ContactContext context();
+  /// Elastic energy of every spring now (pairs, walls, rough floor): normal, tangential, rolling [J].
+  std::array<double, 3> elastic() const;
   /// Record a failure. `during_step`: found while computing the step in progress (else after it).
   void fail(const FailureNote& note, bool during_step);
 };

@@ -25,6 +25,16 @@ enum class SphereBuild {
   kPoured,
 };
 
+/// What the column stands on (docs/engine.md 7.1).
+enum class FloorKind {
+  kFlat,   ///< the plane z = 0
+  kRough,  ///< a fixed layer of spheres of diameter d_m, tops at z = 0 (sphere columns only)
+};
+
+/// The rough floor's extent for a column: R_i (1 + 2 R_paper) + 10 d, R_paper the run-out the paper's
+/// laws give for this size and alpha (docs/engine.md 7.1) [m].
+double roughFloorExtent(double R_i_m, double H_i_m, double d_m);
+
 /// What the user asked for, in SI units, already validated (ranges are checked by the config layer).
 struct ColumnDef {
   GrainShape model = GrainShape::kSpheroPolyhedron;
@@ -36,6 +46,7 @@ struct ColumnDef {
   double sphero_radius_m = 1e-4;                     ///< r_s [m]
   double polydispersity = 0.0;                       ///< spheres: diameters uniform in d (1 +- p/2)
   SphereBuild sphere_build = SphereBuild::kLattice;  ///< spheres only
+  FloorKind floor = FloorKind::kFlat;                ///< kRough: spheres only (buildColumn refuses it else)
   double density_kg_m3 = 2650.0;
   double restitution = 0.1;
   double k_n_N_m = 4e3;
@@ -78,6 +89,8 @@ struct ColumnBuildInfo {
   double poured_top_m = 0.0;    ///< poured: top of the column after the first settle, before the trim [m]
   double pour_time_s = 0.0;     ///< poured: simulated time of both settles [s]
   std::int64_t pour_steps = 0;  ///< poured: steps of both settles
+  int n_fixed = 0;              ///< rough floor: spheres in the fixed layer (not grains of the world)
+  double floor_extent_m = 0.0;  ///< rough floor: the layer covers the disc of this radius [m]
   std::string build_error;      ///< non-empty: the build failed (the run reports it and does not start)
 };
 

@@ -17,10 +17,11 @@ enum class FailureKind : std::uint8_t {
   kNotFinite,         ///< a position, velocity or angular momentum is not finite
   kFellThroughFloor,  ///< a centre below -SolverParams::floor_escape_m (tunnelling)
   kShapeTooLarge,     ///< contact_model patch: a core exceeds the fixed bounds of the patch routines
+  kLeftFloor,         ///< a grain reached the edge of the rough floor's fixed layer
 };
 
 /// Lower-case name of a kind: "none", "grain_overlap", "cores_touch", "floor_overlap", "tube_overlap",
-/// "not_finite", "fell_through_floor", "shape_too_large".
+/// "not_finite", "fell_through_floor", "shape_too_large", "left_floor".
 const char* failureKindName(FailureKind k);
 
 /// Why a run could not continue.

@@ -14,6 +14,7 @@
 #include "engine/contact/contact_law.h"
 #include "engine/world/contact_record.h"
 #include "engine/world/failure.h"
+#include "engine/world/rough_floor.h"
 #include "engine/world/world.h"
 
 namespace runout::engine {
@@ -30,6 +31,9 @@ struct SolverParams {
   ContactMaterial grain_tube;            ///< mu = tube friction
   /// The law of sphero-polyhedral contacts (grain pairs and walls); spheres ignore it.
   ContactModel contact_model = ContactModel::kFeatureSum;
+  /// The rough floor (docs/engine.md 7.1): with floor on and sphere_radius_m > 0 the floor is a fixed
+  /// layer of spheres whose tops are at z = 0 instead of the plane (spheres only), with grain_floor's law.
+  RoughFloorDef rough_floor;
   /// A run stops when one contact's overlap exceeds this fraction of r_A + r_B (sphero-radii for
   /// polyhedra, radii for spheres): past it the cores interpenetrate and normals flip.
   double max_overlap_rel = 0.4;
@@ -83,6 +87,10 @@ struct SolverStats {
   std::int64_t asleep = 0;  ///< grains asleep after the last step (SolverParams::sleep_speed_m_s)
   std::int64_t sleeping_grain_steps = 0;  ///< grains asleep, summed over all steps
   std::int64_t wakes = 0;                 ///< times a sleeping grain was woken by a moving neighbour
+  std::int64_t fixed_grains = 0;          ///< spheres of the rough floor's fixed layer (0: flat floor)
+  /// grain-to-fixed-sphere distance evaluations, summed over all steps: the whole cost of the fixed layer
+  /// (no fixed sphere is integrated, listed or paired with another fixed sphere)
+  std::int64_t floor_site_evals = 0;
   /// kContacts: grain pairs and their per-grain gather; kWalls: the wall loop.
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
@@ -102,6 +110,10 @@ class Solver {
 
   /// Delete the tube (instantaneous release). Its contact histories go with it.
   void removeTube();
+
+  /// The rough floor's fixed layer (SolverParams::rough_floor); empty for a flat floor. Read only: the
+  /// step never writes it.
+  const RoughFloorLattice& roughFloor() const;
 
   /// Simulated time [s].
   double time() const;
