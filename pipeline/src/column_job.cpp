@@ -30,6 +30,7 @@ engine::ColumnDef toColumnDef(const proto::ColumnConfig& c) {
   d.polydispersity = c.polydispersity;
   d.sphere_build = c.sphere_build == proto::SphereBuild::kLattice ? engine::SphereBuild::kLattice
                                                                   : engine::SphereBuild::kPoured;
+  d.floor = c.floor == proto::Floor::kRough ? engine::FloorKind::kRough : engine::FloorKind::kFlat;
   d.density_kg_m3 = c.density_kg_m3;
   d.restitution = c.restitution;
   d.k_n_N_m = c.k_n_N_m;
@@ -159,6 +160,7 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["mu_w"] = c.mu_w;
   s["restitution"] = c.restitution;
   s["conventions"] = proto::conventionsName(c.conventions);
+  s["floor"] = proto::floorName(c.floor);
   s["R_inf_m"] = hist.R_inf_m;
   s["runout"] = analysis::normalisedRunout(hist.R_inf_m, c.R_i_m);
   s["runout_rule"] = {{"bin_width_m", rs.bin_width_m}, {"threshold", rs.threshold}};
@@ -187,6 +189,12 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
       s["build"]["pour_steps"] = info.pour_steps;
     }
   }
+  if (c.floor == proto::Floor::kRough) {
+    // The fixed layer (docs/engine.md 7.1): how many spheres, how far out, and what they cost per step.
+    s["build"]["n_fixed"] = info.n_fixed;
+    s["build"]["floor_extent_m"] = info.floor_extent_m;
+    s["build"]["floor_sphere_d_m"] = c.d_m;
+  }
   s["contacts"] = {{"rebuilds", run.stats.rebuilds},
                    {"grain_pairs", run.stats.grain_pairs},
                    {"feature_pairs", run.stats.feature_pairs},
@@ -194,6 +202,9 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
                    {"max_springs_per_pair", run.stats.max_springs_per_pair},
                    {"feature_evals_per_step",
                     run.steps > 0 ? static_cast<double>(run.stats.feature_evals) / run.steps : 0.0}};
+  if (c.floor == proto::Floor::kRough)
+    s["contacts"]["floor_site_evals_per_step"] =
+        run.steps > 0 ? static_cast<double>(run.stats.floor_site_evals) / run.steps : 0.0;
   if (c.sleep_speed_rel > 0.0) {
     const double grain_steps = static_cast<double>(w.size()) * run.steps;
     s["sleep"] = {{"asleep_at_end", run.stats.asleep},

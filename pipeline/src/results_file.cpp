@@ -174,6 +174,14 @@ h5io::ResultsFile toResultsFile(const proto::ColumnConfig& c, const engine::Colu
       f.link_force_N.push_back(pf.f_N);
     }
   }
+  if (run.scene.params.rough_floor.sphere_radius_m > 0.0) {
+    // The layer is a pure function of its def: the same bits the solver read (test_rough_floor checks it).
+    const engine::RoughFloorLattice lattice(run.scene.params.rough_floor);
+    h5io::FixedLayer& f = r.floor.emplace();
+    f.extent_m = lattice.def().extent_m;
+    for (const engine::Vec3& x : lattice.sites()) push3(f.x_m, x);
+    f.radius_m.assign(lattice.sites().size(), lattice.sphereRadius());
+  }
   return r;
 }
 

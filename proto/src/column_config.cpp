@@ -143,6 +143,7 @@ const std::vector<std::string_view>& knownKeys() {
     k.push_back("contact_model");
     k.push_back("sphere_build");
     k.push_back("conventions");
+    k.push_back("floor");
     for (std::string_view key :
          {"series_interval_s", "snapshot_times_s", "final_snapshot", "contact_snapshot_s", "correlation_t_s",
           "runout_bin_rel", "runout_threshold", "alpha_eff_beta", "results_h5"}) {
@@ -603,6 +604,18 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     if (!k) return k.error();
     config.conventions = *k == 0 ? Conventions::kRunout : Conventions::kMechsys;
   }
+  if (const Json* v = member(doc, "floor")) {
+    Result<int> k = readChoice("floor", *v, {"flat", "rough"});
+    if (!k) return k.error();
+    config.floor = *k == 0 ? Floor::kFlat : Floor::kRough;
+  }
+  // The rough floor is a layer of spheres; under polyhedra it would need a sphere-polyhedron contact the
+  // engine does not have (docs/engine.md 7.1), so it is refused rather than run as something else.
+  if (config.floor == Floor::kRough && config.grain_model != GrainModel::kSphere) {
+    return makeError(ErrorCode::kOutOfRange, "/floor",
+                     "\"rough\" applies to grain_model \"sphere\" (a fixed layer of spheres); allowed with "
+                     "\"voronoi\": \"flat\"");
+  }
   // The MechSys conventions are rules for a sum of feature springs (damping per spring, history per
   // spring); the patch law has no such springs, so the pair would silently run the patch law's own
   // damping. Refused rather than ignored: a study asking for both would get numbers that are neither.
@@ -767,6 +780,7 @@ double estimatedGrains(const ColumnConfig& config) {
 
 const char* sphereBuildName(SphereBuild b) { return b == SphereBuild::kLattice ? "lattice" : "poured"; }
 const char* conventionsName(Conventions c) { return c == Conventions::kMechsys ? "mechsys" : "runout"; }
+const char* floorName(Floor f) { return f == Floor::kRough ? "rough" : "flat"; }
 
 const char* presetName(Preset preset) {
   switch (preset) {
@@ -798,6 +812,7 @@ std::string encodeColumnConfig(const ColumnConfig& config) {
   // named when not the default, which keeps every older encoding as it was.
   if (config.grain_model == GrainModel::kSphere) j["sphere_build"] = sphereBuildName(config.sphere_build);
   if (config.conventions != Conventions::kRunout) j["conventions"] = conventionsName(config.conventions);
+  if (config.floor != Floor::kFlat) j["floor"] = floorName(config.floor);  // flat keeps older encodings
   j["series_interval_s"] = config.series_interval_s;
   j["snapshot_times_s"] = config.snapshot_times_s;
   j["final_snapshot"] = config.final_snapshot;

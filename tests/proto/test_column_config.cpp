@@ -99,6 +99,7 @@ void expectSameConfig(const ColumnConfig& a, const ColumnConfig& b) {
   EXPECT_EQ(a.alpha_eff_beta, b.alpha_eff_beta);
   EXPECT_EQ(a.results_h5, b.results_h5);
   EXPECT_EQ(a.sphere_build, b.sphere_build);
+  EXPECT_EQ(a.floor, b.floor);
   EXPECT_EQ(a.conventions, b.conventions);
 }
 
@@ -415,6 +416,30 @@ TEST(ColumnConfigChoices, DefaultsValuesAndErrors) {
         expectError(Doc::minimal().set(b.key, "1").text(), ErrorCode::kWrongType, std::string("/") + b.key);
     EXPECT_NE(t.message.find(b.allowed), std::string::npos) << t.message;
   }
+}
+
+// The floor (docs/engine.md 7.1): flat by default, rough for spheres, refused for Voronoi grains with the
+// field and the allowed value named; the canonical form names it only when rough (older keys unchanged).
+TEST(ColumnConfigChoices, FloorDefaultsValuesErrorsAndCanonicalForm) {
+  const Doc sphere = Doc::minimal().set("grain_model", "\"sphere\"");
+  EXPECT_EQ(expectOk(sphere.text()).floor, Floor::kFlat);
+  EXPECT_EQ(expectOk(Doc(sphere).set("floor", "\"flat\"").text()).floor, Floor::kFlat);
+  const ColumnConfig rough = expectOk(Doc(sphere).set("floor", "\"rough\"").text());
+  EXPECT_EQ(rough.floor, Floor::kRough);
+  const Error bad =
+      expectError(Doc(sphere).set("floor", "\"bumpy\"").text(), ErrorCode::kOutOfRange, "/floor");
+  EXPECT_NE(bad.message.find("\"flat\" | \"rough\""), std::string::npos) << bad.message;
+  EXPECT_NE(bad.message.find("\"bumpy\""), std::string::npos) << bad.message;
+  expectError(Doc(sphere).set("floor", "true").text(), ErrorCode::kWrongType, "/floor");
+  const Error voronoi =
+      expectError(Doc::minimal().set("floor", "\"rough\"").text(), ErrorCode::kOutOfRange, "/floor");
+  EXPECT_NE(voronoi.message.find("grain_model \"sphere\""), std::string::npos) << voronoi.message;
+  EXPECT_NE(voronoi.message.find("\"flat\""), std::string::npos) << voronoi.message;
+  EXPECT_EQ(expectOk(Doc::minimal().set("floor", "\"flat\"").text()).floor, Floor::kFlat);
+  EXPECT_EQ(encodeColumnConfig(expectOk(sphere.text())).find("floor"), std::string::npos);
+  const std::string r = encodeColumnConfig(rough);
+  EXPECT_NE(r.find("\"floor\":\"rough\""), std::string::npos) << r;
+  expectSameConfig(expectOk(r), rough);
 }
 
 // The canonical form (the cache key): a sphere config names its build, because the default build changed

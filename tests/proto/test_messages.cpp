@@ -896,6 +896,7 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
   // Written only where they apply: sphere_build for spheres, conventions when not "runout".
   expected.insert("sphere_build");
   expected.insert("conventions");
+  expected.insert("floor");  // in the canonical form only when "rough"
   EXPECT_EQ(keysOf(props), expected);
   // The schema's bounds are the decoder's: an inclusive bound decodes, an exclusive one and a value just
   // past an inclusive one do not. The radius and height pairs, d_m and max_grains also have derived bounds
@@ -906,6 +907,7 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
     if (derived.count(key)) continue;
     auto decodes = [&](const Json& value) {
       Json doc = kSweepBase;
+      if (key == "floor") doc["grain_model"] = "sphere";  // "rough" is for spheres (the schema's if/then)
       doc[key] = value;
       return decodeColumnConfig(doc.dump()).ok();
     };

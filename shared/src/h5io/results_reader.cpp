@@ -207,6 +207,16 @@ void readForceNetwork(Sink& s, hid_t root, ForceNetwork& f) {
       readDataset<double>(s, h, "link_force", p + "/link_force", 1, 0, static_cast<long long>(m));
 }
 
+void readFloor(Sink& s, hid_t root, FixedLayer& f) {
+  Hid g = detail::openGroup(s, root, "floor", "/floor");
+  if (!s.ok()) return;
+  const hid_t h = g.get();
+  hsize_t n = 0;
+  f.extent_m = readAttr<double>(s, h, "extent_m", "/floor");
+  f.radius_m = readDataset<double>(s, h, "radius", "/floor/radius", 1, 0, -1, &n);
+  f.x_m = readDataset<double>(s, h, "x", "/floor/x", 2, 3, static_cast<long long>(n));
+}
+
 }  // namespace
 
 Result<ResultsFile> readResults(const std::string& path, const ReadOptions& options) {
@@ -239,6 +249,7 @@ Result<ResultsFile> readResults(const std::string& path, const ReadOptions& opti
     readContacts(s, root, r.contacts.emplace());
   if (s.ok() && detail::hasChild(root, "correlation")) readCorrelation(s, root, r.correlation.emplace());
   if (s.ok() && detail::hasChild(root, "force_network")) readForceNetwork(s, root, r.force_network.emplace());
+  if (s.ok() && detail::hasChild(root, "floor")) readFloor(s, root, r.floor.emplace());
   if (!s.ok()) {
     Error e = s.error();
     e.message = path + ": " + e.message;

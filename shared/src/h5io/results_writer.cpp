@@ -238,6 +238,18 @@ void writeForceNetwork(Sink& s, hid_t root, const ForceNetwork& f) {
   s.check(g.close(), "close group /force_network");
 }
 
+void writeFloor(Sink& s, hid_t root, const FixedLayer& f) {
+  Hid g = detail::createGroup(s, root, "floor", "/floor");
+  if (!s.ok()) return;
+  const hid_t h = g.get();
+  writeAttr(s, h, "kind", "rough");
+  writeAttr(s, h, "count", static_cast<std::int64_t>(f.size()));
+  writeAttr(s, h, "extent_m", f.extent_m);
+  writeDataset(s, h, "x", f.x_m, Dims{rows(f.size()), 3}, true, "m");
+  writeDataset(s, h, "radius", f.radius_m, Dims{rows(f.size())}, true, "m");
+  s.check(g.close(), "close group /floor");
+}
+
 Result<bool> fsyncPath(const std::string& path, int flags) {
   const int fd = ::open(path.c_str(), flags);
   if (fd < 0) return Error{ErrorCode::kIo, "cannot open " + path + " to sync it", ""};
@@ -336,6 +348,7 @@ Result<bool> validateResults(const ResultsFile& r) {
     RUNOUT_H5_CHECK_LEN(f.link_j, f.link_i.size());
     RUNOUT_H5_CHECK_LEN(f.link_force_N, f.link_i.size());
   }
+  if (r.floor) RUNOUT_H5_CHECK_LEN(r.floor->x_m, 3 * r.floor->size());
   return true;
 }
 
@@ -361,6 +374,7 @@ Result<bool> writeResults(const std::string& path, const ResultsFile& r) {
     if (r.contacts) writeContacts(s, root, *r.contacts);
     if (r.correlation) writeCorrelation(s, root, *r.correlation);
     if (r.force_network) writeForceNetwork(s, root, *r.force_network);
+    if (r.floor) writeFloor(s, root, *r.floor);
     if (s.ok()) s.check(file.close(), "close " + tmp);
   }
   std::error_code ec;

@@ -109,6 +109,16 @@ std::string xdmfText(const ResultsFile& r, const std::string& h5_name) {
     }
     x << "  </Grid>\n";
   }
+  if (r.floor && r.floor->size() > 0) {  // the rough floor: one grid, outside time (it never moves)
+    const std::string nf = std::to_string(r.floor->size());
+    x << "  <Grid Name=\"floor\" GridType=\"Uniform\">\n"
+      << "   <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << nf
+      << "\" NodesPerElement=\"1\"/>\n"
+      << "   <Geometry GeometryType=\"XYZ\">" << item(nf + " 3", "Float", 8, h5, "/floor/x")
+      << "</Geometry>\n"
+      << "   " << attribute("radius", "Scalar", "Node", item(nf, "Float", 8, h5, "/floor/radius")) << "\n"
+      << "  </Grid>\n";
+  }
   x << " </Domain>\n</Xdmf>\n";
   return x.str();
 }

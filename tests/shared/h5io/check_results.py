@@ -181,6 +181,8 @@ def main():
             wanted.add("force_network")
         if 0 <= config["correlation_t_s"] <= end:
             wanted.add("correlation")
+        if config.get("floor", "flat") == "rough":  # the canonical config names the floor only when rough
+            wanted.add("floor")
         if set(f.keys()) != wanted:
             fail(f"/: groups {sorted(f.keys())}, expected {sorted(wanted)}")
 
@@ -406,6 +408,33 @@ def main():
                 fail("/correlation@dt_s is not the solver time step")
             if not (0 < co.attrs["H_t_m"] <= config["H_i_m"] * 1.5):
                 fail(f"/correlation@H_t_m {co.attrs['H_t_m']} implausible for H_i {config['H_i_m']}")
+
+        if "floor" in f:  # the rough floor's fixed layer (docs/results-format.md, "/floor")
+            fl = f["floor"]
+            if fl.attrs["kind"] != "rough":
+                fail(f"/floor@kind {fl.attrs['kind']!r}, expected 'rough'")
+            count = int(fl.attrs["count"])
+            if count != summary["build"]["n_fixed"]:
+                fail(f"/floor@count {count} != summary build.n_fixed {summary['build']['n_fixed']}")
+            if fl.attrs["extent_m"] != summary["build"]["floor_extent_m"]:
+                fail("/floor@extent_m != summary build.floor_extent_m")
+            x = fl["x"][()]
+            r = fl["radius"][()]
+            if x.shape != (count, 3) or r.shape != (count,):
+                fail(f"/floor/x {x.shape}, /floor/radius {r.shape}, expected ({count}, 3), ({count},)")
+            else:
+                if not np.all(r == config["d_m"] / 2):
+                    fail("/floor/radius: not d_m / 2")
+                if not np.all(x[:, 2] == -r):
+                    fail("/floor/x: the tops are not at z = 0")
+                if np.any(np.hypot(x[:, 0], x[:, 1]) > fl.attrs["extent_m"]):
+                    fail("/floor/x: a site outside extent_m")
+                # Hexagonal close packing: every site's nearest neighbour is one diameter away.
+                sample = x[:: max(1, count // 50)]
+                dist = np.sqrt(((sample[:, None, :] - x[None, :, :]) ** 2).sum(axis=2))
+                dist[dist == 0] = np.inf
+                if not np.allclose(dist.min(axis=1), 2 * r[0], rtol=1e-12):
+                    fail("/floor/x: nearest-neighbour distance is not the sphere diameter")
 
     for msg in failures:
         print(msg, file=sys.stderr)

@@ -104,11 +104,29 @@ def main():
         times = [float(f[f"snapshots/{k:04d}"].attrs["t_s"]) for k in range(int(f["snapshots"].attrs["count"]))]
         grids = {g.get("Name"): g for g in domain.findall("Grid")}
         want = {"grains", "surfaces"} if poly else {"grains"}
+        if "floor" in f:  # the rough floor: one static grid beside the temporal ones
+            want.add("floor")
         if set(grids) != want:
             failures.append(f"top-level grids {sorted(grids)}, expected {sorted(want)}")
         dtype_of = {("Float", "8"): np.dtype("<f8"), ("Int", "8"): np.dtype("<i8")}
         n_items = 0
         for name, grid in grids.items():
+            if name == "floor":
+                nf = int(f["floor"].attrs["count"])
+                topo = grid.find("Topology")
+                if grid.get("GridType") != "Uniform" or grid.find("Time") is not None:
+                    failures.append("grid floor: not a Uniform grid without a time")
+                if topo.get("TopologyType") != "Polyvertex" or int(topo.get("NumberOfElements")) != nf:
+                    failures.append(f"floor: topology {topo.get('TopologyType')} x {topo.get('NumberOfElements')}")
+                for item in grid.iter("DataItem"):
+                    n_items += 1
+                    _, _, path = item.text.strip().partition(":")
+                    dims = tuple(int(x) for x in item.get("Dimensions").split())
+                    if path not in f or f[path].shape != dims:
+                        failures.append(f"floor: {path} missing or not of shape {dims}")
+                if sorted(a.get("Name") for a in grid.findall("Attribute")) != ["radius"]:
+                    failures.append("floor: attributes are not [radius]")
+                continue
             if grid.get("GridType") != "Collection" or grid.get("CollectionType") != "Temporal":
                 failures.append(f"grid {name}: not a temporal collection")
             steps = grid.findall("Grid")
@@ -156,6 +174,9 @@ def main():
                        "cell_arrays": []}},
             "x_bounds": [[list(f[f"snapshots/{k:04d}/x"][()].min(axis=0)), list(f[f"snapshots/{k:04d}/x"][()].max(axis=0))]
                          for k in range(len(times))]}
+        if "floor" in f:
+            nf = int(f["floor"].attrs["count"])
+            expected["grids"]["floor"] = {"points": nf, "cells": nf, "point_arrays": ["radius"], "cell_arrays": []}
         if poly:
             expected["grids"]["surfaces"] = {"points": f["grains/surface_points_body"].shape[0],
                                              "cells": f["grains/surface_triangles"].shape[0],

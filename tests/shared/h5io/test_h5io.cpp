@@ -342,7 +342,29 @@ TEST(H5ioRoundTrip, SpheresWithoutOptionalParts) {
   expectSame(r, *back);
   EXPECT_TRUE(back->snapshots[0].surface_points_m.empty());
   EXPECT_FALSE(back->series || back->runout || back->profile || back->contacts || back->correlation ||
-               back->force_network);
+               back->force_network || back->floor);
+
+  // A rough floor's fixed layer: written once, read back bit for bit, indexed in the XDMF as a static grid.
+  FixedLayer& fl = r.floor.emplace();
+  fl.x_m = {0.0, 0.0, -0.001, 0.002, 0.0, -0.001};
+  fl.radius_m = {0.001, 0.001};
+  fl.extent_m = 0.0025;
+  ASSERT_TRUE(writeResults(path, r).ok());
+  Result<ResultsFile> with_floor = readResults(path);
+  ASSERT_TRUE(with_floor.ok()) << with_floor.error().describe();
+  ASSERT_TRUE(with_floor->floor.has_value());
+  EXPECT_EQ(with_floor->floor->x_m, fl.x_m);
+  EXPECT_EQ(with_floor->floor->radius_m, fl.radius_m);
+  EXPECT_EQ(with_floor->floor->extent_m, fl.extent_m);
+  const std::string x = xdmfText(r, "results.h5");
+  EXPECT_NE(x.find("<Grid Name=\"floor\" GridType=\"Uniform\">"), std::string::npos) << x;
+  EXPECT_NE(x.find("TopologyType=\"Polyvertex\" NumberOfElements=\"2\""), std::string::npos) << x;
+  EXPECT_NE(x.find("results.h5:/floor/radius"), std::string::npos) << x;
+  fl.radius_m.pop_back();  // a length that disagrees is refused, naming the field
+  const Result<bool> bad = writeResults(path, r);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("floor"), std::string::npos) << bad.error().message;
+  r.floor.reset();
 
   // Skipping the bulky parts leaves them empty and still reads the rest.
   ReadOptions light;

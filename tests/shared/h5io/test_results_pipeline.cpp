@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -123,6 +124,8 @@ void runAndCheck(const std::string& model) {
   EXPECT_EQ(r.force_network->n_links, d["force_network"]["n_links"].get<std::int64_t>());
   EXPECT_EQ(r.correlation->xi_m, d["correlation"]["xi_m"].is_null() ? r.correlation->xi_m
                                                                     : d["correlation"]["xi_m"].get<double>());
+  EXPECT_EQ(s["floor"], "flat");
+  EXPECT_FALSE(r.floor.has_value());  // a flat floor writes no /floor
 }
 
 TEST(JobAnalysis, PairForcesMergeSpringsOfOnePairAndDropWalls) {
@@ -210,6 +213,41 @@ TEST(JobAnalysis, HandMadeRunGivesTheDocumentedObservables) {
 
 TEST(ResultsPipeline, SphereColumn) { runAndCheck("sphere"); }
 TEST(ResultsPipeline, VoronoiColumn) { runAndCheck("voronoi"); }
+
+// A rough floor (docs/engine.md 7.1): the summary says so and counts the fixed layer, results.h5 holds the
+// layer once (/floor, tops at z = 0) and results.xdmf shows it as its own grid. Kept in <root>/rough for
+// the Python checks.
+TEST(ResultsPipeline, RoughFloorWritesTheFixedLayerOnce) {
+  proto::ColumnConfig config = tinyColumn("sphere");
+  config.floor = proto::Floor::kRough;
+  config.sphere_build = proto::SphereBuild::kLattice;  // the output is under test, not the pour: faster
+  const std::string dir = (fs::path(outputRoot()) / "rough").string();
+  fs::remove_all(dir);
+  Result<nlohmann::json> summary = pipeline::runColumnJob(config, dir);
+  ASSERT_TRUE(summary.ok()) << summary.error().describe();
+  const nlohmann::json& s = *summary;
+  ASSERT_EQ(s["status"], "time_limit") << s["message"];
+  EXPECT_EQ(s["floor"], "rough");
+  const std::int64_t n_fixed = s["build"]["n_fixed"].get<std::int64_t>();
+  EXPECT_GT(n_fixed, 100);
+  EXPECT_GT(s["build"]["floor_extent_m"].get<double>(), config.R_i_m);
+  EXPECT_GT(s["contacts"]["floor_site_evals_per_step"].get<double>(), 0.0);
+  Result<h5io::ResultsFile> rf = h5io::readResults((fs::path(dir) / "results.h5").string());
+  ASSERT_TRUE(rf.ok()) << rf.error().describe();
+  ASSERT_TRUE(rf->floor.has_value());
+  const h5io::FixedLayer& f = *rf->floor;
+  ASSERT_EQ(static_cast<std::int64_t>(f.size()), n_fixed);
+  EXPECT_EQ(f.extent_m, s["build"]["floor_extent_m"].get<double>());
+  for (std::size_t k = 0; k < f.size(); ++k) {
+    EXPECT_EQ(f.radius_m[k], 0.5 * config.d_m);
+    EXPECT_EQ(f.x_m[3 * k + 2], -f.radius_m[k]);  // tops at z = 0
+    EXPECT_LE(std::hypot(f.x_m[3 * k], f.x_m[3 * k + 1]), f.extent_m);
+  }
+  std::ifstream xdmf(fs::path(dir) / "results.xdmf");
+  const std::string text((std::istreambuf_iterator<char>(xdmf)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("<Grid Name=\"floor\" GridType=\"Uniform\">"), std::string::npos);
+  EXPECT_NE(text.find("results.h5:/floor/x"), std::string::npos);
+}
 
 TEST(ResultsPipeline, ResultsH5FalseWritesNoHdf5) {
   proto::ColumnConfig config = tinyColumn("sphere");

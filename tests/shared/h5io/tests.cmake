@@ -1,7 +1,7 @@
 # Tests of shared/h5io (the results file) and of the results the pipeline writes. Included from
 # tests/CMakeLists.txt.
 #   test_h5io               round trip of every dataset and attribute, surface mesh, XDMF text, errors
-#   h5io_pipeline_run       two tiny columns through runColumnJob into a build folder (fixture)
+#   h5io_pipeline_run       tiny columns (spheres, Voronoi, spheres on a rough floor) through runColumnJob (fixture)
 #   h5io_check_results.*    results.h5 of those runs read by the documented schema with h5py
 #   h5io_check_xdmf.*       results.xdmf against results.h5, and in ParaView's XDMF reader when pvpython exists
 add_executable(test_h5io ${CMAKE_CURRENT_LIST_DIR}/test_h5io.cpp)
@@ -22,7 +22,7 @@ if(NOT RUNOUT_SYSTEM_PYTHON3)
   find_program(RUNOUT_SYSTEM_PYTHON3 NAMES python3)
 endif()
 if(RUNOUT_SYSTEM_PYTHON3)
-  foreach(model sphere voronoi)
+  foreach(model sphere voronoi rough)
     add_test(NAME h5io_check_results.${model}
              COMMAND ${RUNOUT_SYSTEM_PYTHON3} ${CMAKE_CURRENT_LIST_DIR}/check_results.py
                      ${RUNOUT_RESULTS_TEST_DIR}/${model})

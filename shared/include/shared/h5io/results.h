@@ -165,6 +165,16 @@ struct ForceNetwork {
   std::vector<double> link_force_N;         ///< (P) magnitude of the summed pair force [N]
 };
 
+/// /floor: the rough floor's fixed layer (docs/engine.md 7.1), written once: its spheres never move.
+/// Absent for a flat floor (the plane z = 0). F fixed spheres.
+struct FixedLayer {
+  std::vector<double> x_m;       ///< (F x 3) centres [m]; their tops are at z = 0
+  std::vector<double> radius_m;  ///< (F) radius of each fixed sphere (all equal today) [m]
+  double extent_m = 0.0;         ///< the layer covers the disc of this radius about the axis [m]
+
+  std::size_t size() const { return radius_m.size(); }
+};
+
 /// One results file in memory.
 struct ResultsFile {
   std::string schema_version = kSchemaVersion;  ///< as read; the writer always writes kSchemaVersion
@@ -177,6 +187,7 @@ struct ResultsFile {
   std::optional<ContactSnapshot> contacts;
   std::optional<Correlation> correlation;
   std::optional<ForceNetwork> force_network;
+  std::optional<FixedLayer> floor;  ///< the rough floor; absent for a flat one
 };
 
 /// Check that every array has the length its count says (N, V, F, T, K, M, ...). The writer runs it

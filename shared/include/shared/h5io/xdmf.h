@@ -19,6 +19,8 @@ namespace runout::h5io {
 ///  - Grid "surfaces" (sphero-polyhedra only): a temporal collection over the same times, the fixed
 ///    triangles /grains/surface_triangles on the moving points /snapshots/NNNN/surface_points, with the
 ///    cell attribute grain_id and the node attribute point_grain_id.
+///  - Grid "floor" (a rough floor only): one Uniform grid of F points (/floor/x) with the node attribute
+///    radius, outside the temporal collections because the fixed layer never moves.
 /// No snapshot gives an empty collection.
 std::string xdmfText(const ResultsFile& results, const std::string& h5_name);
 
