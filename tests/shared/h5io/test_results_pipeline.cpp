@@ -1,7 +1,7 @@
-// The results file as the pipeline writes it: runs two tiny columns (spheres and Voronoi grains, a few
-// dozen grains, 0.04 s) through runColumnJob into $RUNOUT_RESULTS_DIR/<model>/ (kept for the Python checks
-// check_results.py and check_xdmf.py, which ctest runs after this), then reads results.h5 back and checks
-// it against summary.json and the request.
+// The results file as the pipeline writes it: runs tiny columns (spheres, Voronoi grains, spheres on a rough
+// floor; a few dozen grains, 0.04 s) through runColumnJob into $RUNOUT_RESULTS_DIR/<model>/ (kept for the
+// Python checks check_results.py and check_xdmf.py, which ctest runs after this), then reads results.h5 back
+// and checks it against summary.json and the request.
 #include <gtest/gtest.h>
 
 #include <cmath>
