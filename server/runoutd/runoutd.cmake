@@ -15,6 +15,9 @@ add_library(runout_runoutd STATIC
   ${CMAKE_CURRENT_LIST_DIR}/src/backends.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/local_backend.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/remote_backend.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/remote_protocol.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/upload_receiver.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/slurm_backend.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/slurm_state.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/handlers.cpp
@@ -31,12 +34,16 @@ add_library(runout_runoutd STATIC
 )
 target_include_directories(runout_runoutd PUBLIC ${CMAKE_CURRENT_LIST_DIR}/include
                            PRIVATE ${CMAKE_CURRENT_LIST_DIR}/src)
-target_link_libraries(runout_runoutd PUBLIC runout_store runout_proto runout_pipeline cppzmq Threads::Threads)
+# libsodium: SHA-256 of upload chunks and files (it is libzmq's CURVE library, installed with it).
+find_library(SODIUM_LIBRARY sodium REQUIRED)
+target_link_libraries(runout_runoutd PUBLIC runout_store runout_proto runout_pipeline cppzmq Threads::Threads
+                                            ${SODIUM_LIBRARY})
 
 add_executable(runoutd ${CMAKE_CURRENT_LIST_DIR}/src/runoutd_main.cpp)
 target_link_libraries(runoutd PRIVATE runout_runoutd)
 
-add_executable(runout-worker ${CMAKE_CURRENT_LIST_DIR}/src/worker_main.cpp)
+add_executable(runout-worker ${CMAKE_CURRENT_LIST_DIR}/src/worker_main.cpp
+                             ${CMAKE_CURRENT_LIST_DIR}/src/remote_worker.cpp)
 target_link_libraries(runout-worker PRIVATE runout_runoutd)
 # runoutd finds runout-worker beside itself.
 add_dependencies(runoutd runout-worker)

@@ -15,6 +15,7 @@
 
 #include "pipeline/column_job.h"
 #include "proto/column_config.h"
+#include "server/runoutd/remote_protocol.h"
 #include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"
 #include "server_impl.h"
@@ -36,7 +37,7 @@ void ServerImpl::schedule() {
   // A backend whose launch is a command (sbatch: tens to hundreds of ms) starts a few per loop turn, so
   // worker messages and client requests are served in between: 100 sbatch calls in one go held the loop
   // for 30 s on the test machine (bench/backends_bench.sh) and delayed every first progress report by it.
-  int budget = backend_->name() == "local" ? slots : 4;
+  int budget = backend_->name() == "slurm" ? 4 : slots;
   while (activeAttempts() < slots) {
     if (budget-- == 0) {
       schedule_needed_ = true;
@@ -87,11 +88,23 @@ void ServerImpl::launch(const store::JobRecord& job) {
   w.config_hash = job.config_hash;
   w.created_ms = job.created_ms;
   // Each Slurm attempt has its own folder: a lost attempt's worker may still be writing on a node that
-  // stopped answering while the next attempt runs.
+  // stopped answering while the next attempt runs. A remote attempt's files arrive in a folder of its
+  // own too (runs/<id>/.upload-<n>) and move into the job folder when its done message is taken, so the
+  // job folder looks as after a local run and a lost attempt's half upload never mixes with the next's.
   const std::string dir = runDir(job.id);
-  w.out_dir = local ? dir : dir + "/attempt-" + std::to_string(job.attempts);
+  const bool remote = backend_->uploads();
+  w.out_dir = local || remote ? dir : dir + "/attempt-" + std::to_string(job.attempts);
   std::error_code ec;
   fs::create_directories(w.out_dir, ec);
+  if (remote) {
+    const RemoteOptions ro = backend_->remoteOptions();
+    UploadLimits limits;
+    limits.max_chunk_bytes = ro.max_chunk_bytes;
+    limits.max_files = ro.max_files;
+    limits.max_total_bytes = ro.max_job_output_bytes;
+    w.upload = std::make_unique<UploadReceiver>(dir + "/.upload-" + std::to_string(job.attempts), limits);
+    w.upload->discard();  // a folder left by a server killed mid-upload
+  }
   fs::remove(fs::path(w.out_dir) / "summary.json", ec);  // a stale one must never pass for this attempt's
   auto fail = [&](const std::string& reason) {
     book_.setQueued(job.id, false);
@@ -124,6 +137,8 @@ void ServerImpl::launch(const store::JobRecord& job) {
     w.seed = config->seed;
     grains = proto::estimatedGrains(*config);
     if (!local && config->threads > 0) spec.threads = config->threads;
+    // A remote worker gives a config asking for every core (0) all of its own.
+    if (remote) spec.threads = config->threads;
     spec.time_limit_s = estimatedWallS(*config, spec.threads, options_.slurm.grain_step_s);
   }
   w.memory_limit_bytes = workerMemoryLimit(grains, options_.max_job_memory_bytes);
@@ -155,14 +170,39 @@ void ServerImpl::launch(const store::JobRecord& job) {
 }
 
 void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {
-  if (parts.size() != 3 || sendable(parts[1]) != kWorkerSignature) return;
-  const auto msg = decodeWorkerMessage(sendable(parts[2]));
-  if (!msg) return;
+  // routing id, signature, JSON; an upload chunk has its bytes as a fourth frame.
+  if ((parts.size() != 3 && parts.size() != 4) || sendable(parts[1]) != kWorkerSignature) return;
+  const std::string peer = sendable(parts[0]);
+  backend_->heardFrom(peer);
+  auto msg = decodeWorkerMessage(sendable(parts[2]));
+  if (!msg) {
+    if (const auto control = decodeRemoteControl(sendable(parts[2])); control && backend_->uploads()) {
+      backend_->onControl(peer, *control);
+    }
+    return;
+  }
+  if ((parts.size() == 4) != (msg->kind == WorkerMessage::Kind::kChunk)) return;
+  if (parts.size() == 4) msg->data = sendable(parts[3]);
   const auto it = attempts_.find(workerIdentity(msg->job_id, msg->attempt));
-  if (it == attempts_.end()) return;  // an older attempt, or a stranger
+  if (it == attempts_.end()) {
+    // An older attempt (a requeued job's first worker, heard again after it was given up), or a stranger.
+    if (backend_->uploads()) dropWorkerMessage(peer, *msg, "no such running attempt (requeued, or ended)");
+    return;
+  }
   Attempt& w = it->second;
-  if (!acceptWorkerPeer(w, sendable(parts[0]), *msg)) return;
-  if (w.finalized) return;
+  if (!acceptWorkerPeer(w, peer, *msg)) return;
+  if (w.finalized) {
+    // A remote worker that did not get the ack of its done sends it again: the ack again.
+    if (msg->kind == WorkerMessage::Kind::kDone && w.upload) {
+      ServerMessage ack;
+      ack.kind = ServerMessage::Kind::kAck;
+      ack.job_id = w.job_id;
+      ack.attempt = w.attempt;
+      ack.done = true;
+      sendToWorker(peer, encodeServerMessage(ack));
+    }
+    return;
+  }
   if (!w.connected) {
     w.connected = true;
     // Out of the backend's queue: the job shows RUNNING now.
@@ -175,6 +215,7 @@ void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {
     case WorkerMessage::Kind::kReady:
       if (msg->pid > 0) w.worker_pid = msg->pid;
       if (!msg->host.empty()) w.worker_host = msg->host;
+      if (w.upload && !msg->host.empty()) w.handle = "remote worker " + msg->host;
       break;
     case WorkerMessage::Kind::kProgress: {
       book_.setProgress(w.job_id, msg->progress);
@@ -188,9 +229,65 @@ void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {
       break;
     }
     case WorkerMessage::Kind::kDone:
-      finishFromDone(w, *msg);
+      if (w.upload) {
+        finishRemoteDone(w, *msg);
+      } else {
+        finishFromDone(w, *msg);
+      }
+      break;
+    case WorkerMessage::Kind::kChunk:
+    case WorkerMessage::Kind::kFileEnd:
+      if (w.upload) onUpload(w, *msg);
       break;
   }
+}
+
+void ServerImpl::onUpload(Attempt& w, const WorkerMessage& msg) {
+  auto ack = msg.kind == WorkerMessage::Kind::kChunk
+                 ? w.upload->chunk(msg.file, msg.offset, msg.data, msg.sha256)
+                 : w.upload->finish(msg.file, msg.size, msg.sha256);
+  ServerMessage reply;
+  reply.job_id = w.job_id;
+  reply.attempt = w.attempt;
+  if (!ack) {
+    // Past a bound (or a name that is not a plain file name): the job fails, the worker is told to stop,
+    // and what it sent is removed.
+    reply.kind = ServerMessage::Kind::kRefused;
+    reply.message = ack.error().message;
+    sendToWorker(w.peer, encodeServerMessage(reply));
+    w.upload->discard();
+    failJob(w, "remote worker " + w.worker_host + ": " + ack.error().message);
+    backend_->kill(w.identity);
+    return;
+  }
+  reply.kind = ServerMessage::Kind::kAck;
+  reply.file = msg.file;
+  reply.offset = ack->offset;
+  reply.committed = ack->committed;
+  sendToWorker(w.peer, encodeServerMessage(reply));
+}
+
+void ServerImpl::finishRemoteDone(Attempt& w, const WorkerMessage& done) {
+  const bool finished_run = done.status == "at_rest" || done.status == "time_limit";
+  if (!done.files.empty() || finished_run) {
+    // Its files first: every file it names must have arrived whole, then they move into the job folder,
+    // and only then is the job COMPLETED (`runout result` lists them at once).
+    if (!w.upload->allCommitted(done.files)) {
+      failJob(w, "remote worker " + w.worker_host + " reported its run done before all of its files " +
+                     "had arrived checked (" + std::to_string(done.files.size()) + " named)");
+    } else if (auto moved = w.upload->moveInto(runDir(w.job_id), done.files); !moved) {
+      failJob(w, moved.error().message);
+    }
+  }
+  if (!w.finalized) finishFromDone(w, done);
+  w.kill_at.reset();  // nothing to kill: the backend ends the attempt now
+  ServerMessage ack;
+  ack.kind = ServerMessage::Kind::kAck;
+  ack.job_id = w.job_id;
+  ack.attempt = w.attempt;
+  ack.done = true;
+  sendToWorker(w.peer, encodeServerMessage(ack));
+  backend_->finished(w.identity);
 }
 
 void ServerImpl::finishFromDone(Attempt& w, const WorkerMessage& done) {
@@ -367,6 +464,7 @@ void ServerImpl::reap() {
     auto it = attempts_.find(end.identity);
     if (it == attempts_.end()) continue;
     finishFromEnd(it->second, end);
+    if (it->second.upload) it->second.upload->discard();  // a half upload of a lost or failed attempt
     attempts_.erase(it);
     schedule_needed_ = true;
   }

@@ -11,12 +11,15 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "server/runoutd/options.h"
+#include "server/runoutd/remote_protocol.h"
 #include "shared/base/status.h"
 
 namespace runout::runoutd {
@@ -72,9 +75,35 @@ class Backend {
   virtual std::vector<AttemptEnd> poll() = 0;
   /// At server shutdown: ends every attempt and waits for the local ones (the store requeues the jobs).
   virtual void shutdown() = 0;
+
+  // The remote backend's part (docs/server.md "Remote workers"): its workers are peers of the worker
+  // channel, so it sends there and is told of their messages. The defaults fit a backend that starts its
+  // workers itself (local, Slurm).
+
+  /// Sends one JSON frame to a peer of the worker channel; false when it could not go (gone, full).
+  using ChannelSend = std::function<bool(const std::string& peer, const std::string& json_frame)>;
+  /// Called once, before the first launch.
+  virtual void attachChannel(ChannelSend) {}
+  /// A worker's session message (remote_protocol.h) from `peer`.
+  virtual void onControl(const std::string& /*peer*/, const RemoteControl& /*msg*/) {}
+  /// Any message from `peer` arrived (a sign of life).
+  virtual void heardFrom(const std::string& /*peer*/) {}
+  /// The connection an attempt's messages must come from, where the backend knows it (remote: its
+  /// worker's current connection, which changes when the worker reconnects); nullopt: the first
+  /// connection that proved the token (local, Slurm).
+  virtual std::optional<std::string> channelPeer(const std::string& /*identity*/) const {
+    return std::nullopt;
+  }
+  /// The attempt's done message was taken: its worker is finished with it (remote: its cores are free).
+  virtual void finished(const std::string& /*identity*/) {}
+  /// True when workers upload their files over the channel (remote) instead of writing the job folder.
+  virtual bool uploads() const { return false; }
+  /// Bounds of an upload (remote).
+  virtual RemoteOptions remoteOptions() const { return {}; }
 };
 
-/// The backend named by options.backend ("local" or "slurm"), configured from options.backend_config.
+/// The backend named by options.backend ("local", "slurm" or "remote"), configured from
+/// options.backend_config.
 Result<std::unique_ptr<Backend>> makeBackend(const ServerOptions& options);
 
 }  // namespace runout::runoutd

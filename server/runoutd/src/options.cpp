@@ -8,6 +8,8 @@
 #include <sstream>
 #include <thread>
 
+#include "proto/key_file.h"
+
 namespace runout::runoutd {
 
 namespace {
@@ -31,8 +33,10 @@ constexpr const char* kHelp =
     "  --insecure           allow a non-loopback --bind without --users (every request's user is trusted)\n"
     "  --init               start a new store although job folders exist and the database is missing\n"
     "backends (docs/server.md, \"Backends\"):\n"
-    "  --backend NAME       where workers run: local (default: processes here) or slurm (sbatch)\n"
-    "  --config FILE        JSON: \"backend\", \"worker_bind\", \"worker_endpoint\", \"slurm\": {...}\n"
+    "  --backend NAME       where workers run: local (default: processes here), slurm (sbatch) or\n"
+    "                       remote (runout-worker --connect on other hosts)\n"
+    "  --config FILE        JSON: \"backend\", \"worker_bind\", \"worker_endpoint\", \"slurm\": {...},\n"
+    "                       \"remote\": {...}\n"
     "  --worker-bind E      the worker channel's endpoint (default tcp://127.0.0.1:0)\n"
     "  --worker-endpoint E  what workers connect to (default: the bound --worker-bind)\n"
 
@@ -109,6 +113,63 @@ std::optional<Result<bool>> parseLimitOption(const std::string& flag, const std:
   return std::nullopt;
 }
 
+// The "remote" object of the --config file (docs/server.md "Remote workers").
+Result<bool> loadRemoteSection(const nlohmann::json& remote, RemoteOptions& ro,
+                               const std::function<std::string(const std::string&)>& where) {
+  if (!remote.is_object()) return bad(where("/remote") + " must be an object");
+  for (const auto& [key, value] : remote.items()) {
+    const std::string at = "/remote/" + key;
+    auto number = [&](double lo, double hi, bool integer) -> std::optional<double> {
+      if (!value.is_number() || value.get<double>() < lo || value.get<double>() > hi ||
+          (integer && !value.is_number_integer())) {
+        return std::nullopt;
+      }
+      return value.get<double>();
+    };
+    auto range = [&](double lo, double hi, bool integer) {
+      std::ostringstream msg;
+      msg << where(at) << " must be " << (integer ? "an integer " : "a number ") << "in [" << lo << ", " << hi
+          << "]";
+      return bad(msg.str());
+    };
+    if (key == "listen") {
+      if (!value.is_string()) return bad(where(at) + " must be a string (an endpoint, tcp://HOST:PORT)");
+      ro.listen = value.get<std::string>();
+    } else if (key == "heartbeat_timeout_s") {
+      const auto v = number(1, 3600, false);
+      if (!v) return range(1, 3600, false);
+      ro.heartbeat_timeout_s = *v;
+    } else if (key == "max_chunk_bytes") {
+      const auto v = number(4096, 64 << 20, true);
+      if (!v) return range(4096, 64 << 20, true);
+      ro.max_chunk_bytes = static_cast<std::uint64_t>(*v);
+    } else if (key == "max_files") {
+      const auto v = number(1, 10000, true);
+      if (!v) return range(1, 10000, true);
+      ro.max_files = static_cast<std::uint64_t>(*v);
+    } else if (key == "max_job_output_bytes") {
+      const auto v = number(1 << 20, 1e15, true);
+      if (!v) return range(1 << 20, 1e15, true);
+      ro.max_job_output_bytes = static_cast<std::uint64_t>(*v);
+    } else if (key == "worker_keys") {
+      if (!value.is_array()) return bad(where(at) + " must be an array of Z85 public keys (40 characters)");
+      ro.worker_keys.clear();
+      for (std::size_t i = 0; i < value.size(); ++i) {
+        if (!value[i].is_string() || !proto::isZ85Key(value[i].get<std::string>())) {
+          return bad(where(at + "/" + std::to_string(i)) +
+                     " must be a Z85 public key of 40 characters (runout keygen prints one)");
+        }
+        ro.worker_keys.push_back(value[i].get<std::string>());
+      }
+    } else {
+      return bad(where(at) +
+                 " is not a known key (listen, heartbeat_timeout_s, worker_keys, max_chunk_bytes, max_files, "
+                 "max_job_output_bytes)");
+    }
+  }
+  return true;
+}
+
 // Reads the --config file into `o`: {"backend", "worker_bind", "worker_endpoint", "slurm": {...}}. An
 // unknown key is an error naming it (a typo must not silently fall back to a default), as is a value of
 // the wrong type or out of its range. `backend_given`: --backend on the command line wins over the file.
@@ -126,8 +187,10 @@ Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool back
     return Result<bool>(true);
   };
   for (const auto& [key, value] : j.items()) {
-    if (key != "backend" && key != "worker_bind" && key != "worker_endpoint" && key != "slurm") {
-      return bad(where("/" + key) + " is not a known key (backend, worker_bind, worker_endpoint, slurm)");
+    if (key != "backend" && key != "worker_bind" && key != "worker_endpoint" && key != "slurm" &&
+        key != "remote") {
+      return bad(where("/" + key) +
+                 " is not a known key (backend, worker_bind, worker_endpoint, slurm, remote)");
     }
   }
   std::string backend = o.backend;
@@ -135,6 +198,9 @@ Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool back
   if (!backend_given) o.backend = backend;
   if (auto r = text(j, "worker_bind", o.worker_bind, ""); !r) return r;
   if (auto r = text(j, "worker_endpoint", o.worker_endpoint, ""); !r) return r;
+  if (const auto remote = j.find("remote"); remote != j.end()) {
+    if (auto r = loadRemoteSection(*remote, o.remote, where); !r) return r;
+  }
   const auto slurm = j.find("slurm");
   if (slurm == j.end()) return true;
   if (!slurm->is_object()) return bad(where("/slurm") + " must be an object");
@@ -288,8 +354,18 @@ Result<ParsedOptions> parseOptions(const std::vector<std::string>& args) {
   if (!o.config_file.empty()) {
     if (auto loaded = loadConfigFile(o.config_file, o, backend_given); !loaded) return loaded.error();
   }
-  if (o.backend != "local" && o.backend != "slurm") {
-    return bad("--backend must be local or slurm, not " + o.backend);
+  if (o.backend != "local" && o.backend != "slurm" && o.backend != "remote") {
+    return bad("--backend must be local, slurm or remote, not " + o.backend);
+  }
+  if (o.backend == "remote") {
+    // The remote workers' endpoint is the worker channel's.
+    if (!o.remote.listen.empty()) o.worker_bind = o.remote.listen;
+    if (o.remote.worker_keys.empty() && !o.insecure && !isLocalOnlyEndpoint(o.worker_bind)) {
+      return bad("remote.listen " + o.worker_bind +
+                 " is reachable from other machines, and without remote.worker_keys any process there could "
+                 "take jobs and their tokens: list the workers' CURVE public keys (docs/server.md \"Remote "
+                 "workers\") or, on a network you trust, give --insecure");
+    }
   }
   if (o.data_dir.empty()) o.data_dir = defaultDataDir();
   if (o.users_file.empty() && !o.insecure && !isLocalOnlyEndpoint(o.bind)) {

@@ -87,7 +87,16 @@ Result<bool> ServerImpl::start() {
     endpoint_ = clients_.get(zmq::sockopt::last_endpoint);
     workers_.set(zmq::sockopt::router_mandatory, 1);
     workers_.set(zmq::sockopt::linger, 0);
-    workers_.set(zmq::sockopt::maxmsgsize, static_cast<int64_t>(64u << 20));
+    // A remote worker's largest message is one upload chunk and its header.
+    workers_.set(zmq::sockopt::maxmsgsize,
+                 backend_->uploads() ? static_cast<int64_t>(options_.remote.max_chunk_bytes + (64u << 10))
+                                     : static_cast<int64_t>(64u << 20));
+    if (backend_->uploads()) {
+      // Dead remote-worker connections are closed by ZMTP heartbeats (a worker that reconnects gets a
+      // new routing id and proves its session again).
+      workers_.set(zmq::sockopt::heartbeat_ivl, 5000);
+      workers_.set(zmq::sockopt::heartbeat_timeout, 15000);
+    }
   } catch (const zmq::error_t& e) {
     return Error{ErrorCode::kInvalidArgument, "cannot bind " + options_.bind + ": " + e.what(), ""};
   }
@@ -100,6 +109,9 @@ Result<bool> ServerImpl::start() {
     return Error{ErrorCode::kInvalidArgument,
                  "cannot bind the worker channel " + options_.worker_bind + ": " + e.what(), ""};
   }
+  backend_->attachChannel([this](const std::string& peer, const std::string& json_frame) {
+    return sendToWorker(peer, json_frame);
+  });
   std::error_code ec;
   fs::create_directories(fs::path(options_.data_dir) / "runs", ec);
   if (ec) return Error{ErrorCode::kIo, "cannot create " + options_.data_dir + "/runs: " + ec.message(), ""};
@@ -198,6 +210,17 @@ SendResult ServerImpl::sendToClient(const std::string& routing_id, bool delimite
   }
 }
 
+bool ServerImpl::sendToWorker(const std::string& peer, const std::string& json_frame) {
+  try {
+    if (!workers_.send(zmq::buffer(peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) return false;
+    workers_.send(zmq::buffer(kWorkerSignature), zmq::send_flags::sndmore);
+    workers_.send(zmq::buffer(json_frame), zmq::send_flags::none);
+    return true;
+  } catch (const zmq::error_t&) {
+    return false;  // EHOSTUNREACH: that connection is gone (a remote worker resends on its new one)
+  }
+}
+
 void ServerImpl::forgetPeer(const std::string& routing_id) {
   watchers_.removePeer(routing_id);
   peers_.remove(routing_id);
@@ -277,16 +300,16 @@ void ServerImpl::applyEffects(const Effects& effects) {
       if (w.job_id != id || w.finalized || w.cancel_requested) continue;
       w.cancel_requested = true;
       w.kill_at = Clock::now() + std::chrono::milliseconds(static_cast<long>(options_.cancel_grace_s * 1000));
-      const std::string body = encodeWorkerCommand(WorkerCommand::kCancel);
-      try {
-        if (!w.peer.empty() &&
-            workers_.send(zmq::buffer(w.peer), zmq::send_flags::sndmore | zmq::send_flags::dontwait)) {
-          workers_.send(zmq::buffer(kWorkerSignature), zmq::send_flags::sndmore);
-          workers_.send(zmq::buffer(body), zmq::send_flags::none);
-        }
-      } catch (const zmq::error_t&) {
-        // not connected yet: the kill deadline stops it
-      }
+      // A remote worker holds several attempts on one connection: its cancel names the attempt.
+      ServerMessage cancel;
+      cancel.kind = ServerMessage::Kind::kCancel;
+      cancel.job_id = w.job_id;
+      cancel.attempt = w.attempt;
+      const std::string body =
+          backend_->uploads() ? encodeServerMessage(cancel) : encodeWorkerCommand(WorkerCommand::kCancel);
+      const std::string peer = backend_->channelPeer(identity).value_or(w.peer);
+      // Not connected yet: the kill deadline stops it.
+      if (!peer.empty()) sendToWorker(peer, body);
       backend_->cancel(identity, !w.peer.empty());
     }
   }

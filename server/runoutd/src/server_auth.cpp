@@ -55,6 +55,9 @@ Result<proto::KeyFile> serverKeyPair(const std::string& data_dir) {
 }  // namespace
 
 Result<bool> ServerImpl::setUpClientAuth() {
+  // Remote workers with listed keys authenticate by CURVE on the worker channel, with the same server
+  // keypair and the same ZAP handler (its worker domain) as clients.
+  const bool worker_curve = options_.backend == "remote" && !options_.remote.worker_keys.empty();
   if (options_.users_file.empty()) {
     if (isLocalOnlyEndpoint(options_.bind)) {
       std::cerr << "runoutd: no --users file: no authentication, every request's user is trusted; "
@@ -64,17 +67,25 @@ Result<bool> ServerImpl::setUpClientAuth() {
       std::cerr << "runoutd: WARNING: --insecure: " << options_.bind
                 << " is reachable from other machines and every request's user is trusted" << std::endl;
     }
-    return true;
+    if (!worker_curve) return true;
   }
   auto key = serverKeyPair(options_.data_dir);
   if (!key) return key.error();
   // The ZAP handler binds first: a CURVE socket without a handler accepts every key.
-  auto zap = ZapHandler::create(ctx_, options_.users_file);
+  auto zap = ZapHandler::create(ctx_, options_.users_file,
+                                worker_curve ? options_.remote.worker_keys : std::vector<std::string>{});
   if (!zap) return zap.error();
   zap_ = std::move(*zap);
-  clients_.set(zmq::sockopt::zap_domain, kZapDomain);
-  clients_.set(zmq::sockopt::curve_server, 1);
-  clients_.set(zmq::sockopt::curve_secretkey, *key->secret_key);
+  if (!options_.users_file.empty()) {
+    clients_.set(zmq::sockopt::zap_domain, kZapDomain);
+    clients_.set(zmq::sockopt::curve_server, 1);
+    clients_.set(zmq::sockopt::curve_secretkey, *key->secret_key);
+  }
+  if (worker_curve) {
+    workers_.set(zmq::sockopt::zap_domain, kWorkerZapDomain);
+    workers_.set(zmq::sockopt::curve_server, 1);
+    workers_.set(zmq::sockopt::curve_secretkey, *key->secret_key);
+  }
   std::cerr << "runoutd: server public key " << key->public_key << " (in "
             << (fs::path(options_.data_dir) / "server.pub").string() << ")" << std::endl;
   return true;
@@ -82,7 +93,8 @@ Result<bool> ServerImpl::setUpClientAuth() {
 
 HandlerOutcome ServerImpl::handleClient(const zmq::message_t& last_part, const proto::Frames& frames,
                                         std::size_t reply_room_bytes) {
-  if (!zap_) return handleAs(*handler_, frames, std::nullopt, reply_room_bytes);
+  if (!zap_ || options_.users_file.empty())
+    return handleAs(*handler_, frames, std::nullopt, reply_room_bytes);
   // "User-Id" is the ZAP handler's user id for this connection (zmq_msg_gets; RFC 27). Every message of
   // a CURVE connection has it; a message without it cannot be attributed and is refused.
   const char* user = zmq_msg_gets(last_part.handle(), "User-Id");
@@ -112,6 +124,18 @@ bool ServerImpl::acceptWorkerPeer(Attempt& w, const std::string& peer, const Wor
   if (!secretsEqual(msg.token, w.secret)) {
     dropWorkerMessage(peer, msg, "wrong token");
     return false;
+  }
+  // A remote attempt's messages must come from its worker's current connection (the backend follows the
+  // worker across reconnects by its session secret); an attempt the backend no longer holds has none.
+  if (const auto bound = backend_->channelPeer(w.identity)) {
+    if (*bound != peer) {
+      dropWorkerMessage(peer, msg,
+                        bound->empty() ? "the attempt is no longer held by a remote worker"
+                                       : "not the connection of this attempt's remote worker");
+      return false;
+    }
+    w.peer = peer;
+    return true;
   }
   // The first connection that proves the token is the worker; later messages must come from it (a
   // token that leaked after the fact still cannot be used from a second connection).

@@ -26,6 +26,7 @@
 #include "scheduler.h"
 #include "server/runoutd/handlers.h"
 #include "server/runoutd/options.h"
+#include "server/runoutd/upload_receiver.h"
 #include "server/runoutd/worker_protocol.h"
 #include "server/store/job_store.h"
 #include "watchers.h"
@@ -87,6 +88,8 @@ struct Attempt {
   std::optional<Clock::time_point> wall_deadline;  ///< --max-job-wall-s: kill it then
   std::string limit_reason;                        ///< set when a limit killed it: the job's error
   std::uint64_t memory_limit_bytes = 0;            ///< its RLIMIT_AS (0: none)
+  /// A remote attempt's files as they arrive (runs/<job>/.upload-<n>/); null for local and Slurm ones.
+  std::unique_ptr<UploadReceiver> upload;
 };
 
 /// How a send to a client went.
@@ -127,6 +130,9 @@ class ServerImpl {
   void killOverdue();
   int activeAttempts() const;
   void finishFromDone(Attempt& w, const WorkerMessage& done);
+  void onUpload(Attempt& w, const WorkerMessage& msg);
+  void finishRemoteDone(Attempt& w, const WorkerMessage& done);
+  bool sendToWorker(const std::string& peer, const std::string& json_frame);
   void finishFromEnd(Attempt& w, const AttemptEnd& end);
   void complete(Attempt& w, const nlohmann::json& summary);
   void failJob(Attempt& w, const std::string& reason);
@@ -139,6 +145,7 @@ class ServerImpl {
   // Authentication (server_auth.cpp): the CURVE/ZAP set-up of the client socket before it binds, the
   // user a client message is served as, and the worker-channel check of every worker message.
   Result<bool> setUpClientAuth();
+  Result<bool> setUpWorkerAuth();  ///< CURVE on the worker channel when remote.worker_keys are given
   HandlerOutcome handleClient(const zmq::message_t& last_part, const proto::Frames& frames,
                               std::size_t reply_room_bytes);
   bool acceptWorkerPeer(Attempt& w, const std::string& peer, const WorkerMessage& msg);

@@ -1,8 +1,9 @@
-// runout-worker: runs one job attempt for runoutd. Started by the server (fork+exec) with the job's
-// canonical config; connects a DEALER back to the server's worker endpoint, reports progress about
-// every --progress-interval-s, stops when told to cancel (its progress callback returns false), and
-// sends the final summary. The same binary could run on another host: it needs only the endpoint and a
-// folder. Protocol: server/runoutd/worker_protocol.h.
+// runout-worker: runs one job attempt for runoutd; with --connect it is a remote worker instead
+// (remote_worker.cpp: joins runoutd from another host and runs attempts until stopped). Started by the server
+// (fork+exec) with the job's canonical config; connects a DEALER back to the server's worker endpoint,
+// reports progress about every --progress-interval-s, stops when told to cancel (its progress callback
+// returns false), and sends the final summary. The same binary could run on another host: it needs only the
+// endpoint and a folder. Protocol: server/runoutd/worker_protocol.h.
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -18,6 +19,7 @@
 
 #include "pipeline/column_job.h"
 #include "proto/column_config.h"
+#include "remote_worker.h"
 #include "server/runoutd/worker_auth.h"
 #include "server/runoutd/worker_protocol.h"
 
@@ -77,6 +79,9 @@ std::optional<std::string> secretFromFile(const std::string& path) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) == "--connect") return runout::runoutd::remoteWorkerMain(argc, argv);
+  }
   Args a;
   try {
     if (!parseArgs(argc, argv, a)) {

@@ -78,6 +78,24 @@ std::optional<WorkerMessage> decodeWorkerMessage(std::string_view json_frame) {
     if (const auto msg = j.find("message"); msg != j.end() && msg->is_string())
       m.message = msg->get<std::string>();
     if (const auto s = j.find("summary"); s != j.end() && s->is_object()) m.summary = *s;
+    if (const auto f = j.find("files"); f != j.end() && f->is_array()) {
+      for (const auto& name : *f) {
+        if (!name.is_string()) return std::nullopt;
+        m.files.push_back(name.get<std::string>());
+      }
+    }
+  } else if (t == "chunk" || t == "file_end") {
+    m.kind = t == "chunk" ? WorkerMessage::Kind::kChunk : WorkerMessage::Kind::kFileEnd;
+    const auto file = j.find("file");
+    const auto sha = j.find("sha256");
+    const auto at = j.find(t == "chunk" ? "offset" : "size");
+    if (file == j.end() || !file->is_string() || sha == j.end() || !sha->is_string() || at == j.end() ||
+        !at->is_number_unsigned()) {
+      return std::nullopt;
+    }
+    m.file = file->get<std::string>();
+    m.sha256 = sha->get<std::string>();
+    (t == "chunk" ? m.offset : m.size) = at->get<std::uint64_t>();
   } else {
     return std::nullopt;
   }
@@ -116,6 +134,19 @@ std::string encodeWorkerMessage(const WorkerMessage& m) {
       j["status"] = m.status;
       j["message"] = m.message;
       j["summary"] = m.summary.is_object() ? m.summary : json(nullptr);
+      if (!m.files.empty()) j["files"] = m.files;
+      break;
+    case WorkerMessage::Kind::kChunk:
+      j["type"] = "chunk";
+      j["file"] = m.file;
+      j["offset"] = m.offset;
+      j["sha256"] = m.sha256;
+      break;
+    case WorkerMessage::Kind::kFileEnd:
+      j["type"] = "file_end";
+      j["file"] = m.file;
+      j["size"] = m.size;
+      j["sha256"] = m.sha256;
       break;
   }
   return j.dump(-1, ' ', false, json::error_handler_t::replace);

@@ -23,11 +23,14 @@ std::int64_t fileStamp(const std::string& path) {
 
 }  // namespace
 
-Result<std::unique_ptr<ZapHandler>> ZapHandler::create(zmq::context_t& ctx, std::string users_path) {
+Result<std::unique_ptr<ZapHandler>> ZapHandler::create(zmq::context_t& ctx, std::string users_path,
+                                                       std::vector<std::string> worker_keys) {
   const std::int64_t stamp = fileStamp(users_path);
-  auto table = UsersTable::load(users_path);
+  auto table = users_path.empty() ? UsersTable::parse(R"({"schema": "runout.users/1", "users": []})")
+                                  : UsersTable::load(users_path);
   if (!table) return table.error();
   std::unique_ptr<ZapHandler> h(new ZapHandler(ctx, std::move(users_path), std::move(*table)));
+  h->worker_keys_.insert(worker_keys.begin(), worker_keys.end());
   h->file_stamp_ = stamp;
   try {
     h->socket_.set(zmq::sockopt::linger, 0);
@@ -36,8 +39,14 @@ Result<std::unique_ptr<ZapHandler>> ZapHandler::create(zmq::context_t& ctx, std:
     return Error{ErrorCode::kInternal, std::string("cannot bind the ZAP handler: ") + e.what(), ""};
   }
   h->thread_ = std::thread([raw = h.get()] { raw->loop(); });
-  std::cerr << "runoutd: CURVE authentication on; " << h->table_.size() << " key(s) from " << h->users_path_
-            << std::endl;
+  if (!h->users_path_.empty()) {
+    std::cerr << "runoutd: CURVE authentication on; " << h->table_.size() << " key(s) from " << h->users_path_
+              << std::endl;
+  }
+  if (!h->worker_keys_.empty()) {
+    std::cerr << "runoutd: CURVE on the worker channel; " << h->worker_keys_.size() << " worker key(s)"
+              << std::endl;
+  }
   return h;
 }
 
@@ -55,6 +64,7 @@ std::optional<Role> ZapHandler::roleOf(const std::string& user) const {
 }
 
 void ZapHandler::maybeReload(bool forced) {
+  if (users_path_.empty()) return;
   const std::int64_t stamp = fileStamp(users_path_);
   if (!forced && stamp == file_stamp_) return;
   file_stamp_ = stamp;
@@ -99,6 +109,7 @@ void ZapHandler::answer(std::vector<zmq::message_t>& request) {
   // Request (RFC 27): version, request id, domain, address, routing id, mechanism, credentials...
   const std::string version = request.size() > 0 ? request[0].to_string() : "";
   const std::string request_id = request.size() > 1 ? request[1].to_string() : "";
+  const std::string domain = request.size() > 2 ? request[2].to_string() : "";
   const std::string address = request.size() > 3 ? request[3].to_string() : "";
   const std::string mechanism = request.size() > 5 ? request[5].to_string() : "";
   std::string status = "400", text = "refused", user;
@@ -108,7 +119,15 @@ void ZapHandler::answer(std::vector<zmq::message_t>& request) {
     zmq_z85_encode(z85, static_cast<const std::uint8_t*>(request[6].data()), 32);
     client_key = z85;
     std::lock_guard<std::mutex> lock(mutex_);
-    if (const UserEntry* e = table_.byKey(client_key)) {
+    if (domain == kWorkerZapDomain) {
+      if (worker_keys_.count(client_key) != 0) {
+        status = "200";
+        text = "OK";
+        user = "worker:" + client_key.substr(0, 8);
+      } else {
+        text = "unknown worker key";
+      }
+    } else if (const UserEntry* e = table_.byKey(client_key)) {
       status = "200";
       text = "OK";
       user = e->name;

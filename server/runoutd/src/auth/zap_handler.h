@@ -12,8 +12,10 @@
 #include <atomic>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <thread>
+#include <vector>
 #include <zmq.hpp>
 
 #include "server/runoutd/users_file.h"
@@ -22,11 +24,17 @@ namespace runout::runoutd {
 
 /// The ZAP domain runoutd sets on its client socket.
 inline constexpr const char* kZapDomain = "runout";
+/// The ZAP domain of the worker channel when remote workers authenticate (remote.worker_keys): one
+/// handler answers both sockets (libzmq asks the one REP socket bound at inproc://zeromq.zap.01).
+inline constexpr const char* kWorkerZapDomain = "runout-workers";
 
 class ZapHandler {
  public:
-  /// Loads `users_path` (an error when it does not parse: the server must not start half-configured).
-  static Result<std::unique_ptr<ZapHandler>> create(zmq::context_t& ctx, std::string users_path);
+  /// Loads `users_path` (an error when it does not parse: the server must not start half-configured);
+  /// empty: no client keys (only the worker channel authenticates). `worker_keys`: the Z85 public keys
+  /// accepted in kWorkerZapDomain (ZAP user id "worker:" + the key's first 8 characters).
+  static Result<std::unique_ptr<ZapHandler>> create(zmq::context_t& ctx, std::string users_path,
+                                                    std::vector<std::string> worker_keys = {});
   ~ZapHandler();
   ZapHandler(const ZapHandler&) = delete;
   ZapHandler& operator=(const ZapHandler&) = delete;
@@ -50,7 +58,8 @@ class ZapHandler {
   void maybeReload(bool forced);
 
   std::string users_path_;
-  mutable std::mutex mutex_;  // guards table_ (read by the poll-loop thread, replaced by this one)
+  std::set<std::string> worker_keys_;  // fixed at start (the --config file is read once)
+  mutable std::mutex mutex_;           // guards table_ (read by the poll-loop thread, replaced by this one)
   UsersTable table_;
   std::int64_t file_stamp_ = 0;  // mtime [ns] xor size of the loaded file
   zmq::socket_t socket_;

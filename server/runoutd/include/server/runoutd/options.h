@@ -30,6 +30,18 @@ struct SlurmOptions {
   double grain_step_s = 2e-6;      ///< the estimate's cost of one grain for one step on one core [s]
 };
 
+/// The remote backend's settings (docs/server.md "Remote workers"; the "remote" object of the --config file).
+struct RemoteOptions {
+  std::string listen;               ///< the worker channel's endpoint for remote workers; empty: worker_bind
+  double heartbeat_timeout_s = 30;  ///< a worker silent this long is lost, its jobs requeued [s], [1, 3600]
+  std::vector<std::string>
+      worker_keys;  ///< Z85 CURVE public keys of the workers allowed to join; empty: none
+                    ///< needed (then listen must be this machine only, or --insecure)
+  std::uint64_t max_chunk_bytes = std::uint64_t{1} << 20;       ///< one upload chunk [bytes]
+  std::uint64_t max_files = 64;                                 ///< files one job may upload
+  std::uint64_t max_job_output_bytes = std::uint64_t{4} << 30;  ///< all files of one job [bytes]
+};
+
 struct ServerOptions {
   std::string bind = "tcp://127.0.0.1:5555";  ///< client ROUTER endpoint; port 0 picks a free port
   std::string endpoint_file;                  ///< when set: the bound endpoint is written here (atomically)
@@ -65,11 +77,12 @@ struct ServerOptions {
   std::vector<std::string> admins;        ///< users exempt from quotas (besides the users file's admins)
 
   // Backends (docs/server.md "Backends").
-  std::string backend = "local";                  ///< "local" (worker processes here) or "slurm"
+  std::string backend = "local";                  ///< "local" (worker processes here), "slurm" or "remote"
   std::string config_file;                        ///< --config: JSON with "backend", "worker_bind", "slurm"
   std::string worker_bind = "tcp://127.0.0.1:0";  ///< the worker channel's ROUTER endpoint
   std::string worker_endpoint;                    ///< what workers connect to; empty: the bound worker_bind
   SlurmOptions slurm;                             ///< the "slurm" object of the config file
+  RemoteOptions remote;                           ///< the "remote" object of the config file
 };
 
 /// True when `endpoint` can be reached from this machine only: tcp:// on 127.0.0.0/8, [::1] or

@@ -13,8 +13,11 @@
 //                                         "phase_fraction", "phase_eta_s", "phase_time_s", "phase_estimate"
 //                                         (PROTOCOL.md 5.11; names outside its lists are dropped)}
 //                     {"type":"done",     "job_id", "attempt", "status", "message", "summary" (object or
-//                     null)}
-//   server -> worker  {"type":"cancel"}
+//                     null), and from a remote worker "files" (the names it uploaded)}
+//   remote worker     {"type":"chunk",    "job_id", "attempt", "file", "offset", "sha256"} + a third frame:
+//                                         the bytes [offset, offset + size) of the file
+//                     {"type":"file_end", "job_id", "attempt", "file", "size", "sha256"} (of the whole file)
+//   server -> worker  {"type":"cancel"} (remote_protocol.h: what a remote worker is sent besides)
 //
 // "status" of done is the engine's run status ("at_rest", "time_limit", "cancelled", "failed") or
 // "error" when no run happened (the config did not decode, a file could not be written).
@@ -25,6 +28,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "proto/messages.h"
 
@@ -39,7 +43,7 @@ std::string workerIdentity(std::string_view job_id, std::int64_t attempt);
 
 /// A decoded worker message.
 struct WorkerMessage {
-  enum class Kind { kReady, kProgress, kDone } kind = Kind::kReady;
+  enum class Kind { kReady, kProgress, kDone, kChunk, kFileEnd } kind = Kind::kReady;
   std::string job_id;
   std::int64_t attempt = 0;
   std::string token;                 ///< the attempt's secret as the sender gave it ("" when absent)
@@ -50,6 +54,12 @@ struct WorkerMessage {
   std::string status;                ///< kDone
   std::string message;               ///< kDone: the run's message or the error
   nlohmann::json summary = nullptr;  ///< kDone: summary.json as written, or null
+  std::vector<std::string> files;    ///< kDone of a remote worker: the files it uploaded
+  std::string file;                  ///< kChunk, kFileEnd: the file's name in the job folder
+  std::uint64_t offset = 0;          ///< kChunk: where the bytes start
+  std::uint64_t size = 0;            ///< kFileEnd: the file's size [bytes]
+  std::string sha256;                ///< kChunk: of the chunk's bytes; kFileEnd: of the whole file
+  std::string data;                  ///< kChunk: the bytes (the message's own frame, not in the JSON)
 };
 
 /// Parses the JSON frame of a worker message; nullopt for anything malformed (the server drops it).
