@@ -19,6 +19,7 @@ packages=(
   libgtest-dev libgmock-dev clang-format
   clang libclang-rt-14-dev  # libFuzzer (-fsanitize=fuzzer) for bench/fuzz.sh and ctest fuzz_smoke
   python3 python3-zmq python3-h5py python3-numpy gnuplot-nox
+  iproute2  # ip netns for the remote_backend test (tests/remote/remote_test.sh)
   python3-venv python3-setuptools python3-wheel python3-matplotlib
 )
 

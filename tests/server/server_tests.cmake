@@ -28,3 +28,11 @@ set_tests_properties(test_python_client PROPERTIES TIMEOUT 120)
 # cannot start; RUNOUT_SLURM_REQUIRED=1 makes that a failure. Alone: it loads both cores for minutes.
 add_test(NAME slurm_backend COMMAND bash ${CMAKE_SOURCE_DIR}/tests/slurm/backend_test.sh $<TARGET_FILE:runoutd>)
 set_tests_properties(slurm_backend PROPERTIES TIMEOUT 1200 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
+
+# The remote backend with real remote workers in network namespaces (tests/remote/remote_test.sh):
+# skipped (77) only where namespaces cannot be made (not root, no iproute2); RUNOUT_REMOTE_REQUIRED=1
+# makes that a failure. Serial: it uses the fixed test network 10.77.0.0/24.
+add_test(NAME remote_backend
+         COMMAND bash ${CMAKE_SOURCE_DIR}/tests/remote/remote_test.sh $<TARGET_FILE:runoutd>
+                 $<TARGET_FILE:runout-worker> $<TARGET_FILE:runout>)
+set_tests_properties(remote_backend PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)

@@ -212,6 +212,13 @@ void RemoteBackend::onControl(const std::string& peer, const RemoteControl& msg)
   if (!known) {
     // A session the server no longer knows (lost after a silence, or from before a restart): say so,
     // the worker drops its attempts (their jobs were requeued) and says hello again.
+    if (!msg.running.empty()) {
+      std::string names;
+      for (const auto& id : msg.running) names += (names.empty() ? "" : ", ") + id.substr(0, 64);
+      std::cerr << "runoutd: dropped a late message of remote-worker session " << msg.session.substr(0, 16)
+                << ", which the server gave up, naming " << msg.running.size() << " attempt(s) (" << names
+                << "); told to join again" << std::endl;
+    }
     ServerMessage welcome;
     welcome.kind = ServerMessage::Kind::kWelcome;
     welcome.resumed = false;
@@ -220,6 +227,8 @@ void RemoteBackend::onControl(const std::string& peer, const RemoteControl& msg)
   }
   Worker& w = it->second;
   if (w.peer != peer) {  // the same worker on a new connection (it reconnected)
+    std::cerr << "runoutd: remote worker " << w.name << " (" << w.session << ") is on a new connection"
+              << std::endl;
     session_by_peer_.erase(w.peer);
     w.peer = peer;
     session_by_peer_[peer] = w.session;

@@ -588,14 +588,14 @@ int RemoteWorker::run() {
       heartbeat_at_ = now;
     }
   }
-  // SIGTERM/SIGINT: stop the runs and say bye, so the server requeues them now rather than after the
-  // heartbeat timeout.
+  // SIGTERM/SIGINT: say bye first, so the server requeues the attempts now rather than after the
+  // heartbeat timeout (a run can take a while to reach its next cancel check), then stop the runs.
+  if (welcomed_) sendControl(RemoteControl::Kind::kBye);
   for (auto& [id, j] : jobs_) j->cancel = true;
   for (auto& [id, j] : jobs_) {
     if (j->thread.joinable()) j->thread.join();
     fs::remove_all(j->dir, ec);
   }
-  if (welcomed_) sendControl(RemoteControl::Kind::kBye);
   std::cerr << "runout-worker: stopped (" << jobs_.size() << " attempt(s) handed back)\n";
   jobs_.clear();
   sock_.reset();  // linger: the bye goes out

@@ -1,0 +1,76 @@
+#!/bin/bash
+# runoutd's remote backend end to end (docs/server.md "Remote workers"): three network namespaces, each
+# joined to a bridge in this one by a veth pair (the private test network 10.77.0.0/24: runoutd's worker
+# channel on 10.77.0.1, the workers on 10.77.0.11-13), a runoutd with --backend remote whose worker
+# channel is CURVE with the workers' keys, and remote_test.py, which starts `runout-worker --connect` in
+# the namespaces and checks the sweep, the bitwise match with a local run, kill -9 of a worker mid-job,
+# a stopped worker's late messages, adding and removing workers, and a reconnect during an upload.
+#
+#   tests/remote/remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT   exit 0: all held; 1: a check failed;
+#                                                              77: network namespaces cannot be made here
+#
+# RUNOUT_REMOTE_REQUIRED=1 turns "cannot be made" into a failure (CI runs as root).
+set -u
+set -o pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+runoutd=${1:?usage: remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT}
+worker=${2:?usage: remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT}
+cli=${3:?usage: remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT}
+dir=$(mktemp -d /tmp/runout-remote-test.XXXXXX)
+tag=$(( $$ % 100000 ))
+br=rtb$tag
+rc=1
+server_pid=
+made_ns=()
+
+cleanup() {
+  [[ -n $server_pid ]] && kill -TERM "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+  for ns in "${made_ns[@]}"; do
+    # Whatever still runs in a namespace (a worker the test did not stop) goes with it.
+    for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
+    ip netns del "$ns" 2>/dev/null
+  done
+  ip link del "$br" 2>/dev/null
+  if [[ $rc -eq 0 ]]; then rm -rf "$dir"; else echo "remote_test: logs kept in $dir (runoutd.log, w*.log, data/runs)"; fi
+}
+trap cleanup EXIT
+
+skip() {
+  echo "network namespaces cannot be made here: $1"
+  if [[ ${RUNOUT_REMOTE_REQUIRED:-0} == 1 ]]; then echo "remote_test: RUNOUT_REMOTE_REQUIRED=1, so this is a failure"; exit 1; fi
+  rc=0
+  exit 77
+}
+command -v ip >/dev/null || skip "no ip command (Debian package iproute2)"
+if ! err=$(ip link add "$br" type bridge 2>&1); then skip "ip link add ... type bridge: $err"; fi
+ip addr add 10.77.0.1/24 dev "$br" && ip link set "$br" up || skip "cannot configure the bridge $br"
+for i in 1 2 3; do
+  ns=rt${tag}w$i
+  if ! err=$(ip netns add "$ns" 2>&1); then skip "ip netns add $ns: $err"; fi
+  made_ns+=("$ns")
+  ip link add "rtv${tag}a$i" type veth peer name "rtv${tag}b$i" || skip "ip link add ... type veth failed"
+  ip link set "rtv${tag}b$i" netns "$ns"
+  ip link set "rtv${tag}a$i" master "$br" up
+  ip netns exec "$ns" ip addr add "10.77.0.1$i/24" dev "rtv${tag}b$i"
+  ip netns exec "$ns" ip link set "rtv${tag}b$i" up
+  ip netns exec "$ns" ip link set lo up
+done
+# Keys: one per worker, and one the server does not list (it must not get in).
+for k in w1 w2 w3 w4 stranger; do "$cli" keygen --out "$dir/$k.key" >/dev/null || { echo "remote_test: runout keygen failed"; exit 1; }; done
+pub() { /usr/bin/python3 -c 'import json,sys; print(json.load(open(sys.argv[1]))["public_key"])' "$1"; }
+cat >"$dir/runoutd.json" <<JSON
+{"backend": "remote",
+ "remote": {"listen": "tcp://10.77.0.1:0", "heartbeat_timeout_s": 3, "max_chunk_bytes": 8192,
+            "worker_keys": ["$(pub "$dir/w1.key")", "$(pub "$dir/w2.key")", "$(pub "$dir/w3.key")",
+                            "$(pub "$dir/w4.key")"]}}
+JSON
+"$runoutd" --bind tcp://127.0.0.1:0 --endpoint-file "$dir/endpoint" --data-dir "$dir/data" \
+  --config "$dir/runoutd.json" --progress-interval-s 0.2 --cancel-grace-s 2 >"$dir/runoutd.out" 2>"$dir/runoutd.log" &
+server_pid=$!
+for _ in $(seq 1 100); do [[ -s $dir/endpoint ]] && break; sleep 0.1; done
+if [[ ! -s $dir/endpoint ]]; then echo "remote_test: runoutd did not start"; cat "$dir/runoutd.log"; exit 1; fi
+worker_ep=$(grep -o 'workers connect to tcp://[0-9.:]*' "$dir/runoutd.log" | head -n 1 | awk '{print $4}')
+/usr/bin/python3 "$here/remote_test.py" "$(cat "$dir/endpoint")" "$worker_ep" "$dir" "rt${tag}w" "$worker" "$cli"
+rc=$?
+if [[ $rc -ne 0 ]]; then echo "---- runoutd.log (tail)"; tail -n 40 "$dir/runoutd.log"; fi
+exit $rc
