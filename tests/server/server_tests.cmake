@@ -13,6 +13,7 @@ add_executable(test_server
   ${CMAKE_CURRENT_LIST_DIR}/test_server_limits.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_worker_protocol.cpp
   ${CMAKE_CURRENT_LIST_DIR}/test_backend_units.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/test_remote_units.cpp
 )
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")

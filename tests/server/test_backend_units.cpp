@@ -112,7 +112,7 @@ TEST_F(BackendOptions, BadConfigNamesTheField) {
       << range.error().message;
   auto backend = parseOptions({"runoutd", "--backend", "kubernetes"});
   ASSERT_FALSE(backend);
-  EXPECT_NE(backend.error().message.find("--backend must be local or slurm"), std::string::npos);
+  EXPECT_NE(backend.error().message.find("--backend must be local, slurm or remote"), std::string::npos);
   auto missing = parseOptions({"runoutd", "--config", "/nonexistent/runoutd.json"});
   ASSERT_FALSE(missing);
   EXPECT_NE(missing.error().message.find("cannot read"), std::string::npos);
