@@ -10,6 +10,10 @@
 
 namespace runout::runoutd {
 
+namespace {
+constexpr std::size_t kMaxWorkers = 1024;  ///< sessions held at once
+}  // namespace
+
 int RemoteBackend::slots() const {
   int cores = 0;
   for (const auto& [id, w] : workers_) cores += w.cores;
@@ -188,6 +192,13 @@ void RemoteBackend::onControl(const std::string& peer, const RemoteControl& msg)
       welcome.session_secret = w.secret;
       std::cerr << "runoutd: remote worker " << w.name << " (" << w.session << ") reconnected" << std::endl;
     } else {
+      // Bounded: a process holding an allowed key cannot make the server keep sessions (or claim jobs
+      // for cores) without end; a silent session goes after the heartbeat timeout.
+      if (workers_.size() >= kMaxWorkers) {
+        std::cerr << "runoutd: remote worker " << msg.name.substr(0, 64) << " not taken: " << kMaxWorkers
+                  << " workers are joined already" << std::endl;
+        return;
+      }
       auto secret = newWorkerSecret();
       if (!secret) return;
       Worker w;
