@@ -16,6 +16,8 @@ add_executable(test_server
   ${CMAKE_CURRENT_LIST_DIR}/test_remote_units.cpp
 )
 target_link_libraries(test_server PRIVATE runout_runoutd cppzmq GTest::gtest_main)
+# test_remote_units.cpp drives the remote backend (internal to runoutd) without sockets.
+target_include_directories(test_server PRIVATE ${CMAKE_SOURCE_DIR}/server/runoutd/src)
 target_compile_definitions(test_server PRIVATE RUNOUTD_PATH="$<TARGET_FILE:runoutd>")
 add_dependencies(test_server runoutd runout-worker)
 gtest_discover_tests(test_server TEST_PREFIX "test_server." DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -10,7 +10,7 @@
 #include <sstream>
 #include <thread>
 
-#include "../../server/runoutd/src/remote_backend.h"
+#include "remote_backend.h"  // internal to runoutd: server/runoutd/src is on this test's include path
 #include "server/runoutd/options.h"
 #include "server/runoutd/remote_protocol.h"
 #include "server/runoutd/upload_receiver.h"
