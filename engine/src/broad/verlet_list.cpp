@@ -145,6 +145,30 @@ void VerletList::polyFeatures(const World& w, double skin, int a, int b, Scratch
   sc.pairs.push_back({a, b, begin, end, d0_min});
 }
 
+void VerletList::polyPair(const World& w, double skin, int a, int b, Scratch& sc) const {
+  // Separation along each face normal of either core (a separating-axis lower bound on the core distance:
+  // A lies behind its face plane f, so B's vertices all at least s in front of it put B at least s from
+  // A). The largest one is d0_min; a pair separated by the reach or more cannot touch before the rebuild.
+  const ShapeTable& s = w.shapes;
+  const Vec3* vw = w.vert_world.data();
+  const Vec3* nw = w.normal_world.data();
+  const double reach = pairs_reach_factor_ * (w.radius[a] + w.radius[b]) + skin;
+  double best = -1e300;
+  auto sweep = [&](int f_owner, int v_owner) {
+    const int v0 = s.vert_begin[v_owner], v1 = s.vert_begin[v_owner + 1];
+    for (int f = s.face_begin[f_owner]; f < s.face_begin[f_owner + 1]; ++f) {
+      double lo = 1e300;
+      for (int k = v0; k < v1 && lo > best; ++k) lo = std::min(lo, nw[f].dot(vw[k]) - face_c_[f]);
+      best = std::max(best, lo);
+    }
+  };
+  sweep(a, b);
+  if (best >= reach) return;
+  sweep(b, a);
+  if (best >= reach) return;
+  sc.pairs.push_back({a, b, 0, 0, std::max(0.0, best)});
+}
+
 void VerletList::rebuild(const World& w, double skin, int threads) {
   const int n = w.size();
   x_ref_ = w.x;
@@ -176,7 +200,12 @@ void VerletList::rebuild(const World& w, double skin, int threads) {
     sc.pairs.clear();
     sc.features.clear();
     const auto [lo, hi] = blockOf(nc, t, T);
-    for (long c = lo; c < hi; ++c) polyFeatures(w, skin, cand_[c].first, cand_[c].second, sc);
+    for (long c = lo; c < hi; ++c) {
+      if (pairs_only_)
+        polyPair(w, skin, cand_[c].first, cand_[c].second, sc);
+      else
+        polyFeatures(w, skin, cand_[c].first, cand_[c].second, sc);
+    }
   });
   std::size_t np = 0, nfeat = 0;
   for (const Scratch& sc : scratch_) {

@@ -40,6 +40,14 @@ class VerletList {
   /// New lists for the current configuration (pairs and features, sorted by (a, b) then key).
   void rebuild(const World& w, double skin_m, int threads);
 
+  /// Polyhedra: list grain pairs only, no feature pairs (the `patch` law builds its manifold from the two
+  /// cores and reads only the pair's d0_min, here a lower bound on the core distance from the face planes).
+  /// `reach_factor`: the pair is kept while its cores may come within reach_factor (r_a + r_b) + skin.
+  void setPairsOnly(bool on, double reach_factor = 1.0) {
+    pairs_only_ = on;
+    pairs_reach_factor_ = reach_factor;
+  }
+
   const std::vector<ListedPair>& pairs() const { return pairs_; }
   const std::vector<ListedFeature>& features() const { return features_; }
   /// Motion since the last rebuild, for polyhedra: features d0 apart then are at least
@@ -57,6 +65,7 @@ class VerletList {
     std::vector<ListedFeature> features;
   };
   void polyFeatures(const World& w, double skin, int a, int b, Scratch& s) const;
+  void polyPair(const World& w, double skin, int a, int b, Scratch& s) const;
 
   CellGrid grid_;
   std::vector<std::pair<int, int>> cand_;
@@ -70,6 +79,8 @@ class VerletList {
   std::vector<double> face_c_;  ///< (nface) plane offsets n.x at the rebuild [m]
   std::vector<Scratch> scratch_;
   std::vector<char> flags_;  ///< needsRebuild: one flag per thread block
+  bool pairs_only_ = false;  ///< setPairsOnly
+  double pairs_reach_factor_ = 1.0;
 };
 
 }  // namespace runout::engine

@@ -119,7 +119,10 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
       // Polyhedra. Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b
       // apart: the relative motion bounds the change, so a column falling as a block does not widen the
       // window.
-      const double slack = r_sum + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
+      // Under `patch` a face patch can touch at core distances up to r_sum / cos(kPatchAngleTol / 2) (its
+      // overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md 5).
+      const double reach = ctx.patch ? r_sum * kPatchReachFactor : r_sum;
+      const double slack = reach + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
       if (ctx.patch) {  // the patch law: one manifold per grain pair (contact/patch_contacts.h)
         const double limit = ctx.max_overlap_rel * r_sum;

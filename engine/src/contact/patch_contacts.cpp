@@ -37,6 +37,16 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
 }
 
 void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache) {
+  if (cache && cache->sep.side >= 0) {
+    // Most listed pairs of a packing do not touch and stay apart along the plane that separated them last
+    // step: one dot product per vertex of the other core instead of the outcodes of both.
+    if (separatedByFace(a, b, cache->sep)) {
+      out.count = 0;
+      out.kind = ManifoldKind::kNone;
+      return;
+    }
+    cache->sep = SeparatingFace{};
+  }
   if (cache && cache->fa >= 0) {
     PatchManifold m;
     if (faceFacePatchOf(a, cache->fa, b, cache->fb, m) && patchBlendWeight(m.face_angle_rad) >= 1.0) {
@@ -44,10 +54,12 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
       return;
     }
   }
-  const PatchManifold m = computePatchManifold(a, b);
+  SeparatingFace sep;
+  const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep);
   if (cache) {
     cache->fa = m.kind == ManifoldKind::kFaceFace ? m.face_a : -1;
     cache->fb = m.kind == ManifoldKind::kFaceFace ? m.face_b : -1;
+    cache->sep = sep;
   }
   if (m.kind == ManifoldKind::kFaceFace && patchBlendWeight(m.face_angle_rad) < 1.0) {
     blendManifolds(m, featureManifold(a, b), out);
@@ -150,7 +162,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const int a = p.a, b = p.b;
   BlendedManifold man;
   FaceCache& fc = face_cache[k];
-  if (fc.a != a || fc.b != b) fc = FaceCache{a, b, -1, -1};  // the list was rebuilt: pair k is another
+  if (fc.a != a || fc.b != b) fc = FaceCache{a, b, -1, -1, {}};  // the list was rebuilt: pair k is another
   pairManifold(core(w, a), core(w, b), man, &fc);
   double& e_normal = pair_energy[k];
   e_normal = 0.0;

@@ -38,16 +38,21 @@ struct BlendedManifold {
 /// `features` (1 - beta) into `out`. Either may be kNone; a kNone one gives its share to the other.
 void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out);
 
-/// The face pair of a grain pair's last patch, for temporal coherence (fa < 0: none).
+/// What a grain pair's last evaluation found, for temporal coherence (docs/patch-contacts.md 4): the face
+/// pair of its patch (fa < 0: none) or the face plane that separated it. Only hints: each is confirmed on
+/// the current pose before use, so a stale one costs a test, never a wrong contact.
 struct FaceCache {
   int a = -1, b = -1;  ///< the grain pair it belongs to (the pair index changes at list rebuilds)
   int fa = -1, fb = -1;
+  SeparatingFace sep;  ///< set when the last manifold was empty because this plane separated the cores
 };
 
 /// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
-/// face angle is in the blend zone). `cache`: when it names a face pair that still makes a patch at full
-/// weight (face angle at most kPatchAngleTol / 2), that patch is the manifold and the search is skipped;
-/// updated to the pair found.
+/// face angle is in the blend zone). `cache`: when its separating plane still separates the cores, the
+/// manifold is empty and nothing else is computed; when it names a face pair that still makes a patch at
+/// full weight (face angle at most kPatchAngleTol / 2), that patch is the manifold and the search is
+/// skipped; updated to what was found. Either shortcut gives the manifold the full search would give,
+/// except that a kept face pair is preferred to a new one of larger overlap volume (section 4).
 void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache = nullptr);
 
 /// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;

@@ -3,6 +3,7 @@
 #include "narrow/patch.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <map>
@@ -29,15 +30,24 @@ struct Polygon2 {
 /// with f exactly 0 is kept and no intersection is made next to it, so boundaries that coincide (aligned
 /// faces) add no duplicate vertices. `out` must not alias `in`. A convex input gains at most one vertex; a
 /// round-off-crumpled one could gain more, so the output stops at the buffer's capacity instead of
-/// overrunning it (the polygon then loses a sliver, never memory).
-void clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) {
+/// overrunning it (the polygon then loses a sliver, never memory). Returns false, leaving `out` untouched,
+/// when no vertex is outside: the result is then `in` itself (the clip would copy it vertex for vertex), and
+/// the caller keeps it instead of paying the copy. Most clips of a packing's patches are of that kind (one
+/// face inside the other's edges, the overlap positive everywhere).
+bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) {
+  std::array<double, kPatchMaxPolygon> f;
+  bool outside = false;
+  for (int k = 0; k < in.n; ++k) {
+    f[k] = c0 + g.dot(in.p[k]);
+    outside |= f[k] < 0.0;
+  }
+  if (!outside) return false;
   out.n = 0;
-  if (in.n == 0) return;
-  double f_prev = c0 + g.dot(in.p[in.n - 1]);
+  double f_prev = f[in.n - 1];
   Vec2 prev = in.p[in.n - 1];
   for (int k = 0; k < in.n; ++k) {
     const Vec2& cur = in.p[k];
-    const double f_cur = c0 + g.dot(cur);
+    const double f_cur = f[k];
     if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
       const double t = f_prev / (f_prev - f_cur);
       if (out.n < kPatchMaxPolygon) out.p[out.n++] = prev + t * (cur - prev);
@@ -46,7 +56,18 @@ void clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) 
     prev = cur;
     f_prev = f_cur;
   }
+  return true;
 }
+
+/// Ping-pong pair of polygon buffers: clip() leaves the result in cur() and swaps only when the clip wrote.
+struct ClipBuffers {
+  Polygon2 buf[2];
+  int c = 0;
+  Polygon2& cur() { return buf[c]; }
+  void clip(double c0, const Vec2& g) {
+    if (buf[c].n > 0 && clipHalfPlane(buf[c], c0, g, buf[1 - c])) c = 1 - c;
+  }
+};
 
 /// Area, centroid and central second moments (per unit area) of a CCW polygon, by Green's theorem over its
 /// edges (e.g. Bourke, "Calculating the area and centroid of a polygon", and the second-moment analogue).
@@ -131,11 +152,16 @@ struct CullCodes {
   /// Voronoi cells just apart (coincident faces a little more than 2 r_s apart) are rejected here instead
   /// of by the exact distances of every feature pair of the shared face.
   bool separated(const PatchShape& sa, const PatchShape& sb) const {
+    return separatingFace(sa, sb).side >= 0;
+  }
+  /// The face of that test: the lowest face of A whose bit every vertex of B has, else of B, else none.
+  SeparatingFace separatingFace(const PatchShape& sa, const PatchShape& sb) const {
     std::uint64_t and_b = ~std::uint64_t{0}, and_a = ~std::uint64_t{0};
     for (std::size_t v = 0; v < sb.vert.size(); ++v) and_b &= vert_b[v];
-    if (and_b != 0) return true;
+    if (and_b != 0) return {0, std::countr_zero(and_b)};
     for (std::size_t v = 0; v < sa.vert.size(); ++v) and_a &= vert_a[v];
-    return and_a != 0;
+    if (and_a != 0) return {1, std::countr_zero(and_a)};
+    return {};
   }
   static void faceCodes(const PatchShape& s, const std::array<std::uint64_t, kPatchMaxVerts>& vc,
                         std::array<std::uint64_t, kPatchMaxFaces>& fc) {
@@ -149,8 +175,9 @@ struct CullCodes {
 
 /// Clips face fa of A against face fb of B in the plane normal to their bisector; `extra` [m] widens both
 /// sphero-radii by extra/2 (0 for the contact, the skin for counting). The result is the part of the
-/// overlap of the projected faces where the dilated faces overlap; frame set for it. Returns the area.
-double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, double extra, Polygon2& poly,
+/// overlap of the projected faces where the dilated faces overlap, left in `clip.cur()`; frame set for it.
+/// Returns the area.
+double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, double extra, ClipBuffers& clip,
                     PatchFrame& fr, AreaMoments& mom) {
   const PatchShape& sa = *a.shape;
   const PatchShape& sb = *b.shape;
@@ -187,29 +214,25 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
     const Vec3 d = a.vert[sa.face_vert[a0 + k]] - fr.o;
     ring_a[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
   }
-  Polygon2 buf[2];
-  buf[0].n = nb_v;
+  clip.c = 0;
+  Polygon2& ring_b = clip.buf[0];
+  ring_b.n = nb_v;
   for (int k = 0; k < nb_v; ++k) {
     const Vec3 d = b.vert[sb.face_vert[b0 + nb_v - 1 - k]] - fr.o;
-    buf[0].p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+    ring_b.p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
   }
-  int cur = 0;
-  for (int k = 0; k < na_v && buf[cur].n > 0; ++k) {
+  for (int k = 0; k < na_v; ++k) {
     const Vec2& p = ring_a[k];
     const Vec2 e = ring_a[k + 1 == na_v ? 0 : k + 1] - p;
     // Inside = left of the edge: cross(e, x - p) = (-e.y, e.x) . x - cross(e, p) >= 0.
-    clipHalfPlane(buf[cur], -cross2(e, p), Vec2(-e.y(), e.x()), buf[1 - cur]);
-    cur = 1 - cur;
+    clip.clip(-cross2(e, p), Vec2(-e.y(), e.x()));
   }
-  clipHalfPlane(buf[cur], fr.d0, fr.dg, buf[1 - cur]);  // no tension: keep overlap >= 0
-  cur = 1 - cur;
+  clip.clip(fr.d0, fr.dg);  // no tension: keep overlap >= 0
   // Keep core gap h_b - h_a >= 0: B's face in front of A's. Without it two faces on the far sides of the
   // pair (A's side face and B's opposite side face, normals opposed but facing away from each other) would
   // make a "patch" as deep as a grain.
-  clipHalfPlane(buf[cur], hb0 - ha0, hbg - hag, buf[1 - cur]);
-  cur = 1 - cur;
-  poly = buf[cur];
-  mom = areaMoments(poly);
+  clip.clip(hb0 - ha0, hbg - hag);
+  mom = areaMoments(clip.cur());
   // A patch thinner than round-off of the face sizes is none (the features carry it).
   const double scale = sa.face_radius[fa] + sb.face_radius[fb];
   if (!(mom.area > 1e-12 * scale * scale)) return 0.0;
@@ -283,7 +306,8 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
   const double cos_tol = std::cos(kPatchAngleTol);
   double best_volume = 0.0;
   int best_fa = -1, best_fb = -1;
-  Polygon2 poly, best_poly;
+  ClipBuffers clip;
+  Polygon2 best_poly;
   PatchFrame fr, best_fr;
   AreaMoments mom, best_mom;
   for (int fa = 0; fa < nfa; ++fa) {
@@ -297,7 +321,7 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
       const double rr = sa.face_radius[fa] + sb.face_radius[fb] + reach;
       if ((a.face_center[fa] - b.face_center[fb]).squaredNorm() >= rr * rr) continue;
       if (counts) ++counts->ff_after_sphere;
-      const double area = clipFacePair(a, fa, b, fb, extra, poly, fr, mom);
+      const double area = clipFacePair(a, fa, b, fb, extra, clip, fr, mom);
       if (area <= 0.0) continue;
       // Overlap volume: area times the overlap at the centroid (the overlap is affine, so that is its mean).
       // Zero (faces exactly at the reach) is no contact, as `dist < reach` is strict for the features.
@@ -307,7 +331,9 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
       if (volume > best_volume || best_fa < 0) {
         best_volume = volume;
         best_fa = fa, best_fb = fb;
-        best_poly = poly, best_fr = fr, best_mom = mom;
+        best_poly.n = clip.cur().n;
+        std::copy_n(clip.cur().p.begin(), best_poly.n, best_poly.p.begin());
+        best_fr = fr, best_mom = mom;
       }
     }
   }
@@ -609,13 +635,13 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, C
 
 bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
   if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
-  Polygon2 poly;
+  ClipBuffers clip;
   PatchFrame fr;
   AreaMoments mom;
-  const double area = clipFacePair(a, fa, b, fb, 0.0, poly, fr, mom);
+  const double area = clipFacePair(a, fa, b, fb, 0.0, clip, fr, mom);
   if (area <= 0.0) return false;
   if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
-  fillFacePatch(a, fa, b, fb, poly, fr, mom, out);
+  fillFacePatch(a, fa, b, fb, clip.cur(), fr, mom, out);
   return true;
 }
 
@@ -632,14 +658,35 @@ PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateC
   return out;
 }
 
+bool separatedByFace(const PosedCore& a, const PosedCore& b, const SeparatingFace& s) {
+  if (s.side < 0) return false;
+  const double reach = a.r_s + b.r_s;
+  const PosedCore& pf = s.side == 0 ? a : b;  // the face's core
+  const PosedCore& pv = s.side == 0 ? b : a;  // the vertices' core
+  const Vec3& n = pf.face_normal[s.face];
+  const Vec3& c = pf.face_center[s.face];
+  const int nv = static_cast<int>(pv.shape->vert.size());
+  // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
+  for (int v = 0; v < nv; ++v)
+    if (!(n.dot(pv.vert[v] - c) >= reach)) return false;
+  return true;
+}
+
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
-                                   PatchPolygon* polygon) {
+                                   PatchPolygon* polygon, SeparatingFace* separating) {
   PatchManifold out;
+  if (separating) *separating = SeparatingFace{};
   const double reach = a.r_s + b.r_s;
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
-  if (!counts && codes.separated(*a.shape, *b.shape)) return out;  // counting runs every level
+  if (!counts) {  // counting runs every level
+    const SeparatingFace sep = codes.separatingFace(*a.shape, *b.shape);
+    if (sep.side >= 0) {
+      if (separating) *separating = sep;
+      return out;
+    }
+  }
   if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
   if (polygon) polygon->count = 0;
   ContactBuffer buf;
@@ -689,8 +736,8 @@ bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchMan
       const Vec3 d = a.vert[sa.face_vert[f0 + k]] - fr.o;
       buf[0].p[k] = Vec2(d.dot(u), d.dot(w));
     }
-    clipHalfPlane(buf[0], fr.d0, fr.dg, buf[1]);  // no tension
-    const AreaMoments mom = areaMoments(buf[1]);
+    const Polygon2& poly = clipHalfPlane(buf[0], fr.d0, fr.dg, buf[1]) ? buf[1] : buf[0];  // no tension
+    const AreaMoments mom = areaMoments(poly);
     const double scale = sa.face_radius[f];
     if (!(mom.area > 1e-12 * scale * scale)) continue;
     const double volume = mom.area * std::max(0.0, fr.overlap(mom.centroid));
@@ -698,7 +745,9 @@ bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchMan
     if (volume > best_volume || best_f < 0) {
       best_volume = volume;
       best_f = f;
-      best_poly = buf[1], best_fr = fr, best_mom = mom;
+      best_poly.n = poly.n;
+      std::copy_n(poly.p.begin(), poly.n, best_poly.p.begin());
+      best_fr = fr, best_mom = mom;
     }
   }
   if (best_f < 0) return false;

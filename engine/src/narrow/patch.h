@@ -44,6 +44,12 @@ inline constexpr int kManifoldMaxPoints = 4;
 /// is within 1 - cos(2.5 deg) = 0.1 % of the penetration normal to either face.
 inline constexpr double kPatchAngleTol = 5.0 * kPi / 180.0;
 
+/// A face-face patch touches where the core faces are less than (r_a + r_b) / cos(angle / 2) apart along the
+/// bisector (docs/patch-contacts.md 1), so its cores can be up to this factor of r_a + r_b apart: 1 /
+/// cos(kPatchAngleTol / 2) = 1.00095. Skips that bound the core distance (the Verlet list's d0) must use
+/// it; the feature contacts touch below r_a + r_b.
+inline const double kPatchReachFactor = 1.0 / std::cos(0.5 * kPatchAngleTol);
+
 /// Share of the face-face manifold in the hand-over to the feature manifold, by the angle between the two
 /// faces [rad]: 1 up to kPatchAngleTol / 2, falling linearly to 0 at kPatchAngleTol. A law that applies
 /// beta (patch) + (1 - beta) (features) is continuous where the patch appears or vanishes by angle; without
@@ -170,12 +176,26 @@ struct CandidateCounts {
   long long ff_patch = 0;          ///< clipped polygon of positive area
 };
 
+/// A face plane of one core with every vertex of the other at least the contact reach r_a + r_b in front of
+/// it: the plane separates the dilated cores, so the pair does not touch (docs/patch-contacts.md 4,
+/// "Temporal coherence"). The contact loop keeps the one found for a pair and tests it first next step.
+struct SeparatingFace {
+  int side = -1;  ///< 0: a face of A (B's vertices in front of it); 1: a face of B; -1: none
+  int face = -1;  ///< the face, local to its core
+};
+
+/// True when `s` (side >= 0) still separates A and B by the reach: the other core's vertices all lie at
+/// least r_a + r_b in front of the face's plane (the outcode test of section 5 for one face). At most one
+/// dot product per vertex of the other core, stopping at the first vertex that fails.
+bool separatedByFace(const PosedCore& a, const PosedCore& b, const SeparatingFace& s);
+
 /// The contact manifold of A and B: the face-face patch of largest overlap volume (area times mean overlap)
 /// when a face pair touches, else the feature contacts, else kNone. Swapping A and B gives the same points,
 /// overlaps and weights with opposite normals (up to round-off in which points a reduction picks on exact
-/// ties, docs/patch-contacts.md 2).
+/// ties, docs/patch-contacts.md 2). `separating`, when non-null, is set to a face plane that separates the
+/// cores when the outcodes found one (the manifold is then kNone), else to none.
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr,
-                                   PatchPolygon* polygon = nullptr);
+                                   PatchPolygon* polygon = nullptr, SeparatingFace* separating = nullptr);
 
 /// Only the face-face rule: true and `out` set when a face pair touches with positive patch area.
 bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,

@@ -99,6 +99,7 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
       failure.kind = FailureKind::kShapeTooLarge;
       failure.message = err;
     }
+    list.setPairsOnly(patch.ready(), kPatchReachFactor);  // the patch law reads no feature pairs
   }
 }
 
