@@ -40,12 +40,12 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
   if (cache && cache->sep.side >= 0) {
     // Most listed pairs of a packing do not touch and stay apart along the plane that separated them last
     // step: one dot product per vertex of the other core instead of the outcodes of both.
-    if (separatedByFace(a, b, cache->sep)) {
+    if (separatedByPlane(a, b, cache->sep)) {
       out.count = 0;
       out.kind = ManifoldKind::kNone;
       return;
     }
-    cache->sep = SeparatingFace{};
+    cache->sep = SeparatingPlane{};
   }
   if (cache && cache->fa >= 0) {
     PatchManifold m;
@@ -54,7 +54,7 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
       return;
     }
   }
-  SeparatingFace sep;
+  SeparatingPlane sep;
   const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep);
   if (cache) {
     cache->fa = m.kind == ManifoldKind::kFaceFace ? m.face_a : -1;
@@ -73,30 +73,31 @@ void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out) {
   const int nv = static_cast<int>(s.vert.size());
   // Vertex contacts: for a convex core against a plane or the inside of a cylinder the nearest core point
   // is a vertex, so these are the exact contacts of the core's corners.
-  std::array<ManifoldPoint, kPatchMaxVerts> pts;
+  std::array<PointContact, kPatchMaxVerts> pts;
   int n = 0;
   for (int v = 0; v < nv; ++v) {
     const double gap = wall.gap(a.vert[v]);
     if (!(gap < a.r_s)) continue;
-    ManifoldPoint& p = pts[n++];
+    PointContact& p = pts[n++];
     p.normal = wall.normal(a.vert[v]);
     p.overlap = a.r_s - gap;
     p.point = a.vert[v] + p.normal * (a.r_s - 0.5 * p.overlap);
   }
   if (n == 0) {
-    out = BlendedManifold{};
+    out.count = 0;
+    out.kind = ManifoldKind::kNone;
     return;
   }
-  const PatchManifold verts = reducePointContacts(pts.data(), n, s.reach);
   PatchManifold face;
   if (wall.shape == Wall::Shape::kPlaneZ0) {
-    // Floor: gap(p) = p.z = 0 - n . p with n = -z (grain into wall).
+    // Floor: gap(p) = p.z = 0 - n . p with n = -z (grain into wall). A face at full weight is the whole
+    // manifold, so the vertex reduction is made only when the face patch does not cover it.
     if (facePlanePatch(a, Vec3(0, 0, -1), 0.0, face) && patchBlendWeight(face.face_angle_rad) >= 1.0) {
       blendManifolds(face, PatchManifold{}, out);
       return;
     }
   }
-  blendManifolds(face, verts, out);
+  blendManifolds(face, reducePointContacts(pts.data(), n, s.reach), out);
 }
 
 std::string PatchContacts::init(const World& w) {
@@ -105,7 +106,6 @@ std::string PatchContacts::init(const World& w) {
   const ShapeTable& t = w.shapes;
   const int n = w.size();
   shapes_.reserve(n);
-  edge_begin_.assign(n + 1, 0);
   for (int i = 0; i < n; ++i) {
     ConvexPolyhedron core;
     const int v0 = t.vert_begin[i];
@@ -122,10 +122,8 @@ std::string PatchContacts::init(const World& w) {
       return "grain " + std::to_string(i) + ": " + r.error + " (contact_model \"patch\")";
     }
     shapes_.push_back(std::move(*r.shape));
-    edge_begin_[i + 1] = edge_begin_[i] + static_cast<int>(shapes_.back().edge.size());
   }
   face_center_world_.assign(t.faceCount(), Vec3::Zero());
-  edge_center_world_.assign(edge_begin_[n], Vec3::Zero());
   return "";
 }
 
@@ -137,8 +135,6 @@ void PatchContacts::pose(const World& w, int threads) {
     const Vec3& x = w.x[i];
     Vec3* fc = face_center_world_.data() + t.face_begin[i];
     for (std::size_t f = 0; f < s.face_center.size(); ++f) fc[f] = x + r * s.face_center[f];
-    Vec3* ec = edge_center_world_.data() + edge_begin_[i];
-    for (std::size_t e = 0; e < s.edge_center.size(); ++e) ec[e] = x + r * s.edge_center[e];
   });
 }
 
@@ -149,7 +145,6 @@ PosedCore PatchContacts::core(const World& w, int i) const {
   c.vert = w.vert_world.data() + t.vert_begin[i];
   c.face_normal = w.normal_world.data() + t.face_begin[i];
   c.face_center = face_center_world_.data() + t.face_begin[i];
-  c.edge_center = edge_center_world_.data() + edge_begin_[i];
   c.center = w.x[i];
   c.r_s = w.radius[i];
   return c;

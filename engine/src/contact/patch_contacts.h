@@ -44,7 +44,7 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
 struct FaceCache {
   int a = -1, b = -1;  ///< the grain pair it belongs to (the pair index changes at list rebuilds)
   int fa = -1, fb = -1;
-  SeparatingFace sep;  ///< set when the last manifold was empty because this plane separated the cores
+  SeparatingPlane sep;  ///< set when the last manifold was empty because this plane separated the cores
 };
 
 /// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
@@ -59,8 +59,8 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
 /// the tube (curved) gets the vertex contacts alone.
 void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out);
 
-/// The patch law's state for one run: a PatchShape per grain, the world face and edge centres (refreshed
-/// by pose()), and the normal elastic energy of each contact of the last evaluation, which
+/// The patch law's state for one run: a PatchShape per grain, the world face centres (refreshed by
+/// pose()), and the normal elastic energy of each contact of the last evaluation, which
 /// Solver::elasticEnergy reads (recomputing manifolds there would be a second narrow phase).
 class PatchContacts {
  public:
@@ -68,7 +68,7 @@ class PatchContacts {
   /// core is too large for the fixed buffers of narrow/patch.h (empty on success).
   std::string init(const World& w);
   bool ready() const { return !shapes_.empty(); }
-  /// Refresh the world face and edge centres from w.x and w.rot (after updateWorldGeometry).
+  /// Refresh the world face centres from w.x and w.rot (after updateWorldGeometry).
   void pose(const World& w, int threads);
   /// The posed core of grain i (valid until the next pose()).
   PosedCore core(const World& w, int i) const;
@@ -100,9 +100,7 @@ class PatchContacts {
 
  private:
   std::vector<PatchShape> shapes_;
-  std::vector<int> edge_begin_;          ///< (ngrain + 1) into edge_center_
   std::vector<Vec3> face_center_world_;  ///< (nface) indexed like w.normal_world
-  std::vector<Vec3> edge_center_world_;  ///< (sum of the shapes' edges)
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the

@@ -155,7 +155,7 @@ struct CullCodes {
     return separatingFace(sa, sb).side >= 0;
   }
   /// The face of that test: the lowest face of A whose bit every vertex of B has, else of B, else none.
-  SeparatingFace separatingFace(const PatchShape& sa, const PatchShape& sb) const {
+  SeparatingPlane separatingFace(const PatchShape& sa, const PatchShape& sb) const {
     std::uint64_t and_b = ~std::uint64_t{0}, and_a = ~std::uint64_t{0};
     for (std::size_t v = 0; v < sb.vert.size(); ++v) and_b &= vert_b[v];
     if (and_b != 0) return {0, std::countr_zero(and_b)};
@@ -244,13 +244,19 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
 /// the area-weighted first moment over the polygon exactly (docs/patch-contacts.md 2).
 void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& fr, PatchManifold& out) {
   const double half_tr = 0.5 * (m.sxx + m.syy);
-  const double dev = std::hypot(0.5 * (m.sxx - m.syy), m.sxy);
+  const double hx = 0.5 * (m.sxx - m.syy);
+  const double dev = std::sqrt(hx * hx + m.sxy * m.sxy);
   const double l1 = half_tr + dev;
   const double l2 = std::max(0.0, half_tr - dev);
   Vec2 e1;
   if (dev > 1e-9 * half_tr) {
-    const double phi = 0.5 * std::atan2(2.0 * m.sxy, m.sxx - m.syy);
-    e1 = Vec2(std::cos(phi), std::sin(phi));
+    // The eigenvector of l1 of [[hx, sxy], [sxy, -hx]] + half_tr I, from whichever row has no cancellation
+    // (hx + dev, or dev - hx, both >= dev); oriented with e1.x >= 0 as the half angle of atan2 gave it
+    // (the point order, so the sum order of the four forces, stays that of the trigonometric form; no
+    // atan2, sin or cos per patch).
+    e1 = hx >= 0.0 ? Vec2(hx + dev, m.sxy) : Vec2(m.sxy, dev - hx);
+    if (e1.x() < 0.0) e1 = -e1;
+    e1 /= e1.norm();
   } else {
     // Isotropic second moments: every orthonormal pair is exact; take the direction of the vertex farthest
     // from the centroid, which depends on the polygon only (not on the in-plane basis).
@@ -350,10 +356,7 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
 }
 
 /// One touching feature pair of the fallback.
-struct FeatureContact {
-  Vec3 point, normal;
-  double overlap;
-};
+using FeatureContact = PointContact;
 
 /// Bounded collection of feature contacts: past capacity the shallowest is replaced by a deeper one.
 struct ContactBuffer {
@@ -373,8 +376,17 @@ struct ContactBuffer {
 
 /// Gathers (into `buf`, when non-null) and counts the touching vertex-face, face-vertex and edge-edge pairs
 /// with reach r_a + r_b + extra.
+/// The closest pair of core points among the feature pairs whose exact distance was computed.
+struct ClosestPair {
+  double dist = 1e300;
+  Vec3 pa = Vec3::Zero(), pb = Vec3::Zero();  ///< on A, on B [m]
+  void offer(double d, const Vec3& on_a, const Vec3& on_b) {
+    if (d < dist) dist = d, pa = on_a, pb = on_b;
+  }
+};
+
 void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& codes, double extra,
-                    CandidateCounts* counts, ContactBuffer* buf) {
+                    CandidateCounts* counts, ContactBuffer* buf, ClosestPair* closest = nullptr) {
   const PatchShape& sa = *a.shape;
   const PatchShape& sb = *b.shape;
   const double ra = a.r_s + 0.5 * extra;
@@ -400,6 +412,7 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
         const Vec3 cp =
             closestPointPolygon(p, pf.vert, &sf.face_vert[f0], sf.face_begin[f + 1] - f0, pf.face_normal[f]);
         const double dist = (cp - p).norm();
+        if (closest) closest->offer(dist, v_is_a ? p : cp, v_is_a ? cp : p);
         if (!(dist < reach) || dist <= 1e-300) continue;
         if (counts) ++counts->vf_touching;
         if (buf) {
@@ -417,24 +430,31 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
   const int nea = static_cast<int>(sa.edge.size());
   const int neb = static_cast<int>(sb.edge.size());
   // B's edges that survive the outcode test, once (a stack list of indices).
+  // Edge midpoints from the world vertices (the edge balls' centres), so no world edge array is posed.
   std::array<int, 3 * kPatchMaxVerts> live_b;
+  std::array<Vec3, 3 * kPatchMaxVerts> mid_b;
   int n_live_b = 0;
   for (int e = 0; e < neb && n_live_b < static_cast<int>(live_b.size()); ++e) {
-    if ((codes.vert_b[sb.edge[e][0]] & codes.vert_b[sb.edge[e][1]]) == 0) live_b[n_live_b++] = e;
+    if ((codes.vert_b[sb.edge[e][0]] & codes.vert_b[sb.edge[e][1]]) == 0) {
+      mid_b[n_live_b] = 0.5 * (b.vert[sb.edge[e][0]] + b.vert[sb.edge[e][1]]);
+      live_b[n_live_b++] = e;
+    }
   }
   for (int ea = 0; ea < nea; ++ea) {
     const Vec3& p0 = a.vert[sa.edge[ea][0]];
     const Vec3& p1 = a.vert[sa.edge[ea][1]];
     if ((codes.vert_a[sa.edge[ea][0]] & codes.vert_a[sa.edge[ea][1]]) != 0) continue;
     if (counts) counts->ee_after_outcode += n_live_b;
+    const Vec3 mid_a = 0.5 * (p0 + p1);
     for (int k = 0; k < n_live_b; ++k) {
       const int eb = live_b[k];
       const double rr = sa.edge_radius[ea] + sb.edge_radius[eb] + reach;
-      if ((a.edge_center[ea] - b.edge_center[eb]).squaredNorm() >= rr * rr) continue;
+      if ((mid_a - mid_b[k]).squaredNorm() >= rr * rr) continue;
       if (counts) ++counts->ee_after_sphere;
       Vec3 ca, cb;
       closestSegmentSegment(p0, p1, b.vert[sb.edge[eb][0]], b.vert[sb.edge[eb][1]], ca, cb);
       const double dist = (cb - ca).norm();
+      if (closest) closest->offer(dist, ca, cb);
       if (!(dist < reach) || dist <= 1e-300) continue;
       if (counts) ++counts->ee_touching;
       if (buf) {
@@ -587,7 +607,6 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
   for (const auto& [key, unused] : edge_index) {
     (void)unused;
     s.edge.push_back({key.first, key.second});
-    s.edge_center.push_back(0.5 * (core.vertices[key.first] + core.vertices[key.second]));
     s.edge_radius.push_back(0.5 * (core.vertices[key.first] - core.vertices[key.second]).norm());
   }
   if (static_cast<int>(s.edge.size()) > 3 * kPatchMaxVerts) {
@@ -605,7 +624,6 @@ PosedCore PosedGrain::view() const {
   c.vert = vert.data();
   c.face_normal = face_normal.data();
   c.face_center = face_center.data();
-  c.edge_center = edge_center.data();
   c.center = x;
   c.r_s = r_s;
   return c;
@@ -620,7 +638,6 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   for (const Vec3& v : shape.vert) g.vert.push_back(x + rot * v);
   for (const Vec3& n : shape.face_normal) g.face_normal.push_back(rot * n);
   for (const Vec3& c : shape.face_center) g.face_center.push_back(x + rot * c);
-  for (const Vec3& c : shape.edge_center) g.edge_center.push_back(x + rot * c);
   return g;
 }
 
@@ -658,9 +675,19 @@ PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateC
   return out;
 }
 
-bool separatedByFace(const PosedCore& a, const PosedCore& b, const SeparatingFace& s) {
+bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPlane& s) {
   if (s.side < 0) return false;
   const double reach = a.r_s + b.r_s;
+  if (s.side == 2) {
+    const Vec3& n = s.axis;
+    const int na = static_cast<int>(a.shape->vert.size()), nb = static_cast<int>(b.shape->vert.size());
+    double top_a = -1e300;
+    for (int v = 0; v < na; ++v) top_a = std::max(top_a, n.dot(a.vert[v]));
+    const double need = top_a + kPatchReachFactor * reach;
+    for (int v = 0; v < nb; ++v)
+      if (!(n.dot(b.vert[v]) >= need)) return false;
+    return true;
+  }
   const PosedCore& pf = s.side == 0 ? a : b;  // the face's core
   const PosedCore& pv = s.side == 0 ? b : a;  // the vertices' core
   const Vec3& n = pf.face_normal[s.face];
@@ -672,16 +699,45 @@ bool separatedByFace(const PosedCore& a, const PosedCore& b, const SeparatingFac
   return true;
 }
 
+namespace {
+
+/// A separating axis for a pair that touches nowhere and has no separating face plane (cores apart across
+/// an edge or a corner, common between diagonal neighbours of a packing): the direction between the
+/// closest points of the feature pairs within 2 (r_a + r_b), which for two convex cores is the axis of
+/// largest separation when it is their true closest pair; else the line of centres. Kept only if
+/// separatedByPlane confirms it, so a poor guess costs this call and nothing after.
+SeparatingPlane findSeparatingAxis(const PosedCore& a, const PosedCore& b) {
+  const double reach = a.r_s + b.r_s;
+  CullCodes codes;
+  codes.compute(a, b, 2.0 * reach);
+  ClosestPair closest;
+  gatherFeatures(a, b, codes, reach, nullptr, nullptr, &closest);
+  SeparatingPlane s;
+  s.side = 2;
+  if (closest.dist < 1e300 && closest.dist > 0.0) {
+    s.axis = (closest.pb - closest.pa) / closest.dist;
+    if (separatedByPlane(a, b, s)) return s;
+  }
+  const Vec3 d = b.center - a.center;
+  if (d.squaredNorm() > 0.0) {
+    s.axis = d.normalized();
+    if (separatedByPlane(a, b, s)) return s;
+  }
+  return SeparatingPlane{};
+}
+
+}  // namespace
+
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
-                                   PatchPolygon* polygon, SeparatingFace* separating) {
+                                   PatchPolygon* polygon, SeparatingPlane* separating) {
   PatchManifold out;
-  if (separating) *separating = SeparatingFace{};
+  if (separating) *separating = SeparatingPlane{};
   const double reach = a.r_s + b.r_s;
   if (grainsApart(a, b, reach, counts)) return out;
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts) {  // counting runs every level
-    const SeparatingFace sep = codes.separatingFace(*a.shape, *b.shape);
+    const SeparatingPlane sep = codes.separatingFace(*a.shape, *b.shape);
     if (sep.side >= 0) {
       if (separating) *separating = sep;
       return out;
@@ -692,6 +748,7 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
   ContactBuffer buf;
   gatherFeatures(a, b, codes, 0.0, counts, &buf);
   reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  if (separating && out.kind == ManifoldKind::kNone) *separating = findSeparatingAxis(a, b);
   return out;
 }
 
@@ -764,9 +821,9 @@ bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchMan
   return true;
 }
 
-PatchManifold reducePointContacts(const ManifoldPoint* contacts, int n, double scale) {
+PatchManifold reducePointContacts(const PointContact* contacts, int n, double scale) {
   ContactBuffer buf;
-  for (int i = 0; i < n; ++i) buf.add({contacts[i].point, contacts[i].normal, contacts[i].overlap});
+  for (int i = 0; i < n; ++i) buf.add(contacts[i]);
   PatchManifold out;
   reduceFeatures(buf, scale, out);
   return out;

@@ -71,7 +71,6 @@ struct PatchShape {
   std::vector<Vec3> face_center;         ///< (nface) mean of the face's vertices, body frame [m]
   std::vector<double> face_radius;       ///< (nface) largest |vertex - face_center| of the face [m]
   std::vector<std::array<int, 2>> edge;  ///< (nedge) local vertex pairs, each edge once
-  std::vector<Vec3> edge_center;         ///< (nedge) midpoint, body frame [m]
   std::vector<double> edge_radius;       ///< (nedge) half length [m]
   double reach = 0.0;  ///< largest |vertex| [m]: a ball about the centre that holds the core
 };
@@ -87,17 +86,16 @@ struct PatchShapeResult {
 /// the same core index alike); edges in increasing (low, high) vertex order.
 PatchShapeResult makePatchShape(const ConvexPolyhedron& core_body);
 
-/// A posed core: the shape plus its world-frame vertices, normals and face and edge centres. The pointers
-/// address caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like
-/// the shape's. Not owning. From the engine's arrays: vert = vert_world + (grain's first vertex), face_normal
-/// = normal_world + (grain's first face), when the PatchShape came from the same body-frame core; the face
-/// and edge centres are two more world arrays to refresh with them.
+/// A posed core: the shape plus its world-frame vertices, normals and face centres. The pointers address
+/// caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like the
+/// shape's. Not owning. From the engine's arrays: vert = vert_world + (grain's first vertex), face_normal =
+/// normal_world + (grain's first face), when the PatchShape came from the same body-frame core; the face
+/// centres are one more world array to refresh with them (edge midpoints are taken from the vertices).
 struct PosedCore {
   const PatchShape* shape = nullptr;  ///< the body-frame shape (topology, radii, reach)
   const Vec3* vert = nullptr;         ///< (nvert) world frame [m]
   const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit
   const Vec3* face_center = nullptr;  ///< (nface) world frame [m]
-  const Vec3* edge_center = nullptr;  ///< (nedge) world frame [m]
   Vec3 center = Vec3::Zero();         ///< world position of the body origin [m]
   double r_s = 0.0;                   ///< sphero-radius [m]
 };
@@ -105,10 +103,10 @@ struct PosedCore {
 /// World-frame arrays of one pose, owning; for tests, benchmarks and callers without world arrays of their
 /// own. world point = x + q * body point.
 struct PosedGrain {
-  const PatchShape* shape = nullptr;                              ///< the posed shape (not owned)
-  std::vector<Vec3> vert, face_normal, face_center, edge_center;  ///< world frame, as in PosedCore
-  Vec3 x = Vec3::Zero();                                          ///< [m]
-  double r_s = 0.0;                                               ///< [m]
+  const PatchShape* shape = nullptr;                 ///< the posed shape (not owned)
+  std::vector<Vec3> vert, face_normal, face_center;  ///< world frame, as in PosedCore
+  Vec3 x = Vec3::Zero();                             ///< [m]
+  double r_s = 0.0;                                  ///< [m]
   /// The non-owning view of these arrays (valid while this object lives and is not resized).
   PosedCore view() const;
 };
@@ -176,26 +174,31 @@ struct CandidateCounts {
   long long ff_patch = 0;          ///< clipped polygon of positive area
 };
 
-/// A face plane of one core with every vertex of the other at least the contact reach r_a + r_b in front of
-/// it: the plane separates the dilated cores, so the pair does not touch (docs/patch-contacts.md 4,
-/// "Temporal coherence"). The contact loop keeps the one found for a pair and tests it first next step.
-struct SeparatingFace {
-  int side = -1;  ///< 0: a face of A (B's vertices in front of it); 1: a face of B; -1: none
-  int face = -1;  ///< the face, local to its core
+/// A plane that separates the dilated cores of a grain pair, so the pair does not touch
+/// (docs/patch-contacts.md 4, "Temporal coherence"). The contact loop keeps the one found for a pair and
+/// tests it first next step. Either a face plane of one core with every vertex of the other at least the
+/// contact reach r_a + r_b in front of it (the outcode test of section 5 for one face), or a world axis
+/// along which B's vertices lie at least kPatchReachFactor (r_a + r_b) beyond A's (then no feature pair is
+/// within r_a + r_b and no face pair within the reach of a patch: the full search would find nothing).
+struct SeparatingPlane {
+  int side = -1;  ///< 0: a face of A (B's vertices in front of it); 1: a face of B; 2: `axis`; -1: none
+  int face = -1;  ///< the face, local to its core (side 0, 1)
+  Vec3 axis = Vec3::Zero();  ///< unit, A -> B (side 2)
 };
 
-/// True when `s` (side >= 0) still separates A and B by the reach: the other core's vertices all lie at
-/// least r_a + r_b in front of the face's plane (the outcode test of section 5 for one face). At most one
-/// dot product per vertex of the other core, stopping at the first vertex that fails.
-bool separatedByFace(const PosedCore& a, const PosedCore& b, const SeparatingFace& s);
+/// True when `s` (side >= 0) still separates A and B as described there. At most one dot product per
+/// vertex of each core, stopping at the first vertex of the other core that fails.
+bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPlane& s);
 
 /// The contact manifold of A and B: the face-face patch of largest overlap volume (area times mean overlap)
 /// when a face pair touches, else the feature contacts, else kNone. Swapping A and B gives the same points,
 /// overlaps and weights with opposite normals (up to round-off in which points a reduction picks on exact
-/// ties, docs/patch-contacts.md 2). `separating`, when non-null, is set to a face plane that separates the
-/// cores when the outcodes found one (the manifold is then kNone), else to none.
+/// ties, docs/patch-contacts.md 2). `separating`, when non-null and the manifold is kNone, is set to a
+/// separating plane: a face plane when the outcodes found one, else the axis between the closest points of
+/// the cores' features within 2 (r_a + r_b) (or the line of centres) where it separates them by the
+/// reach of a patch; else to none.
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr,
-                                   PatchPolygon* polygon = nullptr, SeparatingFace* separating = nullptr);
+                                   PatchPolygon* polygon = nullptr, SeparatingPlane* separating = nullptr);
 
 /// Only the face-face rule: true and `out` set when a face pair touches with positive patch area.
 bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
@@ -219,11 +222,19 @@ PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateC
 /// touches with positive patch area.
 bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out);
 
-/// Reduces point contacts (point, normal, overlap > 0 each; weight ignored) to at most four with
+/// One touching point contact (a wall vertex, a feature pair): no default values, so a stack array of
+/// kPatchMaxVerts of them costs nothing until filled.
+struct PointContact {
+  Vec3 point;      ///< contact point [m]
+  Vec3 normal;     ///< unit, from A to B (grain into wall)
+  double overlap;  ///< > 0 [m]
+};
+
+/// Reduces point contacts (point, normal, overlap > 0 each) to at most four with
 /// overlap-proportional weights, by the fallback's rule (section 4; past kPatchMaxFeatureContacts the
 /// shallowest are dropped). `scale` [m]: a length of the grains, for the collinearity tolerances. kNone when
 /// n = 0. The wall manifolds of vertex contacts use it.
-PatchManifold reducePointContacts(const ManifoldPoint* contacts, int n, double scale);
+PatchManifold reducePointContacts(const PointContact* contacts, int n, double scale);
 
 /// Runs every cull level with the reach r_a + r_b + margin_m and counts the feature pairs that pass each and
 /// whose exact distance is below that reach (no manifold is built). margin_m = 0 is the contact test, the
