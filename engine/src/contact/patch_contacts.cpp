@@ -12,7 +12,11 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
   double beta = patch.kind == ManifoldKind::kFaceFace ? patchBlendWeight(patch.face_angle_rad) : 0.0;
   if (features.kind == ManifoldKind::kNone || features.count == 0) beta = patch.count > 0 ? 1.0 : 0.0;
   if (patch.kind == ManifoldKind::kNone || patch.count == 0) beta = 0.0;
-  out = BlendedManifold{};
+  // The header fields only: the points past `count` are not read (no zeroing of 8 points per pair).
+  out.count = 0;
+  out.normal = Vec3::UnitZ();
+  out.centroid = Vec3::Zero();
+  out.kind = ManifoldKind::kNone;
   Vec3 nsum = Vec3::Zero(), csum = Vec3::Zero();
   auto add = [&](const PatchManifold& m, double share) {
     if (share <= 0.0) return;

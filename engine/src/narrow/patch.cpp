@@ -288,7 +288,7 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
 /// The manifold of the face pair (fa, fb) from its clipped polygon.
 void fillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb, const Polygon2& poly,
                    const PatchFrame& fr, const AreaMoments& mom, PatchManifold& out) {
-  out = PatchManifold{};
+  // Every field is set below (count, points and mean_overlap by patchPoints): no zeroing of the record.
   out.kind = ManifoldKind::kFaceFace;
   out.face_a = fa;
   out.face_b = fb;
