@@ -570,6 +570,49 @@ void bruteForce(const PosedCore& a, const PosedCore& b, double reach, long long&
   }
 }
 
+// The separating planes the contact loop caches (docs/patch-contacts.md 4, "Temporal coherence") are
+// sound: where computePatchManifold reports one, no feature pair of the two cores is within the reach it
+// claims (brute force), separatedByPlane confirms it on the same pose, and it no longer holds once the
+// grains are pushed together. Both kinds occur in a packing: face planes (neighbours across a shared face
+// just apart) and axes (diagonal neighbours apart across an edge or a corner).
+TEST(PatchVoronoi, SeparatingPlanesAreSound) {
+  const VoronoiGrains g = voronoiGrains(-0.02);  // contact radius 0.98 r_s: shared faces 0.04 r_s apart
+  int faces = 0, axes = 0, none = 0;
+  for (std::size_t i = 0; i < g.posed.size(); ++i) {
+    for (std::size_t j = i + 1; j < g.posed.size(); ++j) {
+      const PosedCore a = g.posed[i].view(), b = g.posed[j].view();
+      const double reach = a.r_s + b.r_s;
+      if ((a.center - b.center).norm() >= a.shape->reach + b.shape->reach + reach) continue;
+      SeparatingPlane sep;
+      const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep);
+      if (sep.side < 0) {
+        ++none;
+        continue;
+      }
+      EXPECT_EQ(m.kind, ManifoldKind::kNone);
+      EXPECT_TRUE(separatedByPlane(a, b, sep));
+      long long vf = 0, ee = 0;
+      bruteForce(a, b, sep.side == 2 ? kPatchReachFactor * reach : reach, vf, ee);
+      EXPECT_EQ(vf + ee, 0) << "grains " << i << ", " << j << " side " << sep.side;
+      (sep.side == 2 ? axes : faces) += 1;
+      // Pushed together along the line of centres until the cores meet: the plane must fail.
+      PosedGrain moved = g.posed[j];
+      const Vec3 shift = (a.center - b.center).normalized() * (2.0 * reach + 0.5 * g.d);
+      for (Vec3& v : moved.vert) v += shift;
+      for (Vec3& c : moved.face_center) c += shift;
+      moved.x += shift;
+      long long vf2 = 0, ee2 = 0;
+      bruteForce(a, moved.view(), reach, vf2, ee2);
+      if (vf2 + ee2 > 0) {
+        EXPECT_FALSE(separatedByPlane(a, moved.view(), sep));
+      }
+    }
+  }
+  std::printf("separating planes: %d face planes, %d axes, %d close pairs without one\n", faces, axes, none);
+  EXPECT_GT(faces, 100);
+  EXPECT_GT(axes, 0);
+}
+
 void printCounts(const char* what, const CandidateCounts& c) {
   auto pct = [](long long n, long long total) { return total > 0 ? 100.0 * n / total : 0.0; };
   std::printf("%s: %lld grain pairs (%lld rejected by bounding balls)\n", what, c.grain_pairs,
