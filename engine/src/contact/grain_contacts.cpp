@@ -120,7 +120,7 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
       // apart: the relative motion bounds the change, so a column falling as a block does not widen the
       // window.
       // Under `patch` a face patch can touch at core distances up to r_sum / cos(kPatchAngleTol / 2) (its
-      // overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md 5).
+      // overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md 4).
       const double reach = ctx.patch ? r_sum * kPatchReachFactor : r_sum;
       const double slack = reach + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
