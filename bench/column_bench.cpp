@@ -152,6 +152,9 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool
     r.stats = solver.stats();
     for (int s = 0; s < SolverStats::kStageCount; ++s) r.stats.stage_s[s] -= primed.stage_s[s];
     r.stats.rebuilds -= primed.rebuilds;
+    r.stats.partial_rebuilds -= primed.partial_rebuilds;
+    r.stats.relisted_grains -= primed.relisted_grains;
+    r.stats.rebuild_s -= primed.rebuild_s;
     r.threads = solver.threads();
     r.failed = solver.failure().failed;
     r.failure = solver.failure().message;
@@ -181,6 +184,9 @@ nlohmann::json repeatJson(const RepeatResult& r) {
           {"n_grains", r.n_grains},
           {"stage_s", stages},
           {"rebuilds", r.stats.rebuilds},
+          {"partial_rebuilds", r.stats.partial_rebuilds},
+          {"relisted_grains", r.stats.relisted_grains},
+          {"rebuild_s", r.stats.rebuild_s},
           {"grain_pairs", r.stats.grain_pairs},
           {"feature_pairs", r.stats.feature_pairs},
           {"active_contacts", r.stats.active_contacts},
@@ -248,7 +254,9 @@ void printHuman(const ModelResult& m) {
     std::printf("            stages [s]:");
     for (int k = 0; k < SolverStats::kStageCount; ++k)
       std::printf(" %s %.3f", kStageNames[k], r.stats.stage_s[k]);
-    std::printf("\n");
+    std::printf(" (of broad, rebuilds %.3f: %lld partial, %lld grains re-listed)\n", r.stats.rebuild_s,
+                static_cast<long long>(r.stats.partial_rebuilds),
+                static_cast<long long>(r.stats.relisted_grains));
     if (r.failed) std::printf("            failure: %s\n", r.failure.c_str());
   }
   std::printf("  median: %.4g particle-steps/s\n", median(pss));

@@ -3,6 +3,7 @@
 # against closed forms (docs/engine.md 5-8), contact geometry edge cases, the golden trajectories, the
 # same bits on any thread count, the numerical guard and the records of a column run.
 add_executable(test_engine
+  ${CMAKE_CURRENT_LIST_DIR}/broad/test_verlet_list.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_damping.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_mechsys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_tangential.cpp

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "narrow/feature_key.h"
 #include "narrow/feature_pair.h"
 
@@ -58,11 +59,11 @@ bool VerletList::needsRebuild(const World& w, double skin, int threads) {
   return false;
 }
 
-void VerletList::polyFeatures(const World& w, double skin, int a, int b, Scratch& sc) const {
+void VerletList::polyFeatures(const World& w, double skin, double margin, int a, int b, Scratch& sc) const {
   const ShapeTable& s = w.shapes;
   const std::vector<Vec3>& vw = w.vert_world;
   const double r_sum = w.radius[a] + w.radius[b];
-  const double reach = r_sum + skin;
+  const double reach = r_sum + skin + margin;
   const double reach2 = reach * reach;
   const Vec3 u = (w.x[b] - w.x[a]).normalized();
   const int va0 = s.vert_begin[a], va1 = s.vert_begin[a + 1];
@@ -125,7 +126,7 @@ void VerletList::polyFeatures(const World& w, double skin, int a, int b, Scratch
     Vec3 ca, cb;
     if (!featureClosestPoints(s, vw.data(), nw, type, fa, fb, reach, ca, cb)) return;
     const double d2 = (cb - ca).squaredNorm();
-    if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2)});
+    if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2) - margin});
   };
   for (int ea : sc.edges_a)
     for (int eb : sc.edges_b) consider(kEdgeEdge, ea, eb, ea - s.edge_begin[a], eb - s.edge_begin[b]);
@@ -145,27 +146,19 @@ void VerletList::polyFeatures(const World& w, double skin, int a, int b, Scratch
   sc.pairs.push_back({a, b, begin, end, d0_min});
 }
 
-void VerletList::rebuild(const World& w, double skin, int threads) {
-  const int n = w.size();
-  x_ref_ = w.x;
-  q_ref_ = w.q;
-  dx_.assign(n, Vec3::Zero());
-  rot_.assign(n, 0.0);
-  pairs_.clear();
-  features_.clear();
-  if (n == 0) return;
-  grid_.candidatePairs(w, skin, threads, cand_);
-  if (w.shape != GrainShape::kSpheroPolyhedron) {
-    pairs_.reserve(cand_.size());
-    for (const auto& [a, b] : cand_) pairs_.push_back({a, b, 0, 0, 0.0});
-    return;
-  }
+void VerletList::candidateFeatures(const World& w, double skin, int threads,
+                                   const std::vector<char>* relisted, std::vector<ListedPair>& pairs,
+                                   std::vector<ListedFeature>& feats) {
+  pairs.clear();
+  feats.clear();
   const ShapeTable& s = w.shapes;
   face_c_.resize(s.faceCount());
   const int nf = s.faceCount();
   parallelFor(threads, nf, [&](long f) {
     face_c_[f] = w.normal_world[f].dot(w.vert_world[s.face_vert[s.face_vert_begin[f]]]);
   });
+  // How far a grain's present core may lie from its reference one: 0 for a grain re-listed now.
+  auto margin = [&](int g) { return !relisted || (*relisted)[g] ? 0.0 : dx_[g].norm() + rot_[g]; };
   // Candidates in contiguous blocks, one per thread, each into its own lists; the blocks are joined in
   // order, so the lists are the serial ones whatever the thread count.
   const long nc = static_cast<long>(cand_.size());
@@ -176,26 +169,119 @@ void VerletList::rebuild(const World& w, double skin, int threads) {
     sc.pairs.clear();
     sc.features.clear();
     const auto [lo, hi] = blockOf(nc, t, T);
-    for (long c = lo; c < hi; ++c) polyFeatures(w, skin, cand_[c].first, cand_[c].second, sc);
+    for (long c = lo; c < hi; ++c) {
+      const int a = cand_[c].first, b = cand_[c].second;
+      polyFeatures(w, skin, relisted ? margin(a) + margin(b) : 0.0, a, b, sc);
+    }
   });
   std::size_t np = 0, nfeat = 0;
   for (const Scratch& sc : scratch_) {
     np += sc.pairs.size();
     nfeat += sc.features.size();
   }
-  pairs_.reserve(np);
-  features_.reserve(nfeat);
+  pairs.reserve(np);
+  feats.reserve(nfeat);
   for (Scratch& sc : scratch_) {
-    const int offset = static_cast<int>(features_.size());
+    const int offset = static_cast<int>(feats.size());
     for (ListedPair p : sc.pairs) {
       p.begin += offset;
       p.end += offset;
-      pairs_.push_back(p);
+      pairs.push_back(p);
     }
-    features_.insert(features_.end(), sc.features.begin(), sc.features.end());
-    sc.pairs.clear();
-    sc.features.clear();
+    feats.insert(feats.end(), sc.features.begin(), sc.features.end());
+    release(sc.pairs);  // the rebuild's scratch: not held between rebuilds (base/release.h)
+    release(sc.features);
   }
+}
+
+void VerletList::rebuild(const World& w, double skin, int threads) {
+  const int n = w.size();
+  x_ref_ = w.x;
+  if (w.shape == GrainShape::kSpheroPolyhedron) {
+    q_ref_ = w.q;
+    dx_.assign(n, Vec3::Zero());
+    rot_.assign(n, 0.0);
+  }  // spheres: the trigger and the ball test need x_ref only
+  pairs_.clear();
+  features_.clear();
+  if (n == 0) return;
+  grid_.build(w, x_ref_, skin);
+  grid_.allPairs(w, x_ref_, threads, cand_);
+  if (w.shape != GrainShape::kSpheroPolyhedron) {
+    pairs_.reserve(cand_.size());
+    for (const auto& [a, b] : cand_) pairs_.push_back({a, b, 0, 0, 0.0});
+  } else {
+    candidateFeatures(w, skin, threads, nullptr, pairs_, features_);
+  }
+  release(cand_);
+}
+
+int VerletList::rebuildMoved(const World& w, double skin, int threads) {
+  const int n = w.size();
+  // The set to re-list: every grain past a quarter of the skin (those past half are among them).
+  relist_.clear();
+  relist_flag_.assign(n, 0);
+  const double quarter = 0.25 * skin;
+  const bool sphere = w.shape != GrainShape::kSpheroPolyhedron;
+  for (int i = 0; i < n; ++i) {
+    const bool far =
+        sphere ? (w.x[i] - x_ref_[i]).squaredNorm() > quarter * quarter : dx_[i].norm() + rot_[i] > quarter;
+    if (far) {
+      relist_.push_back(i);
+      relist_flag_[i] = 1;
+    }
+  }
+  if (4 * relist_.size() > static_cast<std::size_t>(n)) {
+    rebuild(w, skin, threads);
+    return n;
+  }
+  for (int i : relist_) x_ref_[i] = w.x[i];
+  if (!sphere)
+    for (int i : relist_) q_ref_[i] = w.q[i];
+  grid_.build(w, x_ref_, skin);
+  grid_.pairsOf(w, x_ref_, relist_, relist_flag_, threads, cand_);
+  new_pairs_.clear();
+  new_features_.clear();
+  std::vector<ListedPair>& fresh = scratch_pairs_;
+  std::vector<ListedFeature>& fresh_feat = scratch_features_;
+  if (sphere) {
+    fresh.clear();
+    for (const auto& [a, b] : cand_) fresh.push_back({a, b, 0, 0, 0.0});
+  } else {
+    candidateFeatures(w, skin, threads, &relist_flag_, fresh, fresh_feat);
+  }
+  if (!sphere)
+    for (int i : relist_) {
+      dx_[i].setZero();
+      rot_[i] = 0.0;
+    }
+  // Merge the kept pairs (neither grain re-listed; their references and features are unchanged) with the
+  // fresh ones, both sorted by (a, b).
+  new_pairs_.reserve(pairs_.size());
+  new_features_.reserve(features_.size());
+  auto copy = [&](const ListedPair& p, const std::vector<ListedFeature>& from) {
+    ListedPair q = p;
+    q.begin = static_cast<int>(new_features_.size());
+    new_features_.insert(new_features_.end(), from.begin() + p.begin, from.begin() + p.end);
+    q.end = static_cast<int>(new_features_.size());
+    new_pairs_.push_back(q);
+  };
+  std::size_t k = 0;
+  for (const ListedPair& p : pairs_) {
+    if (relist_flag_[p.a] || relist_flag_[p.b]) continue;
+    while (k < fresh.size() && (fresh[k].a < p.a || (fresh[k].a == p.a && fresh[k].b < p.b)))
+      copy(fresh[k++], fresh_feat);
+    copy(p, features_);
+  }
+  while (k < fresh.size()) copy(fresh[k++], fresh_feat);
+  pairs_.swap(new_pairs_);
+  features_.swap(new_features_);
+  release(new_pairs_);
+  release(new_features_);
+  release(fresh);
+  release(fresh_feat);
+  release(cand_);
+  return static_cast<int>(relist_.size());
 }
 
 }  // namespace runout::engine

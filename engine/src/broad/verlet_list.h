@@ -1,8 +1,12 @@
 // Broad phase, second half: the Verlet lists. Grain pairs from the cell grid; for polyhedra the feature
 // pairs within r_A + r_B + skin (a slab test along the line of centres, then a cull by the other core
-// dilated by the reach, then the exact feature distance). The lists stay valid until some core point
-// moved half the skin (needsRebuild); between rebuilds the motion bounds dx, rot let the contact loop
-// skip listed pairs that cannot touch.
+// dilated by the reach, then the exact feature distance). Each grain has its own reference configuration
+// (x_ref, q_ref: where it was when it was last listed), and the lists hold every pair that is within the
+// skin *at the reference configurations* (or a superset). A grain whose core may have moved half the skin
+// from its reference (needsRebuild) is re-listed alone: its reference becomes its present configuration
+// and only its pairs are recomputed (rebuildMoved); the other grains keep theirs. Between re-listings the
+// motion bounds dx, rot (from each grain's own reference) let the contact loop skip listed pairs that
+// cannot touch. docs/engine.md section 3 has the argument.
 #pragma once
 
 #include <cstdint>
@@ -18,14 +22,14 @@ namespace runout::engine {
 struct ListedPair {
   int a, b;  ///< a < b
   int begin, end;
-  double d0_min;  ///< smallest feature distance at the rebuild (polyhedra) [m]
+  double d0_min;  ///< smallest feature d0 of the pair (polyhedra) [m]
 };
 
 /// A listed feature pair.
 struct ListedFeature {
   std::uint64_t key;  ///< narrow/feature_key.h; sorted within a grain pair
   int fa, fb;         ///< global feature indices (edge / vertex / face by type)
-  double d0;          ///< core feature distance at the rebuild [m]
+  double d0;          ///< lower bound of the core feature distance at the reference configurations [m]
 };
 
 class VerletList {
@@ -33,12 +37,19 @@ class VerletList {
   /// Size the per-grain arrays for `w` (reach: the farthest core vertex from the centre).
   void init(const World& w);
 
-  /// Whether some core point may have moved more than half the skin since the last rebuild. For
+  /// Whether the core of some grain may have moved more than half the skin from its reference. For
   /// polyhedra it refreshes dx and rot, which the contact loop reads.
   bool needsRebuild(const World& w, double skin_m, int threads);
 
-  /// New lists for the current configuration (pairs and features, sorted by (a, b) then key).
+  /// New lists for the current configuration, every grain re-listed (pairs and features, sorted by
+  /// (a, b) then key).
   void rebuild(const World& w, double skin_m, int threads);
+
+  /// After needsRebuild() said yes: re-list the grains that moved past half the skin, together with those
+  /// past a quarter of it (they would cross soon, each crossing costing a pass over the lists), and only
+  /// their pairs; every grain when that set is more than a quarter of them (a full rebuild is then
+  /// cheaper). Pairs and features stay sorted. Returns the number of grains re-listed.
+  int rebuildMoved(const World& w, double skin_m, int threads);
 
   const std::vector<ListedPair>& pairs() const { return pairs_; }
   const std::vector<ListedFeature>& features() const { return features_; }
@@ -56,12 +67,24 @@ class VerletList {
     std::vector<ListedPair> pairs;
     std::vector<ListedFeature> features;
   };
-  void polyFeatures(const World& w, double skin, int a, int b, Scratch& s) const;
+  /// Feature pairs of (a, b) listed from the present configuration. `margin` bounds how far the present
+  /// cores of a and b lie from their reference ones (0 for grains being re-listed): a pair is listed
+  /// when its present distance is below r_a + r_b + skin + margin, and d0 = distance - margin.
+  void polyFeatures(const World& w, double skin, double margin, int a, int b, Scratch& s) const;
+  /// Pairs and feature pairs of every candidate in cand_ (in parallel blocks joined in order) into
+  /// `pairs`, `feats` (cleared first). `relisted`: null for a full rebuild, else the grains re-listed
+  /// (the others get a margin of dx + rot).
+  void candidateFeatures(const World& w, double skin, int threads, const std::vector<char>* relisted,
+                         std::vector<ListedPair>& pairs, std::vector<ListedFeature>& feats);
 
   CellGrid grid_;
   std::vector<std::pair<int, int>> cand_;
-  std::vector<ListedPair> pairs_;
-  std::vector<ListedFeature> features_;
+  std::vector<ListedPair> pairs_, new_pairs_;
+  std::vector<ListedFeature> features_, new_features_;
+  std::vector<ListedPair> scratch_pairs_;  ///< rebuildMoved: the re-listed grains' pairs
+  std::vector<ListedFeature> scratch_features_;
+  std::vector<int> relist_;        ///< grains re-listed by rebuildMoved
+  std::vector<char> relist_flag_;  ///< (ngrain) 1: in relist_
   std::vector<Vec3> x_ref_;
   std::vector<Quat> q_ref_;
   std::vector<double> reach_;

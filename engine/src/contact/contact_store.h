@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/release.h"
 #include "broad/verlet_list.h"
 #include "engine/world/world.h"
 #include "narrow/feature_key.h"
@@ -53,9 +54,14 @@ struct PairEnergy {
 class ContactStore {
  public:
   /// Take the new lists of `list`, keeping the histories of the pairs and features that stay listed.
-  /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient.
+  /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient. `slots`: keep per-pair force slots and
+  /// the incidence for a parallel contact loop and gather (more than one thread); without them the
+  /// contact loop applies each pair to its grains at once (the same additions in the same order).
   template <class DampingFn>
-  void adopt(const World& w, const VerletList& list, DampingFn g_n_of);
+  void adopt(const World& w, const VerletList& list, DampingFn g_n_of, bool slots);
+
+  /// Whether force, incidence_begin and incidence are kept (adopt's `slots`).
+  bool slots = true;
 
   std::vector<GrainPair> pairs;
   std::vector<FeaturePair> features;
@@ -82,7 +88,7 @@ class ContactStore {
 };
 
 template <class DampingFn>
-void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of) {
+void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, bool with_slots) {
   old_pairs_.swap(pairs);
   old_features_.swap(features);
   old_touch_.swap(feat_touch);
@@ -118,6 +124,11 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
       }
     }
   }
+  // The old lists are only the merge's input: free them (one allocation per rebuild) rather than hold a
+  // second copy of every pair and feature pair for the whole run.
+  release(old_pairs_);
+  release(old_features_);
+  release(old_touch_);
   feat_d0.resize(features.size());
   feat_ref.resize(features.size());
   feat_type.resize(features.size());
@@ -128,8 +139,15 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     if (static_cast<double>(d) > features[f].d0) d = std::nextafter(d, 0.0f);  // conservative: round down
     feat_d0[f] = d;
   }
-  force.resize(pairs.size());
   active.assign(pairs.size(), 0);
+  slots = with_slots;
+  if (!slots) {  // one thread: 96 + 8 bytes a pair not held (docs/engine.md section 17)
+    release(force);
+    release(incidence_begin);
+    release(incidence);
+    return;
+  }
+  force.resize(pairs.size());
   // Incidence in list order.
   const int n = w.size();
   incidence_begin.assign(n + 1, 0);

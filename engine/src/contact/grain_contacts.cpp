@@ -38,13 +38,46 @@ void sphereOverlapFailure(FailureNote& note, std::int64_t order, const World& w,
   note.merge(n);
 }
 
+// One pair's forces onto its two grains, in the order gather() adds them for each grain (a's sums, then
+// b's; the order between two grains does not matter). Used when there are no per-pair slots (one thread:
+// ContactStore::slots), where the pairs are visited in list order, so every grain receives the same
+// additions in the same order as from gather(): the same bits (test_solver_threads).
+inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const PairEnergy* pe, bool rolling,
+                      const ContactContext& ctx, GrainEnergy* energy) {
+  const int a = p.a, b = p.b;
+  w.force[a] -= pf.f_b;
+  w.torque[a] += pf.t_a;
+  if (rolling) w.torque[a] += pf.roll_a;
+  w.force[b] += pf.f_b;
+  w.torque[b] += pf.t_b;
+  if (rolling) w.torque[b] -= pf.roll_a;
+  if (ctx.asleep) {  // a sleeping grain touched by a moving one wakes next step
+    if (ctx.asleep[a] && !ctx.asleep[b] && ctx.speed[b] > ctx.sleep_speed) ctx.wake[a] = 1;
+    if (ctx.asleep[b] && !ctx.asleep[a] && ctx.speed[a] > ctx.sleep_speed) ctx.wake[b] = 1;
+  }
+  if (energy && pe) {
+    energy->fd[a] -= pe->fd_b;
+    energy->td[a] += pe->td_a;
+    energy->ft[a] -= pe->ft_b;
+    energy->tt[a] += pe->tt_a;
+    if (rolling) energy->tr[a] += pf.roll_a;
+    energy->fd[b] += pe->fd_b;
+    energy->td[b] += pe->td_b;
+    energy->ft[b] += pe->ft_b;
+    energy->tt[b] += pe->tt_b;
+    if (rolling) energy->tr[b] -= pf.roll_a;
+  }
+}
+
 }  // namespace
 
-PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const VerletList& list,
-                                   const ContactMaterial& m, const ContactContext& ctx,
+PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletList& list,
+                                   const ContactMaterial& m, const ContactContext& ctx, GrainEnergy* energy,
                                    FailureNote& failure) {
   const long np = static_cast<long>(store.pairs.size());
-  const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, np);
+  // Without slots (one thread) the pairs are applied to their grains as they are evaluated, serially.
+  const bool direct = !store.slots;
+  const int nt = ctx.capture || direct ? 1 : loopThreads(ctx.threads, np);
   touch_.resize(nt);
   notes_.assign(nt, FailureNote{});
   const bool sphere = w.shape == GrainShape::kSphere;
@@ -72,7 +105,25 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
       const double r_sum = w.radius[a] + w.radius[b];
       const Body A{w.x[a], w.v[a], w.omega[a]};
       const Body B{w.x[b], w.v[b], w.omega[b]};
-      PairForce& pf = store.force[k];
+      PairForce local;
+      PairForce& pf = direct ? local : store.force[k];
+      // Without slots, whatever path below marks the pair active (and fills pf) has it applied when the
+      // iteration ends, by every exit (`continue` included): a contact path added later cannot forget it.
+      // Rejected: a call before each `continue`, which a new path could miss and lose its forces silently.
+      struct ApplyAtEnd {
+        bool on;
+        const long k;
+        World& w;
+        const ContactStore& store;
+        const PairForce& pf;
+        bool rolling;
+        const ContactContext& ctx;
+        GrainEnergy* energy;
+        ~ApplyAtEnd() {
+          if (on && store.active[k])
+            applyPair(w, store.pairs[k], pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+        }
+      } apply_at_end{direct, k, w, store, pf, rolling, ctx, energy};
       if (sphere) {
         ContactGap gap;
         if (!sphereGap(w.x[a], w.x[b], r_sum, gap.n, gap.overlap)) {
@@ -240,6 +291,7 @@ PairCounts GrainContacts::evaluate(const World& w, ContactStore& store, const Ve
 
 void GrainContacts::gather(World& w, const ContactStore& store, const ContactMaterial& m,
                            const ContactContext& ctx, GrainEnergy* energy) const {
+  if (!store.slots) return;  // evaluate() applied every pair already
   const int n = w.size();
   const bool rolling = w.shape == GrainShape::kSphere && Law::RollingSlot::active(m);
   // a - b is a + (-b) exactly in IEEE arithmetic, and a pair's force on a is the exact negative of its

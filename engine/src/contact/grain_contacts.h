@@ -24,13 +24,14 @@ struct PairCounts {
 
 class GrainContacts {
  public:
-  /// Forces of every listed pair into store.force / store.active (and store.energy when ctx.energy).
-  /// A guard that fires is noted in `failure` (the first in list order).
-  PairCounts evaluate(const World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
-                      const ContactContext& ctx, FailureNote& failure);
+  /// Forces of every listed pair into store.force / store.active (and store.energy when ctx.energy);
+  /// without slots (store.slots false: one thread) straight onto w.force / w.torque (and `energy`), in
+  /// list order. A guard that fires is noted in `failure` (the first in list order).
+  PairCounts evaluate(World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
+                      const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure);
 
   /// Add each grain's pair forces to w.force / w.torque (and to `energy`), in list order; flag sleeping
-  /// grains pushed by a moving neighbour in ctx.wake.
+  /// grains pushed by a moving neighbour in ctx.wake. Nothing to do without slots.
   void gather(World& w, const ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
               GrainEnergy* energy) const;
 

@@ -1,6 +1,7 @@
 #include "contact/wall_contacts.h"
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
 #include "contact/patch_contacts.h"
@@ -21,26 +22,33 @@ void WallHistory::reset() {
 }
 
 void WallContacts::init(const World& w) {
-  const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
-  const std::size_t slots =
-      poly ? static_cast<std::size_t>(w.shapes.vertCount()) : static_cast<std::size_t>(w.size());
-  for (WallHistory& h : hist_) {
-    h.xi.assign(slots, Vec3::Zero());
-    h.roll.assign(poly ? 0 : slots, Vec3::Zero());
-    h.touch.assign(slots, 0);
-    h.grain_xi.assign(poly ? w.size() : 0, Vec3::Zero());
-    h.grain_touch.assign(poly ? w.size() : 0, 0);
-  }
+  poly_ = w.shape == GrainShape::kSpheroPolyhedron;
+  slots_ = poly_ ? static_cast<std::size_t>(w.shapes.vertCount()) : static_cast<std::size_t>(w.size());
+  grain_slots_ = poly_ ? static_cast<std::size_t>(w.size()) : 0;  // the patch law's per-grain wall springs
 }
 
+// A wall's history exists while the wall does: the tube's (49 bytes a sphere, 25 a core vertex) is freed
+// when the column is released rather than held, zero, for the whole run-out.
 void WallContacts::set(int k, const Wall& wall) {
   walls_[k] = wall;
   present_[k] = true;
+  WallHistory& h = hist_[k];
+  if (h.xi.size() == slots_) return;  // replaced: the histories stay
+  h.xi.assign(slots_, Vec3::Zero());
+  h.roll.assign(poly_ ? 0 : slots_, Vec3::Zero());
+  h.touch.assign(slots_, 0);
+  h.grain_xi.assign(grain_slots_, Vec3::Zero());
+  h.grain_touch.assign(grain_slots_, 0);
 }
 
 void WallContacts::remove(int k) {
   present_[k] = false;
-  hist_[k].reset();
+  WallHistory& h = hist_[k];
+  release(h.xi);
+  release(h.roll);
+  release(h.touch);
+  release(h.grain_xi);
+  release(h.grain_touch);
 }
 
 void WallContacts::evaluate(World& w, const std::vector<double>& reach, double margin,

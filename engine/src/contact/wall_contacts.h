@@ -28,9 +28,9 @@ class WallContacts {
  public:
   static constexpr int kFloor = 0, kTube = 1;
 
-  /// Size the histories for `w`; a wall is absent until set().
+  /// Note the history size for `w` (per core vertex or per sphere); a wall is absent until set().
   void init(const World& w);
-  /// Put wall k in place (or replace it).
+  /// Put wall k in place with zero histories (or replace it, keeping them).
   void set(int k, const Wall& wall);
   /// Remove wall k; its histories go with it.
   void remove(int k);
@@ -47,7 +47,10 @@ class WallContacts {
  private:
   std::array<Wall, 2> walls_{};
   std::array<bool, 2> present_{false, false};
-  std::array<WallHistory, 2> hist_;
+  std::array<WallHistory, 2> hist_;  ///< allocated by set(), freed by remove()
+  bool poly_ = false;
+  std::size_t slots_ = 0;
+  std::size_t grain_slots_ = 0;
   std::vector<FailureNote> notes_;
   std::array<std::vector<ContactRecord>, 2> captured_;
 };

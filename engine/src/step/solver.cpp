@@ -146,12 +146,24 @@ void Solver::Impl::computeForces() {
   }
   {
     StageTimer t(stats.stage_s[SolverStats::kBroad]);
-    if (need_rebuild || list.needsRebuild(w, params.skin_m, threads)) {
+    // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
+    // moved past half the skin are re-listed (broad/verlet_list.h).
+    const bool full = need_rebuild;
+    if (full || list.needsRebuild(w, params.skin_m, threads)) {
+      StageTimer tr(stats.rebuild_s);
       ++stats.rebuilds;
       need_rebuild = false;
-      list.rebuild(w, params.skin_m, threads);
+      int relisted = w.size();
+      if (full)
+        list.rebuild(w, params.skin_m, threads);
+      else
+        relisted = list.rebuildMoved(w, params.skin_m, threads);
+      if (relisted < w.size()) ++stats.partial_rebuilds;
+      stats.relisted_grains += relisted;
       const ContactMaterial& m = params.grain_grain;
-      store.adopt(w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); });
+      store.adopt(
+          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); },
+          threads > 1);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
@@ -165,7 +177,7 @@ void Solver::Impl::computeForces() {
   FailureNote pair_failure, wall_failure;
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, pair_failure);
+    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure);
     pairs.gather(w, store, params.grain_grain, ctx, parts);
     stats.active_contacts = c.active;
     stats.max_springs_per_pair = c.max_springs;

@@ -74,7 +74,9 @@ struct EnergyBudget {
 /// Counters and stage timings [s], MuJoCo-style: numerical trouble is counted, not printed.
 struct SolverStats {
   std::int64_t steps = 0;
-  std::int64_t rebuilds = 0;
+  std::int64_t rebuilds = 0;              ///< list rebuilds, full or partial
+  std::int64_t partial_rebuilds = 0;      ///< of them, those that re-listed only the grains that had moved
+  std::int64_t relisted_grains = 0;       ///< grains re-listed, summed over the rebuilds
   std::int64_t grain_pairs = 0;           ///< grain pairs in the Verlet list (last rebuild)
   std::int64_t feature_pairs = 0;         ///< feature pairs in the Verlet list (last rebuild)
   std::int64_t active_contacts = 0;       ///< touching feature pairs / sphere pairs at the last step
@@ -86,6 +88,7 @@ struct SolverStats {
   /// kContacts: grain pairs and their per-grain gather; kWalls: the wall loop.
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
+  double rebuild_s = 0.0;  ///< of kBroad, the list rebuilds and the history merge (the rest: the trigger) [s]
 };
 
 /// Advances a World in time. Owns the contact lists and their histories.
