@@ -5,6 +5,7 @@
 
 #include "base/parallel.h"
 #include "base/release.h"
+#include "narrow/distance.h"
 #include "narrow/feature_key.h"
 #include "narrow/feature_pair.h"
 
@@ -126,6 +127,15 @@ void VerletList::polyFeatures(const World& w, double skin, double margin, int a,
     Vec3 ca, cb;
     if (!featureClosestPoints(s, vw.data(), nw, type, fa, fb, reach, ca, cb)) return;
     const double d2 = (cb - ca).squaredNorm();
+    if (type == kEdgeEdge) {
+      // d0 must bound from below every distance the contact loop will evaluate for this pair; for
+      // near-parallel edges the pair above is not the closest one (narrow/distance.h).
+      const auto& ea = s.edge[fa];
+      const auto& eb = s.edge[fb];
+      const double d = segmentDistanceLowerBound(vw[ea[0]], vw[ea[1]], vw[eb[0]], vw[eb[1]], ca, cb);
+      if (d < reach) feats.push_back({featureKey(type, la, lb), fa, fb, d - margin});
+      return;
+    }
     if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2) - margin});
   };
   for (int ea : sc.edges_a)

@@ -5,10 +5,19 @@
 #pragma once
 
 #include <algorithm>
+#include <cmath>
 
 #include "engine/base/math.h"
 
 namespace runout::engine {
+
+/// Closest point on segment [a,b] to p.
+inline Vec3 closestPointSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 ab = b - a;
+  const double l2 = ab.squaredNorm();
+  if (l2 <= 1e-300) return a;
+  return a + std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) * ab;
+}
 
 /// Two edges whose directions satisfy sin^2(angle) below this are treated as parallel (relative to the
 /// edge lengths, so the test is scale free). 1e-10 is an angle of 1e-5 rad.
@@ -70,12 +79,53 @@ inline constexpr double kParallelSin2 = 1e-10;
   cb = q0 + t * v;
 }
 
-/// Closest point on segment [a,b] to p.
-inline Vec3 closestPointSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
-  const Vec3 ab = b - a;
-  const double l2 = ab.squaredNorm();
-  if (l2 <= 1e-300) return a;
-  return a + std::clamp((p - a).dot(ab) / l2, 0.0, 1.0) * ab;
+/// A lower bound of the distance between segments [p0,p1] and [q0,q1] (the smallest |x - y| over x on one and
+/// y on the other), for the Verlet lists' d0. closestSegmentSegment() does not always give that distance:
+/// for near-parallel segments (kParallelSin2) it takes the middle of the overlap, which is up to about
+/// (overlap length) x angle farther apart than the closest pair (1e-8 m for 1 mm edges at 1e-5 rad). A
+/// list that stored that distance as d0 then skipped edge pairs that had come into contact: a cubic lattice
+/// of sphero-cubes, whose neighbour edges start parallel and tilt apart by less than the threshold, lost
+/// springs of 5e-10 m overlap (docs/engine.md 3). The closest-pair distance is 1-Lipschitz in the vertex
+/// motion, which is what the list's skip test d0 - motion >= r_sum needs, and the middle-of-overlap
+/// distance the contact loop evaluates is never below it.
+///
+/// `ca`, `cb`: closestSegmentSegment's pair for these segments. Non-parallel, that pair is the closest one
+/// and its distance is returned (the same bits as |cb - ca|). Near-parallel, the closest pair is either an
+/// endpoint and its nearest point on the other segment (four candidates) or, where the closest points of
+/// the two lines lie on both segments, that interior pair, whose distance is at least the lines' distance
+/// |r.(u x v)| / |u x v|; the bound is the smallest of these and |cb - ca|. Rejected: sampling the overlap,
+/// which is neither a bound nor cheap.
+[[gnu::always_inline]] inline double segmentDistanceLowerBound(const Vec3& p0, const Vec3& p1, const Vec3& q0,
+                                                               const Vec3& q1, const Vec3& ca,
+                                                               const Vec3& cb) {
+  const double d2_pair = (cb - ca).squaredNorm();
+  const Vec3 u = p1 - p0;
+  const Vec3 v = q1 - q0;
+  const double a = u.squaredNorm();
+  const double e = v.squaredNorm();
+  const double b = u.dot(v);
+  if (a * e - b * b > kParallelSin2 * a * e) return std::sqrt(d2_pair);  // the branch that is exact
+  double d2 = d2_pair;
+  d2 = std::min(d2, (p0 - closestPointSegment(p0, q0, q1)).squaredNorm());
+  d2 = std::min(d2, (p1 - closestPointSegment(p1, q0, q1)).squaredNorm());
+  d2 = std::min(d2, (q0 - closestPointSegment(q0, p0, p1)).squaredNorm());
+  d2 = std::min(d2, (q1 - closestPointSegment(q1, p0, p1)).squaredNorm());
+  double d = std::sqrt(d2);
+  // The interior candidate exists only where the lines' closest points lie on both segments (else two
+  // coplanar edges, whose lines cross metres away, would get a bound of 0 and never be skipped). Their
+  // parameters are ill-conditioned here, but an error of 1e-16 / sin^2 in them only matters within that of
+  // a segment end, where the end candidates above are as close.
+  const double denom = a * e - b * b;
+  if (denom > 0.0) {
+    const Vec3 r = p0 - q0;
+    const double c = u.dot(r), f = v.dot(r);
+    const double s = (b * f - c * e) / denom, t = (a * f - b * c) / denom;
+    const Vec3 n = u.cross(v);
+    const double n2 = n.squaredNorm();
+    if (s >= 0.0 && s <= 1.0 && t >= 0.0 && t <= 1.0 && n2 > 0.0)
+      d = std::min(d, std::abs(r.dot(n)) / std::sqrt(n2));
+  }
+  return d;
 }
 
 /// Closest point to p on a closed convex planar polygon given by a ring of global vertex indices into

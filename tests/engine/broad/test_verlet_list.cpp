@@ -12,6 +12,10 @@
 #include <cstdio>
 
 #include "../step/golden.h"
+#include "broad/verlet_list.h"
+#include "engine/world/world_builder.h"
+#include "narrow/feature_key.h"
+#include "narrow/feature_pair.h"
 
 namespace runout::engine {
 namespace {
@@ -80,6 +84,51 @@ TEST(VerletList, PerGrainRebuildsKeepTheBitsOfRebuildingEveryStepVoronoi) {
   GoldenCase c = goldenVoronoi();
   c.settle_steps = 1200;
   expectSameBits(std::move(c), "Voronoi");
+}
+
+// The d0 skip must hold for near-parallel edges. Two sphero-cubes face to face, B turned about z by
+// 0.9e-5 rad (below the parallel threshold of closestSegmentSegment, which then takes the middle of the
+// edges' overlap); B then turns on to 1.2e-5 rad (past it: the exact closest pair, at an edge end, ~1e-8 m
+// nearer). Every listed feature pair must still be at least d0 minus the motion bound apart, or the contact
+// loop skips it while it touches: the lists stored the middle-of-overlap distance as d0 and lost such
+// springs (0.5-7 nm overlaps) in test_extremes' cubic lattice, on main and with per-grain rebuilds alike.
+TEST(VerletList, TheD0SkipHoldsForNearParallelEdges) {
+  constexpr double kD = 0.002, kRho = 2650.0;
+  const double half = 0.5 * kD / 1.1, rs = 0.1 * half, skin = 0.05 * kD;
+  World w;
+  w.shape = GrainShape::kSpheroPolyhedron;
+  const Vec3 h = Vec3::Constant(half);
+  double m = 0.0, vol = 0.0;
+  Vec3 inertia;
+  boxMass(h, rs, kRho, m, inertia, vol);
+  const double gap = 3e-9;  // cores 2 r_s + 3 nm apart at the middle of the faces
+  const Vec3 xb(2.0 * half + 2.0 * rs + gap, 0.0, 0.0);
+  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3::Zero(), Quat::Identity(), vol);
+  addPolyGrain(w, boxCore(h), rs, m, inertia, xb, Quat(Eigen::AngleAxisd(0.9e-5, Vec3::UnitZ())), vol);
+  updateWorldGeometry(w);
+  VerletList list;
+  list.init(w);
+  list.rebuild(w, skin, 1);
+  ASSERT_EQ(list.pairs().size(), 1u);
+  w.q[1] = Quat(Eigen::AngleAxisd(1.2e-5, Vec3::UnitZ()));
+  updateWorldGeometry(w);
+  ASSERT_FALSE(list.needsRebuild(w, skin, 1)) << "the lists must stay, or nothing is tested";
+  const double r_sum = 2.0 * rs;
+  const double motion = (list.dx()[0] - list.dx()[1]).norm() + list.rot()[0] + list.rot()[1];
+  int edge_pairs = 0, touching = 0;
+  for (const ListedFeature& f : list.features()) {
+    Vec3 ca, cb;
+    if (!featureClosestPoints(w.shapes, w.vert_world.data(), w.normal_world.data(), featureKeyType(f.key),
+                              f.fa, f.fb, r_sum + 1e-6, ca, cb))
+      continue;
+    const double d = (cb - ca).norm();
+    edge_pairs += featureKeyType(f.key) == kEdgeEdge;
+    touching += d < r_sum;
+    EXPECT_GE(d, f.d0 - motion) << "feature type " << int(featureKeyType(f.key)) << " key " << f.key << ": "
+                                << (f.d0 - motion - d) << " m nearer than the d0 bound";
+  }
+  EXPECT_GT(edge_pairs, 0);
+  EXPECT_GT(touching, 0) << "the turned face must touch at its near edge";
 }
 
 }  // namespace
