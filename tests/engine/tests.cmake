@@ -3,11 +3,13 @@
 # against closed forms (docs/engine.md 5-8), contact geometry edge cases, the golden trajectories, the
 # same bits on any thread count, the numerical guard and the records of a column run.
 add_executable(test_engine
+  ${CMAKE_CURRENT_LIST_DIR}/broad/test_verlet_list.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_damping.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_mechsys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_tangential.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_patch_contacts.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_rough_floor.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/narrow/test_distance.cpp
   ${CMAKE_CURRENT_LIST_DIR}/narrow/test_feature_pair.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_integrate_energy.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_integrate_rotation.cpp
