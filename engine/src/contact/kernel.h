@@ -6,6 +6,7 @@
 // pairs, onto the grain for walls) is the caller's, because that is where thread safety is decided.
 #pragma once
 
+#include "contact/contact_context.h"
 #include "contact/law/law.h"
 #include "engine/world/world.h"
 
@@ -78,6 +79,22 @@ inline double approachSpeed(const ContactGap& gap, const Body& a, const Body* b,
   const Vec3 va = a.v + a.omega.cross(point - a.x);
   const Vec3 vb = b ? Vec3(b->v + b->omega.cross(point - b->x)) : Vec3(Vec3::Zero());
   return -(vb - va).dot(gap.n);
+}
+
+/// Applies the result of a grain-wall contact to grain i (the wall is B, so the grain takes -f and its
+/// torque), with the dissipative parts when energy is tracked. One place for the flat walls and the rough
+/// floor (a wall contact is applied straight onto its grain: each grain's wall loop is its own).
+inline void applyWallResult(World& w, int i, const KernelResult& res, GrainEnergy* energy) {
+  const Vec3& f = res.force.f;
+  w.force[i] -= f;
+  w.torque[i] -= res.ra.cross(f);
+  if (energy) {
+    const Vec3 fd = (res.force.fn - res.force.fn_elastic) * res.g.n;
+    energy->fd[i] -= fd;
+    energy->td[i] -= res.ra.cross(fd);
+    energy->ft[i] -= res.force.ft;
+    energy->tt[i] -= res.ra.cross(res.force.ft);
+  }
 }
 
 }  // namespace runout::engine

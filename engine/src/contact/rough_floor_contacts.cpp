@@ -97,22 +97,13 @@ std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, G
           failed = true;
           return;
         }
-        const Vec3& f = res.force.f;
-        w.force[i] -= f;
-        w.torque[i] -= res.ra.cross(f);
-        if (energy) {
-          const Vec3 fd = (res.force.fn - res.force.fn_elastic) * res.g.n;
-          energy->fd[i] -= fd;
-          energy->td[i] -= res.ra.cross(fd);
-          energy->ft[i] -= res.force.ft;
-          energy->tt[i] -= res.ra.cross(res.force.ft);
-        }
+        applyWallResult(w, i, res, energy);
         if (rolling) {
           const Vec3 mr = Law::rolling(m_, r_eff, res.force.fn, w.omega[i], dt, roll[q]);
           w.torque[i] += mr;
           if (energy) energy->tr[i] += mr;
         }
-        if (ctx.capture) captured_.push_back({i, kContactFloor, res.g.point, -f, res.g.overlap});
+        if (ctx.capture) captured_.push_back({i, kContactFloor, res.g.point, -res.force.f, res.g.overlap});
       });
       // A site that no longer touches loses its history (the sphere-pair rule).
       for (int k = 0; k < kSlots; ++k) {

@@ -86,17 +86,9 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
           note.merge(fn);
         };
         auto apply = [&](const KernelResult& res) {
-          const Vec3& f = res.force.f;
-          w.force[i] -= f;
-          w.torque[i] -= res.ra.cross(f);
-          if (energy) {
-            const Vec3 fd = (res.force.fn - res.force.fn_elastic) * res.g.n;
-            energy->fd[i] -= fd;
-            energy->td[i] -= res.ra.cross(fd);
-            energy->ft[i] -= res.force.ft;
-            energy->tt[i] -= res.ra.cross(res.force.ft);
-          }
-          if (ctx.capture) captured_[k].push_back({i, wall.record_id, res.g.point, -f, res.g.overlap});
+          applyWallResult(w, i, res, energy);
+          if (ctx.capture)
+            captured_[k].push_back({i, wall.record_id, res.g.point, -res.force.f, res.g.overlap});
         };
         if (!poly) {
           const double gap_c = wall.gap(w.x[i]);
