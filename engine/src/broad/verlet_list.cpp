@@ -60,7 +60,8 @@ bool VerletList::needsRebuild(const World& w, double skin, int threads) {
   return false;
 }
 
-void VerletList::polyFeatures(const World& w, double skin, double margin, int a, int b, Scratch& sc) const {
+void VerletList::polyFeatures(const World& w, double skin, double margin, double rot_margin, int a, int b,
+                              Scratch& sc) const {
   const ShapeTable& s = w.shapes;
   const std::vector<Vec3>& vw = w.vert_world;
   const double r_sum = w.radius[a] + w.radius[b];
@@ -133,10 +134,10 @@ void VerletList::polyFeatures(const World& w, double skin, double margin, int a,
       const auto& ea = s.edge[fa];
       const auto& eb = s.edge[fb];
       const double d = segmentDistanceLowerBound(vw[ea[0]], vw[ea[1]], vw[eb[0]], vw[eb[1]], ca, cb);
-      if (d < reach) feats.push_back({featureKey(type, la, lb), fa, fb, d - margin});
+      if (d < reach) feats.push_back({featureKey(type, la, lb), fa, fb, d - rot_margin});
       return;
     }
-    if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2) - margin});
+    if (d2 < reach2) feats.push_back({featureKey(type, la, lb), fa, fb, std::sqrt(d2) - rot_margin});
   };
   for (int ea : sc.edges_a)
     for (int eb : sc.edges_b) consider(kEdgeEdge, ea, eb, ea - s.edge_begin[a], eb - s.edge_begin[b]);
@@ -156,12 +157,13 @@ void VerletList::polyFeatures(const World& w, double skin, double margin, int a,
   sc.pairs.push_back({a, b, begin, end, d0_min});
 }
 
-void VerletList::polyPair(const World& w, double skin, double margin, int a, int b, Scratch& sc) const {
+void VerletList::polyPair(const World& w, double skin, double margin, double rot_margin, int a, int b,
+                          Scratch& sc) const {
   // Separation along each face normal of either core (a separating-axis lower bound on the core distance:
   // A lies behind its face plane f, so B's vertices all at least s in front of it put B at least s from
   // A). The largest one is d0_min; a pair separated by the reach or more cannot touch before the rebuild.
   // `margin` as in polyFeatures: the pair is kept while the present bound is below reach + margin, and its
-  // d0_min is the bound less the margin (the reference cores of grains not re-listed now).
+  // d0_min is the bound less the rotational margin (the translational one is the pair's dx0).
   const ShapeTable& s = w.shapes;
   const Vec3* vw = w.vert_world.data();
   const Vec3* nw = w.normal_world.data();
@@ -179,14 +181,15 @@ void VerletList::polyPair(const World& w, double skin, double margin, int a, int
   if (best >= reach + margin) return;
   sweep(b, a);
   if (best >= reach + margin) return;
-  sc.pairs.push_back({a, b, 0, 0, std::max(0.0, best) - margin});
+  sc.pairs.push_back({a, b, 0, 0, std::max(0.0, best) - rot_margin});
 }
 
 void VerletList::candidateFeatures(const World& w, double skin, int threads,
                                    const std::vector<char>* relisted, std::vector<ListedPair>& pairs,
-                                   std::vector<ListedFeature>& feats) {
+                                   std::vector<ListedFeature>& feats, std::vector<Vec3>& dx0) {
   pairs.clear();
   feats.clear();
+  dx0.clear();
   const ShapeTable& s = w.shapes;
   face_c_.resize(s.faceCount());
   const int nf = s.faceCount();
@@ -194,7 +197,14 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
     face_c_[f] = w.normal_world[f].dot(w.vert_world[s.face_vert[s.face_vert_begin[f]]]);
   });
   // How far a grain's present core may lie from its reference one: 0 for a grain re-listed now.
-  auto margin = [&](int g) { return !relisted || (*relisted)[g] ? 0.0 : dx_[g].norm() + rot_[g]; };
+  auto kept = [&](int g) { return relisted && !(*relisted)[g]; };
+  auto margin = [&](int g) { return kept(g) ? dx_[g].norm() + rot_[g] : 0.0; };
+  auto rotMargin = [&](int g) { return kept(g) ? rot_[g] : 0.0; };
+  // A pair's dx0 (pairDx0): its grains' dx now, a re-listed grain's being reset to zero. Rejected: d0 less
+  // the whole margin with no dx0 (what this replaced). The skip test then counts a kept grain's motion
+  // twice, once in d0 and again in |dx_a - dx_b| as the column falls as a block: 3x the feature pairs
+  // evaluated during the example column's collapse, 2.5x its wall time (docs/engine.md 3).
+  auto dxNow = [&](int g) { return kept(g) ? dx_[g] : Vec3::Zero().eval(); };
   // Candidates in contiguous blocks, one per thread, each into its own lists; the blocks are joined in
   // order, so the lists are the serial ones whatever the thread count.
   const long nc = static_cast<long>(cand_.size());
@@ -204,14 +214,19 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
     Scratch& sc = scratch_[t];
     sc.pairs.clear();
     sc.features.clear();
+    sc.pair_dx0.clear();
     const auto [lo, hi] = blockOf(nc, t, T);
     for (long c = lo; c < hi; ++c) {
       const int a = cand_[c].first, b = cand_[c].second;
       const double mg = relisted ? margin(a) + margin(b) : 0.0;
+      const double rmg = relisted ? rotMargin(a) + rotMargin(b) : 0.0;
+      const std::size_t before = sc.pairs.size();
       if (pairs_only_)
-        polyPair(w, skin, mg, a, b, sc);
+        polyPair(w, skin, mg, rmg, a, b, sc);
       else
-        polyFeatures(w, skin, mg, a, b, sc);
+        polyFeatures(w, skin, mg, rmg, a, b, sc);
+      if (sc.pairs.size() != before)
+        sc.pair_dx0.push_back(relisted ? (dxNow(a) - dxNow(b)).eval() : Vec3::Zero().eval());
     }
   });
   std::size_t np = 0, nfeat = 0;
@@ -221,6 +236,7 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
   }
   pairs.reserve(np);
   feats.reserve(nfeat);
+  dx0.reserve(np);
   for (Scratch& sc : scratch_) {
     const int offset = static_cast<int>(feats.size());
     for (ListedPair p : sc.pairs) {
@@ -229,8 +245,10 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
       pairs.push_back(p);
     }
     feats.insert(feats.end(), sc.features.begin(), sc.features.end());
+    dx0.insert(dx0.end(), sc.pair_dx0.begin(), sc.pair_dx0.end());
     release(sc.pairs);  // the rebuild's scratch: not held between rebuilds (base/release.h)
     release(sc.features);
+    release(sc.pair_dx0);
   }
 }
 
@@ -244,6 +262,7 @@ void VerletList::rebuild(const World& w, double skin, int threads) {
   }  // spheres: the trigger and the ball test need x_ref only
   pairs_.clear();
   features_.clear();
+  pair_dx0_.clear();
   if (n == 0) return;
   grid_.build(w, x_ref_, skin);
   grid_.allPairs(w, x_ref_, threads, cand_);
@@ -251,21 +270,28 @@ void VerletList::rebuild(const World& w, double skin, int threads) {
     pairs_.reserve(cand_.size());
     for (const auto& [a, b] : cand_) pairs_.push_back({a, b, 0, 0, 0.0});
   } else {
-    candidateFeatures(w, skin, threads, nullptr, pairs_, features_);
+    candidateFeatures(w, skin, threads, nullptr, pairs_, features_, pair_dx0_);
   }
   release(cand_);
 }
 
 int VerletList::rebuildMoved(const World& w, double skin, int threads) {
   const int n = w.size();
-  // The set to re-list: every grain past a quarter of the skin (those past half are among them).
+  // The set to re-list: every grain that moved past a fraction of the skin (those past half are among
+  // them). Spheres: a quarter (a sphere pair costs the same wherever its grains lie within the skin).
+  // Polyhedra: a sixteenth. A kept grain's motion widens the d0 skip window of its kept pairs, so kept
+  // grains must be nearly still. Rejected: a quarter, as for spheres: while the column moves as a whole
+  // the example column then evaluated 105,509 feature pairs a step (116,192 before pairDx0) against
+  // 37,348 with every grain re-listed at each trigger and 41,059 at a sixteenth (runout_bench, 6000
+  // released steps); its run to rest took 599 s through the quick start, against 465 s with full
+  // rebuilds and 397 s at a sixteenth (runout run, load 2-5; docs/engine.md 3).
   relist_.clear();
   relist_flag_.assign(n, 0);
-  const double quarter = 0.25 * skin;
   const bool sphere = w.shape != GrainShape::kSpheroPolyhedron;
+  const double threshold = (sphere ? 0.25 : 0.0625) * skin;
   for (int i = 0; i < n; ++i) {
-    const bool far =
-        sphere ? (w.x[i] - x_ref_[i]).squaredNorm() > quarter * quarter : dx_[i].norm() + rot_[i] > quarter;
+    const bool far = sphere ? (w.x[i] - x_ref_[i]).squaredNorm() > threshold * threshold
+                            : dx_[i].norm() + rot_[i] > threshold;
     if (far) {
       relist_.push_back(i);
       relist_flag_[i] = 1;
@@ -284,11 +310,12 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
   new_features_.clear();
   std::vector<ListedPair>& fresh = scratch_pairs_;
   std::vector<ListedFeature>& fresh_feat = scratch_features_;
+  std::vector<Vec3>& fresh_dx0 = scratch_dx0_;
   if (sphere) {
     fresh.clear();
     for (const auto& [a, b] : cand_) fresh.push_back({a, b, 0, 0, 0.0});
   } else {
-    candidateFeatures(w, skin, threads, &relist_flag_, fresh, fresh_feat);
+    candidateFeatures(w, skin, threads, &relist_flag_, fresh, fresh_feat, fresh_dx0);
   }
   if (!sphere)
     for (int i : relist_) {
@@ -296,30 +323,40 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
       rot_[i] = 0.0;
     }
   // Merge the kept pairs (neither grain re-listed; their references and features are unchanged) with the
-  // fresh ones, both sorted by (a, b).
+  // fresh ones, both sorted by (a, b); polyhedra carry each pair's dx0 along.
   new_pairs_.reserve(pairs_.size());
   new_features_.reserve(features_.size());
-  auto copy = [&](const ListedPair& p, const std::vector<ListedFeature>& from) {
+  new_pair_dx0_.clear();
+  if (!sphere) new_pair_dx0_.reserve(pair_dx0_.size());
+  auto copy = [&](const ListedPair& p, const std::vector<ListedFeature>& from, const std::vector<Vec3>& dx0,
+                  std::size_t i) {
     ListedPair q = p;
     q.begin = static_cast<int>(new_features_.size());
     new_features_.insert(new_features_.end(), from.begin() + p.begin, from.begin() + p.end);
     q.end = static_cast<int>(new_features_.size());
     new_pairs_.push_back(q);
+    if (!sphere) new_pair_dx0_.push_back(dx0[i]);
   };
   std::size_t k = 0;
-  for (const ListedPair& p : pairs_) {
+  for (std::size_t i = 0; i < pairs_.size(); ++i) {
+    const ListedPair& p = pairs_[i];
     if (relist_flag_[p.a] || relist_flag_[p.b]) continue;
-    while (k < fresh.size() && (fresh[k].a < p.a || (fresh[k].a == p.a && fresh[k].b < p.b)))
-      copy(fresh[k++], fresh_feat);
-    copy(p, features_);
+    while (k < fresh.size() && (fresh[k].a < p.a || (fresh[k].a == p.a && fresh[k].b < p.b))) {
+      copy(fresh[k], fresh_feat, fresh_dx0, k);
+      ++k;
+    }
+    copy(p, features_, pair_dx0_, i);
   }
-  while (k < fresh.size()) copy(fresh[k++], fresh_feat);
+  for (; k < fresh.size(); ++k) copy(fresh[k], fresh_feat, fresh_dx0, k);
   pairs_.swap(new_pairs_);
   features_.swap(new_features_);
+  pair_dx0_.swap(new_pair_dx0_);
   release(new_pairs_);
   release(new_features_);
+  release(new_pair_dx0_);
   release(fresh);
   release(fresh_feat);
+  release(fresh_dx0);
   release(cand_);
   return static_cast<int>(relist_.size());
 }

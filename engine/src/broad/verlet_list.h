@@ -54,15 +54,20 @@ class VerletList {
   }
 
   /// After needsRebuild() said yes: re-list the grains that moved past half the skin, together with those
-  /// past a quarter of it (they would cross soon, each crossing costing a pass over the lists), and only
+  /// past a quarter of it for spheres, a sixteenth for polyhedra (they would cross soon, each crossing
+  /// costing a pass over the lists; a kept polyhedron's motion widens its pairs' d0 skip), and only
   /// their pairs; every grain when that set is more than a quarter of them (a full rebuild is then
   /// cheaper). Pairs and features stay sorted. Returns the number of grains re-listed.
   int rebuildMoved(const World& w, double skin_m, int threads);
 
   const std::vector<ListedPair>& pairs() const { return pairs_; }
   const std::vector<ListedFeature>& features() const { return features_; }
-  /// Motion since the last rebuild, for polyhedra: features d0 apart then are at least
-  /// d0 - |dx_a - dx_b| - rot_a - rot_b apart now.
+  /// Polyhedra, one per pair: dx_a - dx_b when the pair was listed (zero for pairs of a full rebuild).
+  /// Features d0 apart when listed are at least d0 - |dx_a - dx_b - dx0| - rot_a - rot_b apart now: the
+  /// relative translation since the listing is exact, so a pair re-listed beside a grain that keeps an old
+  /// reference does not count that grain's earlier motion (docs/engine.md 3).
+  const std::vector<Vec3>& pairDx0() const { return pair_dx0_; }
+  /// Motion since each grain's reference, for polyhedra (see pairDx0 for the skip test they enter).
   const std::vector<Vec3>& dx() const { return dx_; }          ///< (ngrain) x - x_ref [m]
   const std::vector<double>& rot() const { return rot_; }      ///< (ngrain) rotational displacement bound [m]
   const std::vector<double>& reach() const { return reach_; }  ///< (ngrain) [m]
@@ -74,25 +79,32 @@ class VerletList {
     std::vector<int> edges_a, edges_b;
     std::vector<ListedPair> pairs;
     std::vector<ListedFeature> features;
+    std::vector<Vec3> pair_dx0;
   };
   /// Feature pairs of (a, b) listed from the present configuration. `margin` bounds how far the present
   /// cores of a and b lie from their reference ones (0 for grains being re-listed): a pair is listed
-  /// when its present distance is below r_a + r_b + skin + margin, and d0 = distance - margin.
-  void polyFeatures(const World& w, double skin, double margin, int a, int b, Scratch& s) const;
-  /// Under setPairsOnly: the grain pair alone, kept by the face-plane bound, with the same margin.
-  void polyPair(const World& w, double skin, double margin, int a, int b, Scratch& s) const;
+  /// when its present distance is below r_a + r_b + skin + margin. `rot_margin` is the rotational part of
+  /// it, and d0 = distance - rot_margin: the translational part is carried exactly by the pair's dx0.
+  void polyFeatures(const World& w, double skin, double margin, double rot_margin, int a, int b,
+                    Scratch& s) const;
+  /// Under setPairsOnly: the grain pair alone, kept by the face-plane bound, with the same margins.
+  void polyPair(const World& w, double skin, double margin, double rot_margin, int a, int b,
+                Scratch& s) const;
   /// Pairs and feature pairs of every candidate in cand_ (in parallel blocks joined in order) into
   /// `pairs`, `feats` (cleared first). `relisted`: null for a full rebuild, else the grains re-listed
   /// (the others get a margin of dx + rot).
   void candidateFeatures(const World& w, double skin, int threads, const std::vector<char>* relisted,
-                         std::vector<ListedPair>& pairs, std::vector<ListedFeature>& feats);
+                         std::vector<ListedPair>& pairs, std::vector<ListedFeature>& feats,
+                         std::vector<Vec3>& dx0);
 
   CellGrid grid_;
   std::vector<std::pair<int, int>> cand_;
   std::vector<ListedPair> pairs_, new_pairs_;
   std::vector<ListedFeature> features_, new_features_;
-  std::vector<ListedPair> scratch_pairs_;  ///< rebuildMoved: the re-listed grains' pairs
+  std::vector<Vec3> pair_dx0_, new_pair_dx0_;  ///< polyhedra: pairDx0
+  std::vector<ListedPair> scratch_pairs_;      ///< rebuildMoved: the re-listed grains' pairs
   std::vector<ListedFeature> scratch_features_;
+  std::vector<Vec3> scratch_dx0_;
   std::vector<int> relist_;        ///< grains re-listed by rebuildMoved
   std::vector<char> relist_flag_;  ///< (ngrain) 1: in relist_
   std::vector<Vec3> x_ref_;

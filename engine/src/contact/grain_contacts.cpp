@@ -167,13 +167,14 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
         store.active[k] = 1;
         continue;
       }
-      // Polyhedra. Features d0 apart at the rebuild are now at least d0 - |dx_a - dx_b| - rot_a - rot_b
-      // apart: the relative motion bounds the change, so a column falling as a block does not widen the
-      // window.
+      // Polyhedra. Features d0 apart when the pair was listed are now at least
+      // d0 - |dx_a - dx_b - dx0| - rot_a - rot_b apart (VerletList::pairDx0): the relative motion since the
+      // listing bounds the change, so a column falling as a block does not widen the window.
       // Under `patch` a face patch can touch at core distances up to r_sum / cos(kPatchAngleTol / 2) (its
       // overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md 4).
       const double reach = ctx.patch ? r_sum * kPatchReachFactor : r_sum;
-      const double slack = reach + (list.dx()[a] - list.dx()[b]).norm() + list.rot()[a] + list.rot()[b];
+      const double slack =
+          reach + (list.dx()[a] - list.dx()[b] - list.pairDx0()[k]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
       if (ctx.patch) {  // the patch law: one manifold per grain pair (contact/patch_contacts.h)
         const double limit = ctx.max_overlap_rel * r_sum;

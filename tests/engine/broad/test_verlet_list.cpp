@@ -114,7 +114,8 @@ TEST(VerletList, TheD0SkipHoldsForNearParallelEdges) {
   updateWorldGeometry(w);
   ASSERT_FALSE(list.needsRebuild(w, skin, 1)) << "the lists must stay, or nothing is tested";
   const double r_sum = 2.0 * rs;
-  const double motion = (list.dx()[0] - list.dx()[1]).norm() + list.rot()[0] + list.rot()[1];
+  const double motion =
+      (list.dx()[0] - list.dx()[1] - list.pairDx0()[0]).norm() + list.rot()[0] + list.rot()[1];
   int edge_pairs = 0, touching = 0;
   for (const ListedFeature& f : list.features()) {
     Vec3 ca, cb;
@@ -129,6 +130,78 @@ TEST(VerletList, TheD0SkipHoldsForNearParallelEdges) {
   }
   EXPECT_GT(edge_pairs, 0);
   EXPECT_GT(touching, 0) << "the turned face must touch at its near edge";
+}
+
+// A pair re-listed beside a grain that keeps its old reference (rebuildMoved) carries that grain's motion
+// so far as its dx0 (VerletList::pairDx0): afterwards only the relative motion since the listing widens its
+// d0 skip. Cubes A and B face to face (and six far apart, so the rebuild is partial): A moves past half the
+// skin and is re-listed, B moved a little (below the re-listing threshold) and is kept. Then both move on
+// together: the skip window must stay at the rotation bound (the old d0 - margin rule widened it by twice
+// B's motion), and every listed feature pair must still be at least d0 minus the window apart, before and
+// after B then moves towards A.
+TEST(VerletList, ARelistedPairCountsOnlyTheMotionSinceItWasListed) {
+  constexpr double kD = 0.002, kRho = 2650.0;
+  const double half = 0.5 * kD / 1.1, rs = 0.1 * half, skin = 0.1 * kD;
+  World w;
+  w.shape = GrainShape::kSpheroPolyhedron;
+  const Vec3 h = Vec3::Constant(half);
+  double m = 0.0, vol = 0.0;
+  Vec3 inertia;
+  boxMass(h, rs, kRho, m, inertia, vol);
+  const double gap = 0.2 * skin;  // cores 2 r_s + gap apart
+  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3::Zero(), Quat::Identity(), vol);
+  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3(2.0 * half + 2.0 * rs + gap, 0.0, 0.0), Quat::Identity(),
+               vol);
+  for (int i = 0; i < 6; ++i)
+    addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3(0.0, 10.0 * kD * (i + 1), 0.0), Quat::Identity(), vol);
+  updateWorldGeometry(w);
+  VerletList list;
+  list.init(w);
+  list.rebuild(w, skin, 1);
+  ASSERT_EQ(list.pairs().size(), 1u);
+  auto window = [&](std::size_t k) {
+    const ListedPair& p = list.pairs()[k];
+    return (list.dx()[p.a] - list.dx()[p.b] - list.pairDx0()[k]).norm() + list.rot()[p.a] + list.rot()[p.b];
+  };
+  auto expectSound = [&](const char* when) {
+    int listed = 0;
+    for (std::size_t k = 0; k < list.pairs().size(); ++k) {
+      const ListedPair& p = list.pairs()[k];
+      for (int f = p.begin; f < p.end; ++f) {
+        const ListedFeature& lf = list.features()[f];
+        Vec3 ca, cb;
+        ++listed;
+        if (!featureClosestPoints(w.shapes, w.vert_world.data(), w.normal_world.data(),
+                                  featureKeyType(lf.key), lf.fa, lf.fb, 1.0, ca, cb))
+          continue;
+        EXPECT_GE((cb - ca).norm(), lf.d0 - window(k)) << when << ": feature key " << lf.key;
+      }
+    }
+    EXPECT_GT(listed, 0) << when;
+  };
+  // B creeps 0.05 skin along +y (below the sixteenth), A jumps 0.6 skin along +y: A alone is re-listed.
+  const Vec3 creep(0.0, 0.05 * skin, 0.0);
+  w.x[1] += creep;
+  w.x[0] += Vec3(0.0, 0.6 * skin, 0.0);
+  updateWorldGeometry(w);
+  ASSERT_TRUE(list.needsRebuild(w, skin, 1));
+  ASSERT_EQ(list.rebuildMoved(w, skin, 1), 1) << "A alone must be re-listed, or nothing is tested";
+  ASSERT_EQ(list.pairs().size(), 1u);
+  EXPECT_EQ(list.pairDx0()[0], (-creep).eval());
+  // Both move on together by 0.3 skin: no relative motion since the listing.
+  const Vec3 together(0.0, 0.0, 0.3 * skin);
+  w.x[0] += together;
+  w.x[1] += together;
+  updateWorldGeometry(w);
+  ASSERT_FALSE(list.needsRebuild(w, skin, 1));
+  EXPECT_LT(window(0), 1e-12 * kD) << "co-moving grains must not widen the skip window";
+  expectSound("co-moving");
+  // B moves towards A by half the gap: the window is that motion, and the bound still holds.
+  w.x[1] -= Vec3(0.5 * gap, 0.0, 0.0);
+  updateWorldGeometry(w);
+  ASSERT_FALSE(list.needsRebuild(w, skin, 1));
+  EXPECT_NEAR(window(0), 0.5 * gap, 1e-12 * kD);
+  expectSound("approaching");
 }
 
 }  // namespace
