@@ -98,7 +98,11 @@ main() {
     start=$(date +%s)
     set +e
     # -reload=0: no other process adds to the corpus folder, so libFuzzer need not re-read it every second.
-    "${exe}" "${limit[@]}" -max_len="${max_len}" -timeout=20 -rss_limit_mb=2048 -print_final_stats=1 -reload=0 \
+    # -report_slow_units=20 (the timeout): libFuzzer's default of 10 s writes a slow-unit artifact, which
+    # counted as a failure here, for an input that only met a loaded machine (a 13 s unit at load 12-16
+    # replayed in 0.40 s); an input slower than the timeout is still a failure (a timeout).
+    "${exe}" "${limit[@]}" -max_len="${max_len}" -timeout=20 -report_slow_units=20 -rss_limit_mb=2048 \
+      -print_final_stats=1 -reload=0 \
       "${extra[@]}" -dict="${fuzz_src}/dict/runout.dict" -artifact_prefix="${artifacts}/" \
       "${work}" "${fuzz_src}/corpus/${h}" "${regressions}" >"${log}" 2>&1
     rc=$?
