@@ -161,6 +161,10 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["restitution"] = c.restitution;
   s["conventions"] = proto::conventionsName(c.conventions);
   s["floor"] = proto::floorName(c.floor);
+  // The polyhedral contact law (docs/patch-contacts.md); spheres have one contact per pair and no such
+  // choice.
+  if (c.grain_model != proto::GrainModel::kSphere)
+    s["contact_model"] = c.contact_model == proto::ContactModel::kPatch ? "patch" : "feature_sum";
   s["R_inf_m"] = hist.R_inf_m;
   s["runout"] = analysis::normalisedRunout(hist.R_inf_m, c.R_i_m);
   s["runout_rule"] = {{"bin_width_m", rs.bin_width_m}, {"threshold", rs.threshold}};

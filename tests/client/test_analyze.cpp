@@ -162,6 +162,15 @@ TEST(Replicates, TheKeyIgnoresTheSeedButNothingElse) {
   EXPECT_EQ(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
   t["mu_p"] = 0.41;
   EXPECT_NE(replicateKeyFromSummary(s), replicateKeyFromSummary(t));
+  // The floor, the conventions and the polyhedral contact law change the point too.
+  for (const auto& [key, a, b] :
+       {std::tuple{"floor", "flat", "rough"}, std::tuple{"conventions", "runout", "mechsys"},
+        std::tuple{"contact_model", "feature_sum", "patch"}}) {
+    nlohmann::json u = s, v = s;
+    u[key] = a;
+    v[key] = b;
+    EXPECT_NE(replicateKeyFromSummary(u), replicateKeyFromSummary(v)) << key;
+  }
   // Poured columns: two seeds settle to different heights; the point is the height asked for.
   nlohmann::json p1 = s, p2 = s;
   p1["H_i_asked_m"] = p2["H_i_asked_m"] = 0.02;

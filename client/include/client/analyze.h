@@ -59,8 +59,8 @@ std::string replicateKeyFromSummary(const nlohmann::json& summary);
 
 /// The summary fields replicateKeyFromSummary uses.
 inline constexpr const char* kSummaryKeyFields[] = {
-    "grain_model", "d_m",  "R_i_m",       "H_i_m",          "R_i_over_d", "alpha",
-    "mu_p",        "mu_w", "restitution", "alpha_eff_beta", "runout_rule"};
+    "grain_model", "d_m",         "R_i_m",          "H_i_m",       "R_i_over_d",  "alpha", "mu_p",
+    "mu_w",        "restitution", "alpha_eff_beta", "runout_rule", "conventions", "floor", "contact_model"};
 
 /// Reads a run point from a summary.json object. beta: the alpha_eff weight of mu_p (PHYSICS.md 5).
 /// Errors name the missing or mistyped key.

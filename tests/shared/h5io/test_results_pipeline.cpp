@@ -69,6 +69,9 @@ void runAndCheck(const std::string& model) {
   EXPECT_DOUBLE_EQ(s["alpha_eff"].get<double>(), s["alpha"].get<double>() / std::sqrt(0.4 + 1.5 * 0.4));
   if (model == "voronoi") {
     EXPECT_DOUBLE_EQ(s["alpha"].get<double>(), 1.5);
+    EXPECT_EQ(s["contact_model"], "feature_sum");  // analyze's replicate key without a config.json reads it
+  } else {
+    EXPECT_FALSE(s.contains("contact_model"));
   }
   EXPECT_DOUBLE_EQ(s["runout_rule"]["bin_width_m"].get<double>(), 0.001);
   EXPECT_DOUBLE_EQ(s["runout_rule"]["threshold"].get<double>(), 0.1);
