@@ -98,4 +98,12 @@ void boxMass(const Vec3& h, double r, double rho, double& mass, Vec3& inertia, d
                  mass / 12.0 * (e.x() * e.x() + e.y() * e.y()));
 }
 
+int addBoxGrain(World& world, const Vec3& h, double sphero_radius_m, double density_kg_m3, const Vec3& x,
+                const Quat& q) {
+  double m = 0.0, vol = 0.0;
+  Vec3 inertia;
+  boxMass(h, sphero_radius_m, density_kg_m3, m, inertia, vol);
+  return addPolyGrain(world, boxCore(h), sphero_radius_m, m, inertia, x, q, vol);
+}
+
 }  // namespace runout::engine

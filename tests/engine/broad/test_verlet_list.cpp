@@ -98,13 +98,10 @@ TEST(VerletList, TheD0SkipHoldsForNearParallelEdges) {
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
   const Vec3 h = Vec3::Constant(half);
-  double m = 0.0, vol = 0.0;
-  Vec3 inertia;
-  boxMass(h, rs, kRho, m, inertia, vol);
   const double gap = 3e-9;  // cores 2 r_s + 3 nm apart at the middle of the faces
   const Vec3 xb(2.0 * half + 2.0 * rs + gap, 0.0, 0.0);
-  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3::Zero(), Quat::Identity(), vol);
-  addPolyGrain(w, boxCore(h), rs, m, inertia, xb, Quat(Eigen::AngleAxisd(0.9e-5, Vec3::UnitZ())), vol);
+  addBoxGrain(w, h, rs, kRho, Vec3::Zero(), Quat::Identity());
+  addBoxGrain(w, h, rs, kRho, xb, Quat(Eigen::AngleAxisd(0.9e-5, Vec3::UnitZ())));
   updateWorldGeometry(w);
   VerletList list;
   list.init(w);
@@ -145,15 +142,11 @@ TEST(VerletList, ARelistedPairCountsOnlyTheMotionSinceItWasListed) {
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
   const Vec3 h = Vec3::Constant(half);
-  double m = 0.0, vol = 0.0;
-  Vec3 inertia;
-  boxMass(h, rs, kRho, m, inertia, vol);
   const double gap = 0.2 * skin;  // cores 2 r_s + gap apart
-  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3::Zero(), Quat::Identity(), vol);
-  addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3(2.0 * half + 2.0 * rs + gap, 0.0, 0.0), Quat::Identity(),
-               vol);
+  addBoxGrain(w, h, rs, kRho, Vec3::Zero(), Quat::Identity());
+  addBoxGrain(w, h, rs, kRho, Vec3(2.0 * half + 2.0 * rs + gap, 0.0, 0.0), Quat::Identity());
   for (int i = 0; i < 6; ++i)
-    addPolyGrain(w, boxCore(h), rs, m, inertia, Vec3(0.0, 10.0 * kD * (i + 1), 0.0), Quat::Identity(), vol);
+    addBoxGrain(w, h, rs, kRho, Vec3(0.0, 10.0 * kD * (i + 1), 0.0), Quat::Identity());
   updateWorldGeometry(w);
   VerletList list;
   list.init(w);

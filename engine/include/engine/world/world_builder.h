@@ -22,4 +22,8 @@ ConvexPolyhedron boxCore(const Vec3& half_extents);
 /// approximated as the solid box of half-extents h + r (tests; Voronoi grains use their cell).
 void boxMass(const Vec3& h, double r, double rho, double& mass, Vec3& inertia, double& volume);
 
+/// Append a sphero-box grain (boxCore(h) dilated by r, boxMass of density rho) at x, q. Returns its index.
+int addBoxGrain(World& world, const Vec3& h, double sphero_radius_m, double density_kg_m3, const Vec3& x,
+                const Quat& q);
+
 }  // namespace runout::engine
