@@ -2,6 +2,7 @@
 
 add_library(runout_shared_base
   src/base/status.cpp
+  src/base/hex.cpp
 )
 target_include_directories(runout_shared_base PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(runout_shared_base PUBLIC cxx_std_20)

@@ -12,6 +12,7 @@
 
 #include "client/exit_codes.h"
 #include "client/options.h"
+#include "shared/base/hex.h"
 
 namespace runout::client {
 
@@ -145,14 +146,12 @@ Result<std::vector<proto::JobState>> parseStates(const std::vector<std::string>&
 }
 
 std::string randomHex(std::size_t digits) {
-  static constexpr char kHex[] = "0123456789abcdef";
   std::random_device rd;
-  std::string out;
-  out.reserve(digits);
-  while (out.size() < digits) {
-    unsigned v = rd();
-    for (int i = 0; i < 8 && out.size() < digits; ++i, v >>= 4) out.push_back(kHex[v & 0xf]);
-  }
+  std::string bytes;
+  bytes.reserve(digits / 2 + 1);
+  while (2 * bytes.size() < digits) bytes.push_back(static_cast<char>(rd() & 0xff));
+  std::string out = toHex(bytes);
+  out.resize(digits);  // an odd count drops the last byte's low digit
   return out;
 }
 

@@ -39,6 +39,7 @@
 #include "proto/key_file.h"
 #include "server/runoutd/remote_protocol.h"
 #include "server/runoutd/worker_protocol.h"
+#include "shared/base/hex.h"
 
 namespace runout::runoutd {
 
@@ -164,13 +165,7 @@ Result<std::string> fileSha256(const std::string& path, std::uint64_t& size) {
   }
   unsigned char digest[crypto_hash_sha256_BYTES];
   crypto_hash_sha256_final(&st, digest);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string hex;
-  for (unsigned char c : digest) {
-    hex += kHex[c >> 4];
-    hex += kHex[c & 15];
-  }
-  return hex;
+  return toHex(digest);
 }
 
 class RemoteWorker {

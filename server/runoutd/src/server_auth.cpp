@@ -7,6 +7,7 @@
 #include "server/runoutd/authorize.h"
 #include "server/runoutd/worker_auth.h"
 #include "server_impl.h"
+#include "shared/base/hex.h"
 
 namespace runout::runoutd {
 
@@ -109,12 +110,7 @@ HandlerOutcome ServerImpl::handleClient(const zmq::message_t& last_part, const p
 void ServerImpl::dropWorkerMessage(const std::string& peer, const WorkerMessage& msg, const char* why) {
   ++worker_drops_;
   if (worker_drops_ <= kLoggedDrops || worker_drops_ % 1000 == 0) {
-    std::string hex;
-    for (unsigned char c : peer.substr(0, 8)) {
-      static constexpr char kHex[] = "0123456789abcdef";
-      hex += kHex[c >> 4];
-      hex += kHex[c & 15];
-    }
+    const std::string hex = toHex(std::string_view(peer).substr(0, 8));
     std::cerr << "runoutd: dropped a worker message for " << msg.job_id << "/" << msg.attempt << " from peer "
               << hex << ": " << why << " (" << worker_drops_ << " dropped so far)" << std::endl;
   }

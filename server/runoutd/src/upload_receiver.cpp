@@ -9,22 +9,13 @@
 #include <filesystem>
 
 #include "server/runoutd/remote_protocol.h"
+#include "shared/base/hex.h"
 
 namespace runout::runoutd {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string hex(const unsigned char* digest, std::size_t n) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  for (std::size_t i = 0; i < n; ++i) {
-    out += kHex[digest[i] >> 4];
-    out += kHex[digest[i] & 15];
-  }
-  return out;
-}
 
 Error refused(ErrorCode code, const std::string& what) { return Error{code, "upload refused: " + what, ""}; }
 
@@ -115,7 +106,7 @@ Result<UploadAck> UploadReceiver::finish(std::string_view name, std::uint64_t si
   unsigned char digest[crypto_hash_sha256_BYTES];
   crypto_hash_sha256_final(&copy, digest);
   const fs::path part = fs::path(folder_) / (std::string(name) + ".part");
-  if (hex(digest, sizeof digest) != sha256_hex) {
+  if (toHex(digest) != sha256_hex) {
     if (++bad_chunks_ > limits_.max_bad_chunks) {
       return refused(ErrorCode::kInvalidArgument, std::string(name) +
                                                       ": the whole file's checksum did not match " +

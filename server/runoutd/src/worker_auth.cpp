@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <cstring>
 
+#include "shared/base/hex.h"
+
 namespace runout::runoutd {
 
 Result<std::string> newWorkerSecret() {
@@ -26,14 +28,7 @@ Result<std::string> newWorkerSecret() {
     got += static_cast<std::size_t>(n);
   }
   ::close(fd);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  out.reserve(2 * sizeof bytes);
-  for (unsigned char b : bytes) {
-    out += kHex[b >> 4];
-    out += kHex[b & 15];
-  }
-  return out;
+  return toHex(bytes);
 }
 
 bool secretsEqual(std::string_view a, std::string_view b) {
