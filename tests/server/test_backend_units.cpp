@@ -57,6 +57,38 @@ TEST(SlurmState, TimeLimitFromTheEstimate) {
   EXPECT_EQ(slurmTimeLimitMinutes(61, 1, 1, 0), 2);              // rounded up to whole minutes
 }
 
+TEST(SlurmState, ParsesSqueueIdsOfJobsTasksAndPendingRanges) {
+  const auto plain = parseSqueueId("124");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->job, "124");
+  EXPECT_TRUE(plain->tasks.empty());
+  EXPECT_FALSE(plain->holds("124", 0));  // a plain job is no array task
+  const auto task = parseSqueueId("123_4");
+  ASSERT_TRUE(task);
+  EXPECT_EQ(task->job, "123");
+  EXPECT_TRUE(task->holds("123", 4));
+  EXPECT_FALSE(task->holds("123", 5));
+  EXPECT_FALSE(task->holds("12", 4));
+  const auto range = parseSqueueId("123_[0-19]");
+  ASSERT_TRUE(range);
+  EXPECT_TRUE(range->holds("123", 0));
+  EXPECT_TRUE(range->holds("123", 19));
+  EXPECT_FALSE(range->holds("123", 20));
+  // A throttled range with single tasks and gaps (as squeue prints one after some tasks started).
+  const auto gaps = parseSqueueId("77_[2,5,9-12%4] ");
+  ASSERT_TRUE(gaps);
+  EXPECT_TRUE(gaps->holds("77", 2));
+  EXPECT_FALSE(gaps->holds("77", 3));
+  EXPECT_FALSE(gaps->holds("77", 4));  // the throttle is not a task
+  EXPECT_TRUE(gaps->holds("77", 5));
+  EXPECT_TRUE(gaps->holds("77", 10));
+  EXPECT_FALSE(gaps->holds("77", 13));
+  for (const char* bad : {"", "JOBID", "123_", "123_[]", "123_[3-1]", "123_[1,]", "123_[1-2", "12a", "_4",
+                          "123_[1-2%]", "123_4x"}) {
+    EXPECT_FALSE(parseSqueueId(bad)) << bad;
+  }
+}
+
 class BackendOptions : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -82,7 +114,7 @@ TEST_F(BackendOptions, LocalByDefault) {
 TEST_F(BackendOptions, SlurmConfigFileIsRead) {
   auto o = withConfig(R"({"backend": "slurm", "worker_bind": "tcp://10.0.0.1:7000",
     "slurm": {"partition": "short", "account": "geo", "qos": "normal", "extra_args": ["--mem=4G"],
-              "poll_interval_s": 2, "max_jobs": 8, "use_sacct": true}})");
+              "poll_interval_s": 2, "max_jobs": 8, "use_sacct": true, "array_throttle": 5}})");
   ASSERT_TRUE(o) << o.error().describe();
   const ServerOptions& s = o->options;
   EXPECT_EQ(s.backend, "slurm");
@@ -94,6 +126,16 @@ TEST_F(BackendOptions, SlurmConfigFileIsRead) {
   EXPECT_DOUBLE_EQ(s.slurm.poll_interval_s, 2);
   EXPECT_EQ(s.slurm.max_jobs, 8);
   EXPECT_TRUE(s.slurm.use_sacct);
+  EXPECT_TRUE(s.slurm.arrays);  // the default
+  EXPECT_EQ(s.slurm.array_throttle, 5);
+  auto per_job = withConfig(R"({"slurm": {"arrays": false}})");
+  ASSERT_TRUE(per_job);
+  EXPECT_FALSE(per_job->options.slurm.arrays);
+  auto throttle = withConfig(R"({"slurm": {"array_throttle": 2.5}})");
+  ASSERT_FALSE(throttle);
+  EXPECT_NE(throttle.error().message.find("/slurm/array_throttle must be an integer in [0, 100000]"),
+            std::string::npos)
+      << throttle.error().message;
   // The command line wins over the file.
   auto local = withConfig(R"({"backend": "slurm"})", {"--backend", "local"});
   ASSERT_TRUE(local);

@@ -2,7 +2,11 @@
 """runoutd's Slurm backend against a real one-node Slurm (tests/slurm/backend_test.sh starts it).
 
 Checks, each against the real runoutd, sbatch, squeue, scontrol and scancel:
-  sweep     a sweep of 20 small jobs completes; every job ran as a Slurm job (manifest backend "slurm")
+  sweep     a sweep of 20 small jobs completes; every job ran as a Slurm job (manifest backend "slurm"),
+            all 20 as tasks 0-19 of one array from one sbatch call (--array=0-19%8, the config's throttle)
+  array     a sweep of 4 long jobs (2 run, 2 wait in the array's pending range): cancel of one waiting
+            point scancels that task only; an outside scancel of one running task FAILS that point only;
+            cancel of the sweep cancels the rest of the array with one scancel of the array
   queued    with the node held, a claimed job waiting in Slurm's queue shows PENDING; its cancel scancels it
   cancel    `runout cancel` of a running job: CANCELLED, and Slurm no longer runs it
   scancel   an outside `scancel`: the job FAILED with Slurm's state and "cancelled outside runoutd"
@@ -50,6 +54,22 @@ def wait_for(pred, timeout_s, step_s=0.5):
     return None
 
 
+def sbatch_calls():
+    path = os.path.join(cluster_dir, "sbatch.calls")
+    return open(path).read().splitlines() if os.path.exists(path) else []
+
+
+def slurm_tasks(array_id):
+    """{task: state} of an array's tasks as squeue shows them one per line (-r)."""
+    out = subprocess.run(["squeue", "--noheader", "-r", "--format=%i %T"], capture_output=True, text=True).stdout
+    tasks = {}
+    for line in out.splitlines():
+        jid, state = line.split()
+        if jid.startswith(array_id + "_"):
+            tasks[int(jid.split("_")[1])] = state
+    return tasks
+
+
 def slurm_ids(job_id):
     out = subprocess.run(["squeue", "--noheader", "--format=%i %j %T"], capture_output=True, text=True).stdout
     return [line.split()[0] for line in out.splitlines() if line.split()[1].startswith("runout-%s-" % job_id)]
@@ -83,11 +103,86 @@ for i in completed:
     if "runout" not in r["summary"] and "R_inf_m" not in r["summary"]:
         check("sweep: result has a summary", False, i)
 check("sweep: every job ran as a Slurm job", backends == {("slurm", "slurm")}, str(backends))
+handles = {}
+for i in completed:
+    m = json.load(open(os.path.join(data_dir, "runs", i, "attempt-1", "manifest.json")))
+    handles[i] = m["backend_job"].split()[1]
+arrays = {h.split("_")[0] for h in handles.values()}
+tasks = sorted(int(h.split("_")[1]) for h in handles.values() if "_" in h)
+check("sweep: the 20 points are tasks 0-19 of one Slurm array", len(arrays) == 1 and tasks == list(range(20)),
+      "arrays %s, tasks %s" % (sorted(arrays), tasks))
+calls = sbatch_calls()
+check("sweep: one sbatch call, --array=0-19%8", len(calls) == 1 and "--array=0-19%8" in calls[0].split(),
+      "%d calls: %s" % (len(calls), calls[:3]))
+
+# -- one array: cancel of a point, an outside scancel of a task, cancel of the sweep -----------------
+cores = int(subprocess.run(["sinfo", "-h", "-o", "%c"], capture_output=True, text=True).stdout.split()[0])
+n_long = cores + 2
+sw2 = c.sweep(long_job(400), {"seed": list(range(400, 400 + n_long))})
+ids2 = [j["job_id"] for j in sw2["jobs"]]
+wait_for(lambda: sum(c.status(i)["state"] == "RUNNING" for i in ids2) == cores, 180)
+calls = sbatch_calls()
+check("array: the long sweep is one more sbatch --array", len(calls) == 2 and
+      ("--array=0-%d%%8" % (n_long - 1)) in calls[-1].split(), str(calls[-1:]))
+log_path = os.path.join(cluster_dir, "runoutd.log")
+array_line = [line for line in open(log_path).read().splitlines() if "submitted as Slurm array" in line]
+array2 = array_line[-1].split()[-1] if array_line else "?"
+sts = {i: c.status(i) for i in ids2}
+waiting = [i for i in ids2 if sts[i]["state"] == "PENDING"]
+runs = [i for i in ids2 if sts[i]["state"] == "RUNNING"]
+check("array: %d points run, %d wait in Slurm's queue (claimed, shown PENDING)" % (cores, n_long - cores),
+      len(runs) == cores and len(waiting) == n_long - cores and all(sts[i]["attempts"] == 1 for i in ids2),
+      str({i: (sts[i]["state"], sts[i]["attempts"]) for i in ids2}))
+time.sleep(3)  # three polls of an squeue that shows the waiting tasks as one range "A_[a-b%8]"
+check("array: the waiting tasks are not judged lost while pending as a range",
+      all(c.status(i)["state"] == "PENDING" and c.status(i)["attempts"] == 1 for i in waiting),
+      str([c.status(i) for i in waiting]))
+# Which task runs which point: the array's script (in its first task's folder) has one branch per task.
+script = ""
+for i in ids2:
+    path = os.path.join(data_dir, "runs", i, "attempt-1", "slurm-array.sh")
+    if os.path.exists(path):
+        script = open(path).read()
+task_of = {}
+for line in script.splitlines():
+    head = line.strip().split(")", 1)[0]
+    if head.isdigit() and "--job-id" in line:
+        task_of[line.split("--job-id ")[1].split()[0].strip("'")] = int(head)
+check("array: its script maps tasks 0-%d to the %d points" % (n_long - 1, n_long),
+      sorted(task_of) == sorted(ids2) and sorted(task_of.values()) == list(range(n_long)), str(task_of))
+if waiting and runs and sorted(task_of) == sorted(ids2):
+    w_task = task_of[waiting[0]]
+    c.cancel(job_id=waiting[0])
+    st = wait_for(lambda: c.status(waiting[0])["state"] == "CANCELLED" and c.status(waiting[0]), 60)
+    left = slurm_tasks(array2)
+    check("array: cancel of a waiting point: CANCELLED, its task gone, the others still there",
+          bool(st) and w_task not in left and all(task_of[i] in left for i in ids2 if i != waiting[0]),
+          "task %d, squeue tasks %s, status %s" % (w_task, left, c.status(waiting[0])))
+    r_task = task_of[runs[0]]
+    subprocess.run(["scancel", "%s_%d" % (array2, r_task)])
+    st = wait_for(lambda: c.status(runs[0])["state"] in ("CANCELLED", "FAILED", "COMPLETED") and c.status(runs[0]),
+                  60)
+    err = (st or {}).get("error") or ""
+    check("array: an outside scancel of one task FAILS that point with Slurm's state",
+          bool(st) and st["state"] == "FAILED" and "%s_%d" % (array2, r_task) in err and "outside runoutd" in err,
+          str(st))
+    others = [i for i in ids2 if i not in (waiting[0], runs[0])]
+    check("array: the other points are untouched",
+          all(c.status(i)["state"] in ("PENDING", "RUNNING") for i in others),
+          str({i: c.status(i)["state"] for i in others}))
+    c.cancel(sweep_id=sw2["sweep_id"])
+    ok = wait_for(lambda: all(c.status(i)["state"] == "CANCELLED" for i in others), 60)
+    check("array: cancel of the sweep: the rest CANCELLED", bool(ok), str({i: c.status(i)["state"] for i in others}))
+    log = open(log_path).read()
+    whole = ("scancel %s: every task" % array2) in log
+    check("array: ... by one scancel of the whole array", whole,
+          "" if whole else "no 'scancel %s: every task' line in runoutd.log" % array2)
+    check("array: ... and Slurm runs none of its tasks", bool(wait_for(lambda: not slurm_tasks(array2), 30)),
+          str(slurm_tasks(array2)))
 
 # -- a job waiting in Slurm's queue -----------------------------------------------------------------
 # One long job per core holds the node; one more is claimed and submitted (attempts 1) but waits in
 # Slurm's queue, and shows PENDING; its cancel is an scancel of a job that never started.
-cores = int(subprocess.run(["sinfo", "-h", "-o", "%c"], capture_output=True, text=True).stdout.split()[0])
 holders = [c.submit(long_job(200 + k))["job_id"] for k in range(cores)]
 wait_for(lambda: all(c.status(h)["state"] == "RUNNING" for h in holders), 180)
 q = c.submit(long_job(300))["job_id"]

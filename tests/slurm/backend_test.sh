@@ -1,7 +1,8 @@
 #!/bin/bash
 # runoutd's Slurm backend end to end (docs/server.md "Backends"): starts the one-node test cluster
 # (cluster.sh), a runoutd with --backend slurm on loopback, and runs backend_test.py against both (a sweep
-# of 20 jobs, cancel, an outside scancel, a killed slurmd).
+# of 20 jobs as one array, cancel of one point and of a sweep, an outside scancel of one task and of a
+# job, a killed slurmd).
 #
 #   tests/slurm/backend_test.sh RUNOUTD     exit 0: all held; 1: a check failed; 77: Slurm cannot start here
 #
@@ -35,11 +36,20 @@ if ! out=$("$here/cluster.sh" start --dir "$dir" 2>&1); then
 fi
 export SLURM_CONF=$dir/slurm.conf
 partition=$(sinfo -h -o %P | head -n 1 | tr -d '*')
+# runoutd's sbatch is the real one behind a shim that writes each call's arguments, one line per call,
+# into sbatch.calls: the test counts submissions (a sweep must be one array, not 20 jobs).
+mkdir -p "$dir/bin"
+cat >"$dir/bin/sbatch" <<SH
+#!/bin/sh
+echo "\$*" >>"$dir/sbatch.calls"
+exec $(command -v sbatch) "\$@"
+SH
+chmod 755 "$dir/bin/sbatch"
 cat >"$dir/runoutd.json" <<JSON
 {
   "backend": "slurm",
   "slurm": {"partition": "$partition", "poll_interval_s": 1, "min_time_limit_min": 5, "max_jobs": 50,
-            "extra_args": ["--mem=0"]}
+            "extra_args": ["--mem=0"], "sbatch": "$dir/bin/sbatch", "array_throttle": 8}
 }
 JSON
 "$runoutd" --bind tcp://127.0.0.1:0 --endpoint-file "$dir/endpoint" --data-dir "$data" \

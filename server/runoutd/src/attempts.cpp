@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <fstream>
 #include <iostream>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <unordered_map>
@@ -34,20 +35,55 @@ void ServerImpl::schedule() {
   schedule_needed_ = false;
   const int slots = backend_->slots();                     // local: --jobs; Slurm: max_jobs of its config
   if (activeAttempts() < slots && !diskHasRoom()) return;  // settle.cpp; retried once a second
-  // A backend whose launch is a command (sbatch: tens to hundreds of ms) starts a few per loop turn, so
-  // worker messages and client requests are served in between: 100 sbatch calls in one go held the loop
-  // for 30 s on the test machine (bench/backends_bench.sh) and delayed every first progress report by it.
-  int budget = backend_->name() == "slurm" ? 4 : slots;
-  while (activeAttempts() < slots) {
-    if (budget-- == 0) {
+  // A backend whose launch is a command (sbatch: tens to hundreds of ms) starts a few submissions per
+  // loop turn, so worker messages and client requests are served in between: 100 sbatch calls in one go
+  // held the loop for 30 s on the test machine (bench/backends_bench.sh) and delayed every first progress
+  // report by it. A submission is a group: a sweep's first attempts claimed in this turn go as one
+  // (Slurm: one `sbatch --array`), so a sweep of 100 is one submission, not 25 turns of 4.
+  const int per_turn = backend_->submissionsPerTurn();
+  std::vector<Attempt> batch;
+  std::vector<LaunchSpec> specs;
+  std::set<std::string> submissions;  // groups (a sweep) and single attempts (their identity)
+  std::unordered_map<std::string, int> running;
+  for (const auto& [id, w] : attempts_) running[w.user] += w.finalized ? 0 : 1;
+  while (activeAttempts() + static_cast<int>(batch.size()) < slots) {
+    if (per_turn > 0 && static_cast<int>(submissions.size()) >= per_turn) {
       schedule_needed_ = true;
-      return;
+      break;
     }
-    std::unordered_map<std::string, int> running;
-    for (const auto& [id, w] : attempts_) running[w.user] += w.finalized ? 0 : 1;
     auto claimed = scheduler_->claim(running, std::string(backend_->name()) + "@" + host_);
-    if (!claimed) return;
-    launch(*claimed);
+    if (!claimed) break;
+    auto prepared = prepareLaunch(*claimed);
+    if (!prepared) continue;
+    ++running[claimed->user];
+    submissions.insert(prepared->second.group.empty() ? prepared->second.identity : prepared->second.group);
+    batch.push_back(std::move(prepared->first));
+    specs.push_back(std::move(prepared->second));
+  }
+  if (batch.empty()) return;
+  auto handles = backend_->launchMany(specs);
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    Attempt& w = batch[i];
+    if (i >= handles.size() || !handles[i]) {
+      failLaunch(w.job_id, i < handles.size() ? handles[i].error().message : "the backend did not start it");
+      continue;
+    }
+    w.handle = *handles[i];
+    if (backend_->name() == "local" && w.handle.rfind("pid ", 0) == 0)
+      w.worker_pid = std::stoll(w.handle.substr(4));
+    const std::string identity = w.identity;
+    attempts_[identity] = std::move(w);
+  }
+}
+
+void ServerImpl::failLaunch(const std::string& job_id, const std::string& reason) {
+  book_.setQueued(job_id, false);
+  auto failed = store_.markFailed(job_id, reason);
+  if (failed) {
+    emitState(*failed);
+  } else {
+    settleLater(
+        job_id, [this, job_id, reason] { return store_.markFailed(job_id, reason); }, reason, failed.error());
   }
 }
 
@@ -73,7 +109,7 @@ double estimatedWallS(const proto::ColumnConfig& c, int threads, double grain_st
 }
 }  // namespace
 
-void ServerImpl::launch(const store::JobRecord& job) {
+std::optional<std::pair<Attempt, LaunchSpec>> ServerImpl::prepareLaunch(const store::JobRecord& job) {
   book_.clearProgress(job.id);
   const bool local = backend_->name() == "local";
   // A backend with a queue of its own (Slurm) shows the job PENDING until its worker reports.
@@ -106,26 +142,15 @@ void ServerImpl::launch(const store::JobRecord& job) {
     w.upload->discard();  // a folder left by a server killed mid-upload
   }
   fs::remove(fs::path(w.out_dir) / "summary.json", ec);  // a stale one must never pass for this attempt's
-  auto fail = [&](const std::string& reason) {
-    book_.setQueued(job.id, false);
-    auto failed = store_.markFailed(job.id, reason);
-    if (failed) {
-      emitState(*failed);
-    } else {
-      const std::string id = job.id;
-      settleLater(
-          id, [this, id, reason] { return store_.markFailed(id, reason); }, reason, failed.error());
-    }
-  };
   const std::string config_path = dir + "/config.json";
   if (auto wr = pipeline::writeFileAtomic(config_path, job.config_json + "\n"); !wr) {
-    fail(wr.error().message);
-    return;
+    failLaunch(job.id, wr.error().message);
+    return std::nullopt;
   }
   auto secret = newWorkerSecret();
   if (!secret) {
-    fail(secret.error().message);
-    return;
+    failLaunch(job.id, secret.error().message);
+    return std::nullopt;
   }
   w.secret = *secret;
   // The config is decoded once, here: its seed for the manifest, its size for the limits.
@@ -159,14 +184,9 @@ void ServerImpl::launch(const store::JobRecord& job) {
   spec.progress_interval_s = options_.progress_interval_s;
   spec.memory_limit = local ? w.memory_limit_bytes : 0;
   spec.max_time_limit_s = options_.max_job_wall_s;
-  auto handle = backend_->launch(spec);
-  if (!handle) {
-    fail(handle.error().message);
-    return;
-  }
-  w.handle = *handle;
-  if (local && w.handle.rfind("pid ", 0) == 0) w.worker_pid = std::stoll(w.handle.substr(4));
-  attempts_[w.identity] = std::move(w);
+  // Only a first attempt joins its sweep's group: a requeued one is submitted alone.
+  if (job.sweep_id && job.attempts == 1) spec.group = *job.sweep_id;
+  return std::make_pair(std::move(w), std::move(spec));
 }
 
 void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {

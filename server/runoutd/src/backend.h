@@ -39,6 +39,8 @@ struct LaunchSpec {
   std::uint64_t memory_limit = 0;  ///< address-space limit [bytes]; 0: none
   double time_limit_s = 0;         ///< the job's estimated wall time [s] (a backend's limit derives from it)
   double max_time_limit_s = 0;     ///< the limit's cap (--max-job-wall-s) [s]; 0: none
+  std::string group;               ///< the sweep of a first attempt ("s-00000007"); empty: none (a
+                                   ///< single job, or a requeued attempt). Slurm puts a group in one array
 };
 
 /// How an attempt ended, as the backend saw it.
@@ -65,6 +67,18 @@ class Backend {
   virtual int slots() const = 0;
   /// Starts the worker of one attempt; the backend's handle of it ("pid 4242", "slurm 17") on success.
   virtual Result<std::string> launch(const LaunchSpec& spec) = 0;
+  /// Starts several attempts claimed in one scheduling turn; one result per spec, in order. A backend
+  /// may submit a group (LaunchSpec::group) as one unit (Slurm: one `sbatch --array`); the default
+  /// launches each alone.
+  virtual std::vector<Result<std::string>> launchMany(const std::vector<LaunchSpec>& specs) {
+    std::vector<Result<std::string>> out;
+    out.reserve(specs.size());
+    for (const LaunchSpec& s : specs) out.push_back(launch(s));
+    return out;
+  }
+  /// How many submissions (groups) one scheduling turn may start: a backend whose submission is a
+  /// command (sbatch, tens to hundreds of ms) starts a few per turn so the loop keeps serving; 0: no bound.
+  virtual int submissionsPerTurn() const { return 0; }
   /// A cancel was asked and sent over the worker channel (`connected`: the worker has proved its token
   /// on the channel, so it received it). Local: nothing more (the grace deadline kills); Slurm: scancel
   /// a job that has not connected yet (it may wait in Slurm's queue for hours).

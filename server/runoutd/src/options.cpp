@@ -217,6 +217,7 @@ Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool back
       {"time_limit_factor", 1, 1000, false, [&](double v) { so.time_limit_factor = v; }},
       {"min_time_limit_min", 1, 525600, false, [&](double v) { so.min_time_limit_min = v; }},
       {"grain_step_s", 1e-12, 1, false, [&](double v) { so.grain_step_s = v; }},
+      {"array_throttle", 0, 100000, true, [&](double v) { so.array_throttle = static_cast<int>(v); }},
   };
   std::pair<const char*, std::string*> texts[] = {
       {"partition", &so.partition}, {"account", &so.account}, {"qos", &so.qos},
@@ -245,10 +246,10 @@ Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool back
       if (!value.is_string()) return bad(where(at) + " must be a string");
       *out = value.get<std::string>();
     }
-    if (key == "use_sacct") {
+    if (key == "use_sacct" || key == "arrays") {
       known = true;
       if (!value.is_boolean()) return bad(where(at) + " must be true or false");
-      so.use_sacct = value.get<bool>();
+      (key == "arrays" ? so.arrays : so.use_sacct) = value.get<bool>();
     }
     if (key == "extra_args") {
       known = true;
@@ -264,7 +265,7 @@ Result<bool> loadConfigFile(const std::string& path, ServerOptions& o, bool back
           where(at) +
           " is not a known key (partition, account, qos, extra_args, sbatch, squeue, scontrol, scancel, "
           "sacct, use_sacct, poll_interval_s, max_jobs, time_limit_factor, min_time_limit_min, "
-          "grain_step_s)");
+          "grain_step_s, arrays, array_throttle)");
     }
   }
   return true;

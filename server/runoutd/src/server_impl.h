@@ -124,7 +124,11 @@ class ServerImpl {
   void onWorkerMessage(std::vector<zmq::message_t>& parts);
   void applyEffects(const Effects& effects);
   void schedule();
-  void launch(const store::JobRecord& job);
+  /// Everything of one attempt's start but the backend's part: folders, config, token, limits. The job
+  /// is failed (and nullopt returned) when that cannot be done.
+  std::optional<std::pair<Attempt, LaunchSpec>> prepareLaunch(const store::JobRecord& job);
+  /// A job whose attempt could not be started: FAILED with `reason` (or later, settle.cpp).
+  void failLaunch(const std::string& job_id, const std::string& reason);
   void reap();
   void drainWorkerMessages();
   void killOverdue();

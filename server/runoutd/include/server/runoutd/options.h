@@ -28,6 +28,8 @@ struct SlurmOptions {
   double time_limit_factor = 4;    ///< --time = this x the job's estimated wall time, [1, 1000]
   double min_time_limit_min = 10;  ///< ... at least this many minutes, [1, 525600]
   double grain_step_s = 2e-6;      ///< the estimate's cost of one grain for one step on one core [s]
+  bool arrays = true;              ///< a sweep's first attempts go to Slurm as one `sbatch --array`
+  int array_throttle = 0;          ///< the array's "%K": at most K of its tasks run at once; 0: no limit
 };
 
 /// The remote backend's settings (docs/server.md "Remote workers"; the "remote" object of the --config file).

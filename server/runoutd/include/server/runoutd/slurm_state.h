@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace runout::runoutd {
 
@@ -38,6 +40,19 @@ struct SlurmJobInfo {
 /// Parses the one-line `scontrol show job -o` output ("JobId=17 JobName=... JobState=FAILED Reason=...
 /// ... ExitCode=3:0 ..."); nullopt without a JobState field.
 std::optional<SlurmJobInfo> parseScontrolJob(std::string_view line);
+
+/// A job id as squeue's %i prints it: a plain job ("124"), one array task ("123_4"), or the array tasks
+/// still pending in one record ("123_[0-19]", "123_[5,7,9-12%4]": Slurm folds them until they start).
+struct SqueueId {
+  std::string job;                           ///< "124", or the array's id "123"
+  std::vector<std::pair<long, long>> tasks;  ///< inclusive task ranges; empty: not an array task
+  /// True when this record stands for array task `task` of array `array`.
+  bool holds(std::string_view array, long task) const;
+};
+
+/// Parses one %i field; nullopt for anything else (a header, a truncated field: the backend then asks
+/// scontrol about its jobs instead of guessing).
+std::optional<SqueueId> parseSqueueId(std::string_view field);
 
 /// The sbatch --time of a job [whole minutes]: factor x estimate_s, at least min_minutes, at most
 /// max_minutes (0: no cap), rounded up.
