@@ -4,7 +4,8 @@
 # channel on 10.77.0.1, the workers on 10.77.0.11-13), a runoutd with --backend remote whose worker
 # channel is CURVE with the workers' keys, and remote_test.py, which starts `runout-worker --connect` in
 # the namespaces and checks the sweep, the bitwise match with a local run, kill -9 of a worker mid-job,
-# a stopped worker's late messages, adding and removing workers, and a reconnect during an upload.
+# a stopped worker's late messages, adding and removing workers, and a reconnect during an upload; then,
+# against a second runoutd with --max-job-wall-s 3, limits_test.py (the wall-time limit of remote attempts).
 #
 #   tests/remote/remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT   exit 0: all held; 1: a check failed;
 #                                                              77: network namespaces cannot be made here
@@ -73,4 +74,27 @@ worker_ep=$(grep -o 'workers connect to tcp://[0-9.:]*' "$dir/runoutd.log" | hea
 /usr/bin/python3 "$here/remote_test.py" "$(cat "$dir/endpoint")" "$worker_ep" "$dir" "rt${tag}w" "$worker" "$cli"
 rc=$?
 if [[ $rc -ne 0 ]]; then echo "---- runoutd.log (tail)"; tail -n 40 "$dir/runoutd.log"; fi
+kill -TERM "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+server_pid=
+
+# Second phase: the wall-time limit of remote attempts (limits_test.py), against a runoutd with a tiny
+# --max-job-wall-s (3 s) and a heartbeat timeout (30 s) far longer than limit + grace, so a stopped
+# worker is stopped by the limit, not lost.
+cat >"$dir/runoutd-limits.json" <<JSON
+{"backend": "remote",
+ "remote": {"listen": "tcp://10.77.0.1:0", "heartbeat_timeout_s": 30,
+            "worker_keys": ["$(pub "$dir/w1.key")"]}}
+JSON
+"$runoutd" --bind tcp://127.0.0.1:0 --endpoint-file "$dir/endpoint-limits" --data-dir "$dir/data-limits" \
+  --config "$dir/runoutd-limits.json" --progress-interval-s 0.2 --cancel-grace-s 2 --max-job-wall-s 3 \
+  >"$dir/runoutd-limits.out" 2>"$dir/runoutd-limits.log" &
+server_pid=$!
+for _ in $(seq 1 100); do [[ -s $dir/endpoint-limits ]] && break; sleep 0.1; done
+if [[ ! -s $dir/endpoint-limits ]]; then echo "remote_test: the limited runoutd did not start"; cat "$dir/runoutd-limits.log"; exit 1; fi
+limits_ep=$(grep -o 'workers connect to tcp://[0-9.:]*' "$dir/runoutd-limits.log" | head -n 1 | awk '{print $4}')
+/usr/bin/python3 "$here/limits_test.py" "$(cat "$dir/endpoint-limits")" "$limits_ep" "$dir" "rt${tag}w1" "$worker" \
+  "$dir/w1.key" "$dir/data-limits"
+limits_rc=$?
+if [[ $limits_rc -ne 0 ]]; then echo "---- runoutd-limits.log (tail)"; tail -n 40 "$dir/runoutd-limits.log"; fi
+[[ $rc -eq 0 ]] && rc=$limits_rc
 exit $rc

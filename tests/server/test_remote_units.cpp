@@ -102,12 +102,14 @@ TEST(RemoteProtocol, SessionAndServerMessagesRoundTrip) {
   assign.threads = 4;
   assign.max_files = 64;
   assign.max_output_bytes = 1u << 30;
+  assign.max_wall_s = 7.5;
   auto a = decodeServerMessage(encodeServerMessage(assign));
   ASSERT_TRUE(a);
   EXPECT_EQ(a->kind, ServerMessage::Kind::kAssign);
   EXPECT_EQ(a->config, assign.config);
   EXPECT_EQ(a->threads, 4);
   EXPECT_EQ(a->max_output_bytes, 1u << 30);
+  EXPECT_DOUBLE_EQ(a->max_wall_s, 7.5);
   assign.threads = 0;  // an assign always says how many cores
   EXPECT_FALSE(decodeServerMessage(encodeServerMessage(assign)));
 
@@ -237,8 +239,9 @@ class RemoteBackendTest : public ::testing::Test {
     backend_->onControl(peer, hello);
     return sent_.back().second;
   }
-  void launch(int n, int threads) {
+  void launch(int n, int threads, double max_wall_s = 0) {
     LaunchSpec s;
+    s.max_time_limit_s = max_wall_s;
     s.job_id = "j-" + std::to_string(n);
     s.attempt = 1;
     s.identity = workerIdentity(s.job_id, 1);
@@ -263,10 +266,10 @@ TEST_F(RemoteBackendTest, PlacesJobsWhileTheirThreadsFitEachWorker) {
   EXPECT_FALSE(w1.resumed);
   join("peer-b", 4);
   EXPECT_EQ(backend_->slots(), 6);
-  launch(1, 3);  // 3 threads: only peer-b has room
-  launch(2, 0);  // every core of a worker: peer-a (peer-b has 1 left)
-  launch(3, 1);  // 1 thread: peer-b's last core
-  launch(4, 1);  // no room anywhere: waits
+  launch(1, 3, 90);  // 3 threads: only peer-b has room; --max-job-wall-s 90
+  launch(2, 0);      // every core of a worker: peer-a (peer-b has 1 left)
+  launch(3, 1);      // 1 thread: peer-b's last core
+  launch(4, 1);      // no room anywhere: waits
   backend_->poll();
   EXPECT_EQ(assignsTo("peer-b"), 2);
   EXPECT_EQ(assignsTo("peer-a"), 1);
@@ -274,6 +277,7 @@ TEST_F(RemoteBackendTest, PlacesJobsWhileTheirThreadsFitEachWorker) {
     if (m.kind != ServerMessage::Kind::kAssign) continue;
     if (m.job_id == "j-1") {
       EXPECT_EQ(m.threads, 3);
+      EXPECT_DOUBLE_EQ(m.max_wall_s, 90);  // the worker enforces the limit on its side too
     }
     if (m.job_id == "j-2") {
       EXPECT_EQ(m.threads, 2);  // "all" = the worker's 2 cores

@@ -25,6 +25,13 @@ namespace runout::runoutd {
 
 namespace fs = std::filesystem;
 
+namespace {
+// How long past --max-job-wall-s runoutd waits for a remote worker to stop an attempt itself (it checks
+// its limit every 0.2 s, then reports done): a slow step, the done message's trip and a loaded host fit
+// in it; past it the worker is told to stop and the job fails here.
+constexpr double kRemoteWallGraceS = 5;
+}  // namespace
+
 int ServerImpl::activeAttempts() const {
   int n = 0;
   for (const auto& [id, w] : attempts_) n += w.finalized ? 0 : 1;
@@ -225,6 +232,12 @@ void ServerImpl::onWorkerMessage(std::vector<zmq::message_t>& parts) {
   }
   if (!w.connected) {
     w.connected = true;
+    // A remote attempt's wall clock starts when its worker took it (its first message), as the worker's
+    // own does; a local one's at its start (launch), a Slurm one's is Slurm's --time.
+    if (w.upload && options_.max_job_wall_s > 0) {
+      w.wall_deadline = Clock::now() + std::chrono::milliseconds(static_cast<std::int64_t>(
+                                           (options_.max_job_wall_s + kRemoteWallGraceS) * 1000));
+    }
     // Out of the backend's queue: the job shows RUNNING now.
     if (book_.queued(w.job_id)) {
       book_.setQueued(w.job_id, false);
@@ -497,7 +510,21 @@ void ServerImpl::killOverdue() {
       std::ostringstream reason;
       reason << "the job ran longer than the wall-time limit of " << options_.max_job_wall_s
              << " s (--max-job-wall-s) and was stopped";
+      if (w.upload) {
+        reason << " by runoutd: its remote worker" << (w.worker_host.empty() ? "" : " " + w.worker_host)
+               << " had not ended it " << kRemoteWallGraceS << " s after the limit";
+      }
       w.limit_reason = reason.str();
+      if (w.upload) {
+        // `refused`, not only the backend's `cancel`: the attempt is given up here, so the worker must
+        // drop it at once instead of resending a done that no attempt will take.
+        ServerMessage stop;
+        stop.kind = ServerMessage::Kind::kRefused;
+        stop.job_id = w.job_id;
+        stop.attempt = w.attempt;
+        stop.message = w.limit_reason;
+        sendToWorker(w.peer, encodeServerMessage(stop));
+      }
       w.wall_deadline.reset();
       backend_->kill(id);
       continue;

@@ -94,6 +94,7 @@ void RemoteBackend::assign(Held& held, Worker& worker) {
   m.progress_interval_s = progress_interval_s_;
   m.max_files = options_.max_files;
   m.max_output_bytes = options_.max_job_output_bytes;
+  m.max_wall_s = held.spec.max_time_limit_s;  // --max-job-wall-s, as for a local worker
   if (send_) send_(worker.peer, encodeServerMessage(m));
 }
 

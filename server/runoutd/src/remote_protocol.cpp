@@ -119,7 +119,8 @@ std::string encodeServerMessage(const ServerMessage& m) {
            {"threads", m.threads},
            {"progress_interval_s", m.progress_interval_s},
            {"max_files", m.max_files},
-           {"max_output_bytes", m.max_output_bytes}};
+           {"max_output_bytes", m.max_output_bytes},
+           {"max_wall_s", m.max_wall_s}};
       break;
     case ServerMessage::Kind::kAck:
       j = {{"type", "ack"},      {"job_id", m.job_id},       {"attempt", m.attempt}, {"file", m.file},
@@ -166,6 +167,7 @@ std::optional<ServerMessage> decodeServerMessage(std::string_view json_frame) {
   m.progress_interval_s = num(j, "progress_interval_s", 1);
   m.max_files = u64(j, "max_files");
   m.max_output_bytes = u64(j, "max_output_bytes");
+  m.max_wall_s = num(j, "max_wall_s", 0);
   m.file = str(j, "file");
   m.offset = u64(j, "offset");
   m.committed = flag(j, "committed");

@@ -130,7 +130,9 @@ struct Job {
   int threads = 1;
   double progress_interval_s = 1;
   std::uint64_t max_files = 0, max_output_bytes = 0;
+  double max_wall_s = 0;  // --max-job-wall-s of the server; 0: none
   std::atomic<bool> cancel{false};
+  std::atomic<bool> over_limit{false};  // the run passed max_wall_s and was stopped here
   std::atomic<bool> finished{false};
   std::mutex mu;                      // guards outbox and the result, written by the run's thread
   std::vector<WorkerMessage> outbox;  // progress reports for the main thread to send
@@ -290,6 +292,7 @@ void RemoteWorker::startJob(const ServerMessage& m) {
   job->progress_interval_s = std::clamp(m.progress_interval_s, 0.05, 60.0);
   job->max_files = m.max_files;
   job->max_output_bytes = m.max_output_bytes;
+  job->max_wall_s = m.max_wall_s > 0 ? m.max_wall_s : 0;  // NaN and negatives: none
   job->dir = (fs::path(a_.work_dir) / (m.job_id + "-" + std::to_string(m.attempt))).string();
   std::error_code ec;
   fs::remove_all(job->dir, ec);
@@ -309,9 +312,21 @@ void RemoteWorker::startJob(const ServerMessage& m) {
     raw->thread = std::thread([raw, cfg = *config] {
       std::optional<Clock::time_point> last_sent;
       engine::RunPhase last_phase = engine::RunPhase::kBuilding;
+      // The wall-time limit holds here as it does for a local worker (runoutd kills that one at the
+      // limit): checked at each progress call, every 0.2 s at most, and runoutd stops an attempt that
+      // runs past it plus a grace anyway (a worker of an older build, a stuck one).
+      std::optional<Clock::time_point> deadline;
+      if (raw->max_wall_s > 0) {
+        deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                      std::chrono::duration<double>(std::min(raw->max_wall_s, 1e9)));
+      }
       auto progress = [&](const engine::ColumnProgress& p) {
         if (raw->cancel) return false;
         const auto now = Clock::now();
+        if (deadline && now >= *deadline) {
+          raw->over_limit = true;
+          return false;
+        }
         if (!last_sent || p.phase != last_phase || p.phase == engine::RunPhase::kAnalysing ||
             now - *last_sent >= std::chrono::duration<double>(raw->progress_interval_s)) {
           last_sent = now;
@@ -499,7 +514,14 @@ void RemoteWorker::step(Job& j) {
   if (j.stage == Job::Stage::kRunning && j.finished) {
     if (j.thread.joinable()) j.thread.join();
     j.done = message(j, WorkerMessage::Kind::kDone);
-    if (!j.summary) {
+    if (j.over_limit) {
+      // Stopped for its limit: FAILED like a local worker killed at it, its files not wanted.
+      std::ostringstream why;
+      why << "the job ran longer than the wall-time limit of " << j.max_wall_s
+          << " s (--max-job-wall-s) and was stopped by its remote worker " << a_.name;
+      j.done.status = "failed";
+      j.done.message = why.str();
+    } else if (!j.summary) {
       j.done.status = "error";
       j.done.message = j.error;
     } else {

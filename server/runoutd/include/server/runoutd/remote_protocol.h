@@ -11,10 +11,13 @@
 //   server -> worker  {"type":"welcome",   "session", "session_secret", "resumed", "heartbeat_s",
 //                                          "max_chunk_bytes"}
 //                     {"type":"assign",    "job_id", "attempt", "token", "config", "threads",
-//                                          "progress_interval_s", "max_files", "max_output_bytes"}
+//                                          "progress_interval_s", "max_files", "max_output_bytes",
+//                                          "max_wall_s"}
 //                     {"type":"ack",       "job_id", "attempt", "file", "offset", "committed", "done"}
 //                     {"type":"cancel",    "job_id", "attempt"}
-//                     {"type":"refused",   "job_id", "attempt", "message"}   (upload refused: stop the job)
+//                     {"type":"refused",   "job_id", "attempt", "message"}   (the server gave the attempt
+//                                          up: an upload past a bound, the wall-time limit; stop it and
+//                                          send nothing more about it)
 //
 // Why a session secret beside the CURVE key: ZeroMQ gives a reconnecting DEALER a new routing id, so the
 // server needs a proof that a new connection is the same worker (its attempts, half-uploaded files) and
@@ -66,6 +69,8 @@ struct ServerMessage {
   int threads = 1;     ///< cores the job may use on this worker (jobs x threads <= cores)
   double progress_interval_s = 1;
   std::uint64_t max_files = 0, max_output_bytes = 0;
+  double max_wall_s =
+      0;  ///< --max-job-wall-s: the worker stops the run this long after it took it [s]; 0: none
   // kAck
   std::string file;          ///< the file the ack is about ("" for done)
   std::uint64_t offset = 0;  ///< bytes of it the server holds
