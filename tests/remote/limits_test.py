@@ -54,6 +54,10 @@ w = subprocess.Popen(["ip", "netns", "exec", ns, worker_exe, "--connect", worker
                       "--work-dir", os.path.join(tmp, "work-wl")], stdout=out, stderr=subprocess.STDOUT)
 c = runout.Client(endpoint=endpoint, user="tester", server_key=False, timeout_s=30)
 try:
+    start = [line for line in open(log_path).read().splitlines() if "runoutd: serving on" in line]
+    check("the start-up line says where jobs run, not '0 concurrent jobs'",
+          len(start) == 1 and "backend remote: jobs run on connected remote workers; 0 connected (0 cores)" in start[0]
+          and "concurrent" not in start[0], str(start))
     joined = wait_for(lambda: "remote worker wl joined" in open(log_path).read(), 30)
     check("the worker joined the limited runoutd", bool(joined))
 

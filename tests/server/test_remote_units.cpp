@@ -262,10 +262,13 @@ class RemoteBackendTest : public ::testing::Test {
 
 TEST_F(RemoteBackendTest, PlacesJobsWhileTheirThreadsFitEachWorker) {
   EXPECT_EQ(backend_->slots(), 0);  // no worker: nothing is claimed
+  // runoutd's start-up line says this, not "0 concurrent jobs".
+  EXPECT_EQ(backend_->capacity(), "jobs run on connected remote workers; 0 connected (0 cores)");
   const ServerMessage w1 = join("peer-a", 2);
   EXPECT_FALSE(w1.resumed);
   join("peer-b", 4);
   EXPECT_EQ(backend_->slots(), 6);
+  EXPECT_EQ(backend_->capacity(), "jobs run on connected remote workers; 2 connected (6 cores)");
   launch(1, 3, 90);  // 3 threads: only peer-b has room; --max-job-wall-s 90
   launch(2, 0);      // every core of a worker: peer-a (peer-b has 1 left)
   launch(3, 1);      // 1 thread: peer-b's last core

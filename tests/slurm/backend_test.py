@@ -77,6 +77,10 @@ def slurm_ids(job_id):
 
 c = runout.Client(endpoint=endpoint, user="tester", server_key=False, timeout_s=30)
 
+start = [line for line in open(os.path.join(cluster_dir, "runoutd.log")).read().splitlines() if "serving on" in line]
+check("the start-up line says how many jobs go to Slurm", len(start) == 1
+      and "backend slurm: up to 50 jobs submitted to Slurm at once" in start[0], str(start))
+
 # -- sweep of 20 ------------------------------------------------------------------------------------
 t0 = time.time()
 sw = c.sweep(small(1), {"seed": list(range(1, 21))})

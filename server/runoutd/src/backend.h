@@ -65,6 +65,8 @@ class Backend {
   virtual std::string_view name() const = 0;
   /// Attempts running at once, at most (local: --jobs; Slurm: max_jobs of its config).
   virtual int slots() const = 0;
+  /// Where and how many jobs run, in words, for runoutd's start-up line ("2 concurrent jobs").
+  virtual std::string capacity() const { return std::to_string(slots()) + " concurrent jobs"; }
   /// Starts the worker of one attempt; the backend's handle of it ("pid 4242", "slurm 17") on success.
   virtual Result<std::string> launch(const LaunchSpec& spec) = 0;
   /// Starts several attempts claimed in one scheduling turn; one result per spec, in order. A backend

@@ -20,6 +20,11 @@ int RemoteBackend::slots() const {
   return cores;
 }
 
+std::string RemoteBackend::capacity() const {
+  return "jobs run on connected remote workers; " + std::to_string(workers_.size()) + " connected (" +
+         std::to_string(slots()) + " cores)";
+}
+
 Result<std::string> RemoteBackend::launch(const LaunchSpec& spec) {
   std::ifstream in(spec.config_path, std::ios::binary);
   std::stringstream text;

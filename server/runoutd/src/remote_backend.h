@@ -29,6 +29,8 @@ class RemoteBackend final : public Backend {
   std::string_view name() const override { return "remote"; }
   /// The cores of the workers joined now (0 without any: jobs stay PENDING until one joins).
   int slots() const override;
+  /// "jobs run on connected remote workers; 2 connected (6 cores)": slots() alone is 0 at the start.
+  std::string capacity() const override;
   /// Queues the attempt for the next worker with room; "remote".
   Result<std::string> launch(const LaunchSpec& spec) override;
   /// An attempt no worker took yet ends at once (reported by the next poll); a taken one was told.

@@ -125,9 +125,9 @@ Result<bool> ServerImpl::start() {
 int ServerImpl::run() {
   // The endpoint goes to stdout first and alone, so a parent can read one line to learn it.
   std::cout << endpoint_ << std::endl;
-  std::cerr << "runoutd: serving on " << endpoint_ << ", data in " << options_.data_dir << ", "
-            << backend_->slots() << " concurrent jobs, backend " << backend_->name()
-            << ", workers connect to " << worker_endpoint_ << std::endl;
+  std::cerr << "runoutd: serving on " << endpoint_ << ", data in " << options_.data_dir << ", backend "
+            << backend_->name() << ": " << backend_->capacity() << ", workers connect to " << worker_endpoint_
+            << std::endl;
   bool stop = false;
   while (!stop) {
     if (Clock::now() >= next_periodic_) {

@@ -24,6 +24,9 @@ class SlurmBackend final : public Backend {
   explicit SlurmBackend(SlurmOptions options) : options_(std::move(options)) {}
   std::string_view name() const override { return "slurm"; }
   int slots() const override { return options_.max_jobs; }
+  std::string capacity() const override {
+    return "up to " + std::to_string(options_.max_jobs) + " jobs submitted to Slurm at once";
+  }
   /// Writes the job script and the secret file (0600) into the attempt's folder and submits it;
   /// "slurm ID".
   Result<std::string> launch(const LaunchSpec& spec) override;
