@@ -5,7 +5,8 @@
 # channel is CURVE with the workers' keys, and remote_test.py, which starts `runout-worker --connect` in
 # the namespaces and checks the sweep, the bitwise match with a local run, kill -9 of a worker mid-job,
 # a stopped worker's late messages, adding and removing workers, and a reconnect during an upload; then,
-# against a second runoutd with --max-job-wall-s 3, limits_test.py (the wall-time limit of remote attempts).
+# against a second runoutd with --max-job-wall-s 3, limits_test.py (the wall-time limit of remote attempts),
+# and restart_test.py (a runoutd killed with -9 and restarted under a running remote worker).
 #
 #   tests/remote/remote_test.sh RUNOUTD RUNOUT_WORKER RUNOUT   exit 0: all held; 1: a check failed;
 #                                                              77: network namespaces cannot be made here
@@ -97,4 +98,22 @@ limits_ep=$(grep -o 'workers connect to tcp://[0-9.:]*' "$dir/runoutd-limits.log
 limits_rc=$?
 if [[ $limits_rc -ne 0 ]]; then echo "---- runoutd-limits.log (tail)"; tail -n 40 "$dir/runoutd-limits.log"; fi
 [[ $rc -eq 0 ]] && rc=$limits_rc
+kill -TERM "$server_pid" 2>/dev/null && wait "$server_pid" 2>/dev/null
+server_pid=
+
+# Third phase: a runoutd killed with -9 and started again while its remote worker runs a job
+# (restart_test.py starts both runoutd processes itself). The worker channel's port is fixed (7391 on the
+# test bridge's own address): the worker reconnects to the endpoint it was given.
+cat >"$dir/runoutd-restart.json" <<JSON
+{"backend": "remote",
+ "remote": {"listen": "tcp://10.77.0.1:7391", "heartbeat_timeout_s": 4,
+            "worker_keys": ["$(pub "$dir/w1.key")"]}}
+JSON
+/usr/bin/python3 "$here/restart_test.py" "$runoutd" "$dir/runoutd-restart.json" "$dir/data-restart" "$dir" \
+  "rt${tag}w1" "$worker" "$dir/w1.key"
+restart_rc=$?
+if [[ $restart_rc -ne 0 ]]; then
+  for f in "$dir"/runoutd-restart-*.log; do echo "---- $f (tail)"; tail -n 20 "$f"; done
+fi
+[[ $rc -eq 0 ]] && rc=$restart_rc
 exit $rc
