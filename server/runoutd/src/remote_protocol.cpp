@@ -4,6 +4,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "shared/base/hex.h"
+
 namespace runout::runoutd {
 
 namespace {
@@ -117,7 +119,8 @@ std::string encodeServerMessage(const ServerMessage& m) {
            {"threads", m.threads},
            {"progress_interval_s", m.progress_interval_s},
            {"max_files", m.max_files},
-           {"max_output_bytes", m.max_output_bytes}};
+           {"max_output_bytes", m.max_output_bytes},
+           {"max_wall_s", m.max_wall_s}};
       break;
     case ServerMessage::Kind::kAck:
       j = {{"type", "ack"},      {"job_id", m.job_id},       {"attempt", m.attempt}, {"file", m.file},
@@ -164,6 +167,7 @@ std::optional<ServerMessage> decodeServerMessage(std::string_view json_frame) {
   m.progress_interval_s = num(j, "progress_interval_s", 1);
   m.max_files = u64(j, "max_files");
   m.max_output_bytes = u64(j, "max_output_bytes");
+  m.max_wall_s = num(j, "max_wall_s", 0);
   m.file = str(j, "file");
   m.offset = u64(j, "offset");
   m.committed = flag(j, "committed");
@@ -188,14 +192,7 @@ bool isUploadableName(std::string_view name) {
 std::string sha256Hex(std::string_view data) {
   unsigned char digest[crypto_hash_sha256_BYTES];
   crypto_hash_sha256(digest, reinterpret_cast<const unsigned char*>(data.data()), data.size());
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  out.reserve(2 * sizeof digest);
-  for (unsigned char c : digest) {
-    out += kHex[c >> 4];
-    out += kHex[c & 15];
-  }
-  return out;
+  return toHex(digest);
 }
 
 }  // namespace runout::runoutd
