@@ -16,8 +16,20 @@ Q_reference itself, relative to its mean, averaged over the columns. A differenc
 noise is not distinguishable from changing the packing.
 
 Usage: bench/speed_accuracy.py --runout build/release/client/runout [--sizes 2.5,5,10] [--alphas 1,4,10]
-       [--seeds 5] [--model voronoi] [--jobs 2] [--variants presets|all] [--out out/speed-accuracy]
-       [--doc docs/speed-accuracy.md]
+       [--seeds 5] [--model voronoi] [--jobs 2] [--variants presets|all|NAME,...] [--baseline reference]
+       [--out out/speed-accuracy] [--reuse] [--rows-from CSV] [--doc docs/speed-accuracy.md [--section NAME]]
+
+Resuming a sitting cut short: OUT/runs.csv is rewritten after every finished run, and each run keeps its
+directory under OUT. Rerunning the same command with --reuse takes every run whose OUT/<variant>/<column>
+holds a summary.json written for the same config, and runs only the rest (a run killed mid-way left no
+summary and runs again). Without the out dir, --rows-from CSV (a runs.csv or a committed docs/*-runs.csv
+of the same binary) takes the rows it has for a (variant, R_i/d, alpha, seed) instead of running them.
+
+--variants NAME,... runs only those variants and the --baseline they are paired against (default
+`reference`; `--baseline standard --variants patch` compares the patch law with the standard preset's
+feature_sum). --section NAME writes the tables into DOC between `<!-- begin NAME -->` and `<!-- end NAME -->`
+(appended when the markers are missing), leaving the rest of DOC alone, and the rows to
+docs/speed-accuracy-NAME-runs.csv.
 """
 import argparse
 import concurrent.futures as cf
@@ -42,6 +54,7 @@ KNOBS = [
     ("no_results_h5", {"results_h5": False, "series_interval_s": 0}, "no results file / series"),
     ("sleep", {"sleep_speed_rel": 1e-3}, "grain sleeping below 1e-3 sqrt(g d) for 0.02 s"),
     ("sphere", {"grain_model": "sphere"}, "spheres instead of polyhedra"),
+    ("patch", {"contact_model": "patch"}, "one contact manifold per grain pair"),
 ]
 PRESETS = ["reference", "standard", "draft"]
 QUANTITIES = [("runout", "R"), ("R95", "R95"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
@@ -118,6 +131,34 @@ def mass_radius(csv_path, fraction):
     return pts[-1][0]
 
 
+KEYS = ["variant", "R_i_over_d", "alpha", "seed", "exit", "status", "n_grains", "steps", "wall_s",
+        "particle_steps_per_s", "runout", "R95", "H_inf_m", "halt_time_s", "xi_m", "message"]
+
+
+def write_rows(path, rows):
+    rows = sorted(rows, key=lambda r: (r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]))
+    tmp = path + ".tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=KEYS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
+def read_rows(path):
+    """Rows of a runs.csv keyed by (variant, R_i/d, alpha, seed), with the numbers as numbers."""
+    out = {}
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            for k in ("R_i_over_d", "alpha", "wall_s", "particle_steps_per_s", "runout", "R95", "H_inf_m",
+                      "halt_time_s", "xi_m"):
+                r[k] = float(r[k]) if r[k] not in ("", None) else float("nan")
+            for k in ("seed", "exit", "n_grains", "steps"):
+                r[k] = int(r[k])
+            out[(r["variant"], r["R_i_over_d"], r["alpha"], r["seed"])] = r
+    return out
+
+
 def rel(a, b):
     if not (math.isfinite(a) and math.isfinite(b)) or b == 0:
         return float("nan")
@@ -159,6 +200,12 @@ def main():
     ap.add_argument("--note", default="", help="a paragraph for the doc (conditions of the sitting)")
     ap.add_argument("--reuse", action="store_true",
                     help="take a run's summary.json from an earlier run into OUT when its config is the same")
+    ap.add_argument("--rows-from", default="",
+                    help="a runs.csv whose rows (by variant, R_i/d, alpha, seed) are taken instead of running")
+    ap.add_argument("--baseline", default="reference",
+                    help="the variant every other is paired against and whose seed noise is reported")
+    ap.add_argument("--section", default="",
+                    help="write into DOC only the section between <!-- begin NAME --> and <!-- end NAME -->")
     a = ap.parse_args()
     if a.columns:
         columns = [tuple(float(v) for v in c.split(":")) for c in a.columns.split(",")]
@@ -175,9 +222,12 @@ def main():
         unknown = [w for w in wanted if w not in [v[0] for v in variants]]
         if unknown:
             sys.exit(f"speed_accuracy.py: unknown variants {unknown}")
-        if "reference" not in wanted:
-            wanted.append("reference")
+        if a.baseline not in wanted:
+            wanted.insert(0, a.baseline)
         variants = [v for v in variants if v[0] in wanted]
+    if a.baseline not in [v[0] for v in variants]:
+        sys.exit(f"speed_accuracy.py: the baseline {a.baseline} is not among the variants")
+    base = a.baseline
 
     tasks = []
     for name, extra, _ in variants:
@@ -192,8 +242,21 @@ def main():
     # Seed-major order: a sitting cut short still holds complete paired sets for the first seeds.
     order = {v[0]: k for k, v in enumerate(variants)}
     tasks.sort(key=lambda t: (t[3], t[1] * t[1] * t[1] * t[2], order[t[0]]))
-    print(f"{len(tasks)} runs on {a.jobs} workers", file=sys.stderr)
     rows = []
+    if a.rows_from:
+        have = read_rows(a.rows_from)
+        keep = []
+        for t in tasks:
+            r = have.get((t[0], t[1], t[2], t[3]))
+            if r is not None:
+                rows.append(r)
+            else:
+                keep.append(t)
+        print(f"{len(tasks) - len(keep)} runs taken from {a.rows_from}", file=sys.stderr)
+        tasks = keep
+    print(f"{len(tasks)} runs on {a.jobs} workers", file=sys.stderr)
+    os.makedirs(a.out, exist_ok=True)
+    write_rows(os.path.join(a.out, "runs.csv"), rows)
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as ex:
         futs = {ex.submit(run_one, a.runout, t[4], t[5], a.reuse): t for t in tasks}
         for i, fut in enumerate(cf.as_completed(futs)):
@@ -201,16 +264,11 @@ def main():
             r = fut.result()
             r.update({"variant": name, "R_i_over_d": L, "alpha": alpha, "seed": seed})
             rows.append(r)
+            # Rewritten after every run, so a sitting cut short keeps what finished (see --rows-from).
+            write_rows(os.path.join(a.out, "runs.csv"), rows)
             print(f"[{i + 1}/{len(tasks)}] {name} L={L:g} alpha={alpha:g} seed={seed}: {r['status']} "
                   f"R={r['runout']:.3g} wall={r['wall_s']:.1f}s", file=sys.stderr)
-    os.makedirs(a.out, exist_ok=True)
-    keys = ["variant", "R_i_over_d", "alpha", "seed", "exit", "status", "n_grains", "steps", "wall_s",
-            "particle_steps_per_s", "runout", "R95", "H_inf_m", "halt_time_s", "xi_m", "message"]
     rows.sort(key=lambda r: (r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]))
-    with open(os.path.join(a.out, "runs.csv"), "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
 
     by = {(r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]): r for r in rows}
     ok = lambda r: r is not None and r["status"] == "at_rest"
@@ -218,7 +276,7 @@ def main():
     noise = {}
     ref_R = {}  # mean reference R per column
     for L, alpha in columns:
-        vals = [by.get(("reference", L, alpha, s)) for s in seeds]
+        vals = [by.get((base, L, alpha, s)) for s in seeds]
         ref_R[(L, alpha)] = mean_std([v["runout"] for v in vals if ok(v)])[0]
     spreads = lambda col: math.isfinite(ref_R[col]) and ref_R[col] >= MIN_SPREAD
     for q, _ in QUANTITIES:
@@ -226,7 +284,7 @@ def main():
         for L, alpha in columns:
                 if q in SPREAD and not spreads((L, alpha)):
                     continue
-                vals = [by.get(("reference", L, alpha, s)) for s in seeds]
+                vals = [by.get((base, L, alpha, s)) for s in seeds]
                 vals = [v[q] for v in vals if ok(v) and math.isfinite(v[q])]
                 if len(vals) > 1 and statistics.fmean(vals) != 0:
                     per_col.append(statistics.stdev(vals) / abs(statistics.fmean(vals)))
@@ -242,7 +300,7 @@ def main():
         failed = []
         for L, alpha in columns:
                 for s in seeds:
-                    v, r = by.get((name, L, alpha, s)), by.get(("reference", L, alpha, s))
+                    v, r = by.get((name, L, alpha, s)), by.get((base, L, alpha, s))
                     n_all += 1
                     if not ok(v):
                         failed.append(f"L{L:g} a{alpha:g} s{s}: {v['status'] if v else 'missing'}")
@@ -268,7 +326,7 @@ def main():
         row["abs_dR"] = mean_std(abs_dR)
         table.append(row)
 
-    lines = ["| variant | what | runs at rest | speed-up vs reference (wall) | work ratio (particle-steps) | "
+    lines = [f"| variant | what | runs at rest | speed-up vs {base} (wall) | work ratio (particle-steps) | "
              "particle-steps/s (median) | R - R_ref | " + " | ".join(f"d{lab}" for _, lab in QUANTITIES) + " |",
              "|---|---|---|---|---|---|---|" + "---|" * len(QUANTITIES)]
     for t in table:
@@ -276,10 +334,10 @@ def main():
         lines.append(f"| {t['variant']} | {t['what']} | {t['ok']} | {t['speedup']:.2f} | {t['work']:.2f} | "
                      f"{t['pss']:.3g} | {m:+.2f} +- {sd:.2f} | "
                      + " | ".join(pct(t[q][0], t[q][1]) for q, _ in QUANTITIES) + " |")
-    ref_sd = [mean_std([by[("reference", L, al, s)]["runout"] for s in seeds
-                        if ok(by.get(("reference", L, al, s)))])[1] for L, al in columns]
+    ref_sd = [mean_std([by[(base, L, al, s)]["runout"] for s in seeds
+                        if ok(by.get((base, L, al, s)))])[1] for L, al in columns]
     ref_sd = [x for x in ref_sd if math.isfinite(x)]
-    lines.append("| seed noise (reference) | std over seeds (R - R_ref: of R itself; d*: / mean) | | | | | "
+    lines.append(f"| seed noise ({base}) | std over seeds (R - R_ref: of R itself; d*: / mean) | | | | | "
                  + (f"{statistics.fmean(ref_sd):.2f} | " if ref_sd else "- | ")
                  + " | ".join(f"{100 * noise[q]:.1f} %" if math.isfinite(noise[q]) else "-" for q, _ in QUANTITIES)
                  + " |")
@@ -290,18 +348,18 @@ def main():
                  "|---|" + "---|" * len(columns)]
     ref_cells = []
     for L, al in columns:
-        vals = [by.get(("reference", L, al, s)) for s in seeds]
+        vals = [by.get((base, L, al, s)) for s in seeds]
         vals = [v["runout"] for v in vals if ok(v)]
         m, sd, _ = mean_std(vals)
         ref_cells.append(f"R = {m:.2f} +- {sd:.2f}" if math.isfinite(m) else "-")
-    col_lines.append("| reference | " + " | ".join(ref_cells) + " |")
+    col_lines.append(f"| {base} | " + " | ".join(ref_cells) + " |")
     for name, _, _ in variants:
-        if name == "reference":
+        if name == base:
             continue
         cells = []
         for L, al in columns:
-            pairs = [(by[(name, L, al, s)]["runout"], by[("reference", L, al, s)]["runout"]) for s in seeds
-                     if ok(by.get((name, L, al, s))) and ok(by.get(("reference", L, al, s)))]
+            pairs = [(by[(name, L, al, s)]["runout"], by[(base, L, al, s)]["runout"]) for s in seeds
+                     if ok(by.get((name, L, al, s))) and ok(by.get((base, L, al, s)))]
             if spreads((L, al)):
                 cells.append(pct(*mean_std([rel(v, r) for v, r in pairs])[:2]))
             else:
@@ -319,7 +377,7 @@ def main():
     # off the scale (spheres) is clipped to the edge and its value written in the label.
     lim = 25.0
     dat = os.path.join(a.out, "speed_accuracy.dat")
-    rows_plot = [t for t in table if t["variant"] != "reference" and math.isfinite(t["R95"][0])]
+    rows_plot = [t for t in table if t["variant"] != base and math.isfinite(t["R95"][0])]
     with open(dat, "w") as f:
         f.write("# row dR95_mean_clipped dR95_std label\n")
         for k, t in enumerate(reversed(rows_plot)):
@@ -335,7 +393,7 @@ def main():
                 "set encoding utf8\nset output 'speed_accuracy.svg'\nset grid xtics\n"
                 f"set xrange [{-lim}:{lim}]\nset yrange [-0.7:{len(rows_plot) + 0.7}]\n"
                 "set lmargin 60\nset rmargin 6\nset key top right horizontal\n"
-                "set xlabel 'R95 - R95 of reference, paired by seed [%]; bars: std over seeds'\n"
+                f"set xlabel 'R95 - R95 of {base}, paired by seed [%]; bars: std over seeds'\n"
                 f"set title 'Speed against accuracy ({a.model}, {a.seeds} seeds)'\n"
                 f"set object 1 rect from {-noise95},-0.7 to {noise95},{len(rows_plot) + 0.7} fc rgb '#dddddd' "
                 "fs solid 0.5 noborder behind\n"
@@ -343,18 +401,12 @@ def main():
                 f"title 'variant', 1/0 with boxes fc rgb '#dddddd' fs solid 0.5 title 'seed noise of R95 (+- {noise95:.1f} %)'\n")
     subprocess.run(["gnuplot", "speed_accuracy.gp"], cwd=a.out, check=False)
 
-    if a.doc:
+    if a.doc and a.section:
+        write_section(a, base, columns, table, table_md, column_md, rows, noise)
+    elif a.doc:
         with open(a.doc, "w") as f:
             f.write(DOC_HEAD)
-            cols = f"--columns {a.columns}" if a.columns else f"--sizes {a.sizes} --alphas {a.alphas}"
-            f.write(f"Generated by `bench/speed_accuracy.py {cols} --seeds {a.seeds} "
-                    f"--model {a.model} --variants {a.variants} --jobs {a.jobs}` on {platform.node()} "
-                    f"({os.cpu_count()} cores), {sum(r['wall_s'] for r in rows if math.isfinite(r['wall_s'])) / 60:.0f} min of "
-                    f"run wall time in all, "
-                    f"{time.strftime('%Y-%m-%d', time.gmtime())}. mu_p = mu_w = 0.4, e = 0.1, d = 2 mm; "
-                    "every run computes xi at t = 0.05 s. R is quantised in steps of d / R_i by the histogram "
-                    "rule (bin = d), which is part of the seed noise at small R_i/d. Columns whose reference R is "
-                    f"below {MIN_SPREAD} have no meaningful relative run-out difference and enter only R - R_ref.\n\n")
+            f.write(sitting_line(a, rows))
             if a.note:
                 f.write(a.note + "\n\n")
             f.write(table_md)
@@ -363,12 +415,7 @@ def main():
             f.write(column_md)
             f.write("\n![speed against accuracy](speed-accuracy.svg)\n\nEvery run, one row each: "
                     "[speed-accuracy-runs.csv](speed-accuracy-runs.csv).\n\n")
-            failed = [(t["variant"], x) for t in table for x in t["failed"]]
-            if failed:
-                f.write("Runs that did not come to rest (left out of the differences):\n\n")
-                for v, x in failed:
-                    f.write(f"- {v}: {x}\n")
-                f.write("\n")
+            f.write(failed_text(table))
             f.write(choose_text(table, noise))
             if a.include:
                 with open(a.include) as inc:
@@ -379,6 +426,58 @@ def main():
         if os.path.exists(svg):
             shutil.copy(svg, os.path.join(doc_dir, "speed-accuracy.svg"))
         shutil.copy(os.path.join(a.out, "runs.csv"), os.path.join(doc_dir, "speed-accuracy-runs.csv"))
+
+
+def sitting_line(a, rows):
+    cols = f"--columns {a.columns}" if a.columns else f"--sizes {a.sizes} --alphas {a.alphas}"
+    extra = f" --baseline {a.baseline}" if a.baseline != "reference" else ""
+    return (f"Generated by `bench/speed_accuracy.py {cols} --seeds {a.seeds} "
+            f"--model {a.model} --variants {a.variants}{extra} --jobs {a.jobs}` on {platform.node()} "
+            f"({os.cpu_count()} cores), {sum(r['wall_s'] for r in rows if math.isfinite(r['wall_s'])) / 60:.0f} min "
+            f"of run wall time in all, {time.strftime('%Y-%m-%d', time.gmtime())}. mu_p = mu_w = 0.4, e = 0.1, "
+            "d = 2 mm; every run computes xi at t = 0.05 s. R is quantised in steps of d / R_i by the histogram "
+            "rule (bin = d), which is part of the seed noise at small R_i/d. Columns whose baseline R is "
+            f"below {MIN_SPREAD} have no meaningful relative run-out difference and enter only R - R_ref.\n\n")
+
+
+def failed_text(table):
+    failed = [(t["variant"], x) for t in table for x in t["failed"]]
+    if not failed:
+        return ""
+    return ("Runs that did not come to rest or are missing (left out of the differences):\n\n"
+            + "".join(f"- {v}: {x}\n" for v, x in failed) + "\n")
+
+
+def write_section(a, base, columns, table, table_md, column_md, rows, noise):
+    """Replaces the part of DOC between <!-- begin NAME --> and <!-- end NAME --> (appended when missing),
+    so one page holds ensembles of different sittings and baselines side by side."""
+    import shutil
+    doc_dir = os.path.dirname(a.doc) or "."
+    csv_name = f"speed-accuracy-{a.section}-runs.csv"
+    svg_name = f"speed-accuracy-{a.section}.svg"
+    shutil.copy(os.path.join(a.out, "runs.csv"), os.path.join(doc_dir, csv_name))
+    svg = os.path.join(a.out, "speed_accuracy.svg")
+    if os.path.exists(svg):
+        shutil.copy(svg, os.path.join(doc_dir, svg_name))
+    body = [sitting_line(a, rows)]
+    if a.note:
+        body.append(a.note + "\n\n")
+    body.append(table_md)
+    body.append(f"\nPer column (mean +- std over seeds of the paired relative difference of R; the {base} row "
+                "gives R itself):\n\n")
+    body.append(column_md)
+    body.append(f"\n![{a.section}]({svg_name})\n\nEvery run, one row each: [{csv_name}]({csv_name}).\n\n")
+    body.append(failed_text(table))
+    begin, end = f"<!-- begin {a.section} -->", f"<!-- end {a.section} -->"
+    text = open(a.doc).read() if os.path.exists(a.doc) else ""
+    section = begin + "\n" + "".join(body) + end
+    if begin in text and end in text:
+        i, j = text.index(begin), text.index(end) + len(end)
+        text = text[:i] + section + text[j:]
+    else:
+        text = text.rstrip("\n") + "\n\n" + section + "\n"
+    with open(a.doc, "w") as f:
+        f.write(text)
 
 
 def choose_text(table, noise):
