@@ -204,6 +204,9 @@ def main():
                     help="a runs.csv whose rows (by variant, R_i/d, alpha, seed) are taken instead of running")
     ap.add_argument("--baseline", default="reference",
                     help="the variant every other is paired against and whose seed noise is reported")
+    ap.add_argument("--accept-time-limit", action="store_true",
+                    help="let runs that reached t_max before the stop rule held enter the differences (their "
+                         "deposit as it stands at t_max, their halt time = t_max: a lower bound)")
     ap.add_argument("--section", default="",
                     help="write into DOC only the section between <!-- begin NAME --> and <!-- end NAME -->")
     a = ap.parse_args()
@@ -271,7 +274,8 @@ def main():
     rows.sort(key=lambda r: (r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]))
 
     by = {(r["variant"], r["R_i_over_d"], r["alpha"], r["seed"]): r for r in rows}
-    ok = lambda r: r is not None and r["status"] == "at_rest"
+    accepted = ("at_rest", "time_limit") if a.accept_time_limit else ("at_rest",)
+    ok = lambda r: r is not None and r["status"] in accepted
     # Seed noise of the reference, per quantity: std over seeds / mean, averaged over columns.
     noise = {}
     ref_R = {}  # mean reference R per column
@@ -296,7 +300,7 @@ def main():
         pss = []
         diffs = {q: [] for q, _ in QUANTITIES}
         abs_dR = []
-        n_ok = n_all = 0
+        n_ok = n_all = n_tmax = 0
         failed = []
         for L, alpha in columns:
                 for s in seeds:
@@ -306,6 +310,7 @@ def main():
                         failed.append(f"L{L:g} a{alpha:g} s{s}: {v['status'] if v else 'missing'}")
                         continue
                     n_ok += 1
+                    n_tmax += v["status"] == "time_limit"
                     pss.append(v["particle_steps_per_s"])
                     if ok(r):
                         wall_v += v["wall_s"]
@@ -317,7 +322,8 @@ def main():
                             if q in SPREAD and not spreads((L, alpha)):
                                 continue
                             diffs[q].append(rel(v[q], r[q]))
-        row = {"variant": name, "what": why, "ok": f"{n_ok}/{n_all}",
+        row = {"variant": name, "what": why,
+               "ok": f"{n_ok - n_tmax}/{n_all}" + (f" (+{n_tmax} at t_max)" if n_tmax else ""),
                "speedup": wall_r / wall_v if wall_v > 0 else float("nan"),
                "work": work_r / work_v if work_v > 0 else float("nan"),
                "pss": statistics.median(pss) if pss else float("nan"), "failed": failed}
