@@ -69,6 +69,76 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
   }
 }
 
+// The sphere pairs k_lo .. k_hi - 1 (the sphere branch of GrainContacts::evaluate, one thread's block). A
+// function of its own so the loop is only what a sphere pair needs: most listed pairs do not touch (about
+// 15 % do in the example column), so the gap test comes first and reads only the two centres and radii;
+// the bodies, the force slot and the apply are touched only by a pair that touches. Rejected: keeping it
+// in the shared loop, where every pair paid the polyhedral set-up and an out-of-line apply guard.
+// The same operations in the same order as the shared loop had: the same bits (test_engine's hashes).
+std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
+                         GrainEnergy* energy, bool direct, bool rolling, long k_lo, long k_hi,
+                         FailureNote& note) {
+  std::int64_t active = 0;
+  const double dt = ctx.dt;
+  const Vec3* x = w.x.data();
+  const double* radius = w.radius.data();
+  GrainPair* pairs = store.pairs.data();
+  std::uint8_t* act = store.active.data();
+  for (long k = k_lo; k < k_hi; ++k) {
+    GrainPair& p = pairs[k];
+    const int a = p.a, b = p.b;
+    act[k] = 0;
+    if (bothAsleep(ctx, a, b)) continue;
+    const double r_sum = radius[a] + radius[b];
+    ContactGap gap;
+    if (!sphereGap(x[a], x[b], r_sum, gap.n, gap.overlap)) [[likely]] {
+      if (p.touching) {
+        p.xi.setZero();
+        p.roll.setZero();
+        p.touching = false;
+      }
+      continue;
+    }
+    gap.base = x[a];
+    const bool first = !p.touching;
+    p.touching = true;
+    ++active;
+    const Body A{w.x[a], w.v[a], w.omega[a]};
+    const Body B{w.x[b], w.v[b], w.omega[b]};
+    // Spheres: of r_A + r_B, half the polyhedral limit (the cores are points).
+    const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
+    const KernelResult r = contactKernel(gap, A, &B, {m, p.g_n, dt, limit, radius[a], first}, p.xi);
+    if (!r.ok) {
+      sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
+      continue;
+    }
+    PairForce local;
+    PairForce& pf = direct ? local : store.force[k];
+    const Vec3& f = r.force.f;
+    pf.f_b = f;
+    pf.t_b = r.rb.cross(f);
+    pf.t_a = -r.ra.cross(f);
+    if (rolling) {
+      const double r_eff = radius[a] * radius[b] / r_sum;
+      pf.roll_a = Law::rolling(m, r_eff, r.force.fn, w.omega[a] - w.omega[b], dt, p.roll);
+    }
+    if (ctx.energy) {
+      const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
+      PairEnergy& e = store.energy[k];
+      e.fd_b = fd;
+      e.td_a = -r.ra.cross(fd);
+      e.td_b = r.rb.cross(fd);
+      e.ft_b = r.force.ft;
+      e.tt_a = -r.ra.cross(r.force.ft);
+      e.tt_b = r.rb.cross(r.force.ft);
+    }
+    if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
+    act[k] = 1;
+    if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+  }
+  return active;
+}
+
 }  // namespace
 
 PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletList& list,
@@ -97,6 +167,10 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     const Vec3* vw = w.vert_world.data();
     const Vec3* nw = w.normal_world.data();
     const auto [k_lo, k_hi] = blockOf(np, t, T);
+    if (sphere) {
+      counts_[t] = {sphereBlock(w, store, m, ctx, energy, direct, rolling, k_lo, k_hi, note), 0, 0};
+      return;
+    }
     for (long k = k_lo; k < k_hi; ++k) {
       GrainPair& p = store.pairs[k];
       const int a = p.a, b = p.b;
@@ -124,49 +198,6 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
             applyPair(w, store.pairs[k], pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
         }
       } apply_at_end{direct, k, w, store, pf, rolling, ctx, energy};
-      if (sphere) {
-        ContactGap gap;
-        if (!sphereGap(w.x[a], w.x[b], r_sum, gap.n, gap.overlap)) {
-          if (p.touching) {
-            p.xi.setZero();
-            p.roll.setZero();
-            p.touching = false;
-          }
-          continue;
-        }
-        gap.base = w.x[a];
-        const bool first = !p.touching;
-        p.touching = true;
-        ++active;
-        // Spheres: of r_A + r_B, half the polyhedral limit (the cores are points).
-        const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
-        const KernelResult r = contactKernel(gap, A, &B, {m, p.g_n, dt, limit, w.radius[a], first}, p.xi);
-        if (!r.ok) {
-          sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
-          continue;
-        }
-        const Vec3& f = r.force.f;
-        pf.f_b = f;
-        pf.t_b = r.rb.cross(f);
-        pf.t_a = -r.ra.cross(f);
-        if (rolling) {
-          const double r_eff = w.radius[a] * w.radius[b] / r_sum;
-          pf.roll_a = Law::rolling(m, r_eff, r.force.fn, w.omega[a] - w.omega[b], dt, p.roll);
-        }
-        if (ctx.energy) {
-          const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
-          PairEnergy& e = store.energy[k];
-          e.fd_b = fd;
-          e.td_a = -r.ra.cross(fd);
-          e.td_b = r.rb.cross(fd);
-          e.ft_b = r.force.ft;
-          e.tt_a = -r.ra.cross(r.force.ft);
-          e.tt_b = r.rb.cross(r.force.ft);
-        }
-        if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
-        store.active[k] = 1;
-        continue;
-      }
       // Polyhedra. Features d0 apart when the pair was listed are now at least
       // d0 - |dx_a - dx_b - dx0| - rot_a - rot_b apart (VerletList::pairDx0): the relative motion since the
       // listing bounds the change, so a column falling as a block does not widen the window.

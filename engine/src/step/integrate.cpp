@@ -49,12 +49,26 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
   const int n = w.size();
   const double h = 0.5 * dt;
   const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
+  if (!poly) {
+    // Spheres: omega = L / I in the same pass (what refreshDerived would do next, for every grain, asleep
+    // ones included: the same bits), so the step streams the grain arrays once instead of twice and has one
+    // parallel region fewer (integrate barely scaled on two threads). Rejected: omega = L * (1 / I), one
+    // division less per grain but different bits.
+    parallelFor(threads, n, [&](long i) {
+      if (!(asleep && asleep[i])) {
+        w.v[i] += h * w.inv_mass[i] * w.force[i];
+        w.x[i] += dt * w.v[i];
+        w.L[i] += h * w.torque[i];
+      }
+      w.omega[i] = w.L[i] / w.inertia[i].x();
+    });
+    return;
+  }
   parallelFor(threads, n, [&](long i) {
     if (asleep && asleep[i]) return;
     w.v[i] += h * w.inv_mass[i] * w.force[i];
     w.x[i] += dt * w.v[i];
     w.L[i] += h * w.torque[i];
-    if (!poly) return;
     Quat q = w.q[i];
     Vec3 pi = q.conjugate() * w.L[i];
     const Vec3& inertia = w.inertia[i];
@@ -72,6 +86,16 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
 void integrateSecondHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
   const int n = w.size();
   const double h = 0.5 * dt;
+  if (w.shape == GrainShape::kSphere) {  // omega in the same pass, as in integrateFirstHalf
+    parallelFor(threads, n, [&](long i) {
+      if (!(asleep && asleep[i])) {
+        w.v[i] += h * w.inv_mass[i] * w.force[i];
+        w.L[i] += h * w.torque[i];
+      }
+      w.omega[i] = w.L[i] / w.inertia[i].x();
+    });
+    return;
+  }
   parallelFor(threads, n, [&](long i) {
     if (asleep && asleep[i]) return;
     w.v[i] += h * w.inv_mass[i] * w.force[i];
