@@ -26,6 +26,18 @@ struct Wall {
   }
 
   /// Unit normal from a grain at p into the wall (A -> B of the contact).
+  /// True only where gap(p) >= r holds for certain, decided without std::hypot (a library call, the most
+  /// expensive part of a sphere's tube test, and most grains are far from the tube): for the tube, rho^2 =
+  /// x^2 + y^2 below (radius_m - r)^2 (1 - 1e-9). The margin 1e-9 is far above the few-ulp rounding of
+  /// either side and of gap() itself, so where this says apart, gap(p) >= r evaluates true: the contact
+  /// loop takes the same branch as without it (the same bits). False means "evaluate gap()".
+  /// Rejected: sqrt(x^2 + y^2) in gap(), cheaper but not always the same bits as hypot.
+  bool surelyApart(const Vec3& p, double r) const {
+    if (shape == Shape::kPlaneZ0) return p.z() >= r;
+    const double inner = radius_m - r;
+    return inner > 0.0 && p.x() * p.x() + p.y() * p.y() < inner * inner * (1.0 - 1e-9);
+  }
+
   Vec3 normal(const Vec3& p) const {
     if (shape == Shape::kPlaneZ0) return Vec3(0, 0, -1);
     const double rho = std::hypot(p.x(), p.y());

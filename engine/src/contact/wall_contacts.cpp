@@ -91,8 +91,9 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
             captured_[k].push_back({i, wall.record_id, res.g.point, -res.force.f, res.g.overlap});
         };
         if (!poly) {
-          const double gap_c = wall.gap(w.x[i]);
-          if (gap_c >= r) {
+          const bool apart = wall.surelyApart(w.x[i], r);
+          const double gap_c = apart ? r : wall.gap(w.x[i]);
+          if (apart || gap_c >= r) {
             if (h.touch[i]) {
               h.xi[i].setZero();
               h.roll[i].setZero();
