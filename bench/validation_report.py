@@ -263,9 +263,9 @@ def study_section(spec, study, rows, cli, out_dir, args):
         size = s.get("R_i_over_d")
         if not s.get("ok", True):
             # analyze writes zeros for a size it could not fit: print why, not the zeros.
-            lines.append("| break point at R_i/d = %g | alpha_c %s, R_c %s | not fitted (%s) | – |"
-                         % (size, fmt(paper_alpha_c(size)), fmt(paper_R_c(size)),
-                            s.get("message") or "fit failed"))
+            why = "not fitted (%s)" % (s.get("message") or "the fit failed")
+            for name, paper in (("alpha_c", paper_alpha_c(size)), ("R_c", paper_R_c(size))):
+                lines.append("| %s at R_i/d = %g | %s | %s | – |" % (name, size, fmt(paper), why))
             continue
         for name, paper in (("alpha_c", paper_alpha_c(size)), ("R_c", paper_R_c(size))):
             v = s.get(name)
