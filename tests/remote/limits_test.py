@@ -18,27 +18,18 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import runout  # noqa: E402
-
-endpoint, worker_ep, tmp, ns, worker_exe, key, data_dir = sys.argv[1:8]
-LIMIT_S, GRACE_S = 3.0, 5.0
-failures = []
-
-
-def check(name, ok, detail=""):
-    print(("ok     " if ok else "FAILED ") + name + (": " + detail if detail else ""), flush=True)
-    if not ok:
-        failures.append(name)
+from backend_checks import check, failures  # noqa: E402  (tests/backend_checks.py)
+import backend_checks  # noqa: E402
 
 
 def wait_for(pred, timeout_s, step_s=0.1):
-    end = time.time() + timeout_s
-    while time.time() < end:
-        v = pred()
-        if v:
-            return v
-        time.sleep(step_s)
-    return None
+    return backend_checks.wait_for(pred, timeout_s, step_s)
+
+
+endpoint, worker_ep, tmp, ns, worker_exe, key, data_dir = sys.argv[1:8]
+LIMIT_S, GRACE_S = 3.0, 5.0
 
 
 def long_job(seed):

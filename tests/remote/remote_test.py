@@ -25,19 +25,20 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import runout  # noqa: E402
+from backend_checks import check, failures  # noqa: E402  (tests/backend_checks.py)
+import backend_checks  # noqa: E402
+
+
+def wait_for(pred, timeout_s, step_s=0.2):
+    return backend_checks.wait_for(pred, timeout_s, step_s)
+
 
 endpoint, worker_ep, tmp, ns_prefix, worker_exe, cli = sys.argv[1:7]
 data_dir = os.path.join(tmp, "data")
 log_path = os.path.join(tmp, "runoutd.log")
-failures = []
 workers = {}  # name -> Popen
-
-
-def check(name, ok, detail=""):
-    print(("ok     " if ok else "FAILED ") + name + (": " + detail if detail else ""), flush=True)
-    if not ok:
-        failures.append(name)
 
 
 def log():
@@ -61,16 +62,6 @@ def start_worker(name, ns, key, extra=()):
                          stdout=out, stderr=subprocess.STDOUT)
     workers[name] = p
     return p
-
-
-def wait_for(pred, timeout_s, step_s=0.2):
-    end = time.time() + timeout_s
-    while time.time() < end:
-        v = pred()
-        if v:
-            return v
-        time.sleep(step_s)
-    return None
 
 
 def terminal(c, ids, timeout_s):

@@ -22,16 +22,17 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import runout  # noqa: E402
+from backend_checks import check, failures  # noqa: E402  (tests/backend_checks.py)
+import backend_checks  # noqa: E402
+
+
+def wait_for(pred, timeout_s, step_s=0.5):
+    return backend_checks.wait_for(pred, timeout_s, step_s)
+
 
 endpoint, data_dir, cluster_dir = sys.argv[1], sys.argv[2], sys.argv[3]
-failures = []
-
-
-def check(name, ok, detail=""):
-    print(("ok     " if ok else "FAILED ") + name + (": " + detail if detail else ""), flush=True)
-    if not ok:
-        failures.append(name)
 
 
 def small(seed):
@@ -42,16 +43,6 @@ def long_job(seed):
     # Runs until t_max_s (the rest criterion can hardly hold): long enough to be cancelled or lost mid-run.
     return {"grain_model": "sphere", "d_m": 0.002, "R_i_over_d": 3, "alpha": 2, "t_max_s": 200.0,
             "stop_ke_fraction": 1e-12, "seed": seed}
-
-
-def wait_for(pred, timeout_s, step_s=0.5):
-    end = time.time() + timeout_s
-    while time.time() < end:
-        v = pred()
-        if v:
-            return v
-        time.sleep(step_s)
-    return None
 
 
 def sbatch_calls():
