@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} = α (μ_w + 2 μ_p)^{-1/2}'
 set ylabel 'R = (R_∞ - R_i) / R_i'
 set title 'Run-out against effective aspect ratio (mean ± standard error of the replicates)'
-plot 'runout_vs_alpha_eff.dat' index 0 using 1:2:3 with yerrorbars pt 5 lc 1 title 'R_i/d = 2.5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with points pt 5 lc 1 notitle, 'runout_vs_alpha_eff.dat' index 2 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 4.92399, 3.82099)
+plot 'runout_vs_alpha_eff.dat' index 0 using 1:2:3 with yerrorbars pt 5 lc 1 title 'R_i/d = 2.5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with points pt 5 lc 1 notitle, 'runout_vs_alpha_eff.dat' index 2 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 3.79579, 2.91012)
