@@ -26,6 +26,13 @@ struct GrainPair {
   double d0_min;   ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
   double m_eff;    ///< m_a m_b / (m_a + m_b) [kg]
   double g_n;      ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
+  // The patch law has no rolling slot, so its twist spring (law::patchTwist) keeps its history in `roll`:
+  // the angle [rad] and the stiffness it was stored with [N m/rad]. Two fields of their own would add 16
+  // bytes to every sphere pair (0.91 -> 0.99 KiB a grain at 9e4 spheres, docs/engine.md 17).
+  double& twist() { return roll.x(); }
+  double& kTwist() { return roll.y(); }
+  double twist() const { return roll.x(); }
+  double kTwist() const { return roll.y(); }
 };
 
 /// A feature pair of the list with its tangential history.

@@ -166,7 +166,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   double& e_normal = pair_energy[k];
   e_normal = 0.0;
   if (man.count == 0) {
-    if (p.touching) p.xi.setZero(), p.touching = false;
+    if (p.touching) p.xi.setZero(), p.roll.setZero(), p.touching = false;
     return res;
   }
   const Body A{w.x[a], w.v[a], w.omega[a]};
@@ -176,6 +176,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const bool first = !p.touching;
   std::array<KernelResult, kBlendMaxPoints> kr;
   double fn_sum = 0.0;
+  TwistArms arms;
   for (int j = 0; j < man.count; ++j) {
     const ManifoldPoint& mp = man.points[j];
     // The kernel places the point at base + n (r_a - overlap / 2); base is chosen so that is the
@@ -189,6 +190,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
       return res;
     }
     fn_sum += kr[j].force.fn;
+    arms.add(man, j, kr[j].force.fn);
     e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
   }
   p.touching = true;
@@ -198,8 +200,11 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const Vec3 vrel = (w.v[b] + w.omega[b].cross(c - w.x[b])) - (w.v[a] + w.omega[a].cross(c - w.x[a]));
   const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
   const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, ctx.dt, p.xi);
-  Vec3 fb_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
-  if (e) *e = PairEnergy{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero()};
+  const Vec3 twist_b = law::patchTwist(m, arms.j, arms.arm_fn, (w.omega[b] - w.omega[a]).dot(man.normal),
+                                       ctx.dt, p.twist(), p.kTwist()) *
+                       man.normal;  // on b; a gets -twist_b
+  Vec3 fb_sum = Vec3::Zero(), ta_sum = -twist_b, tb_sum = twist_b;
+  if (e) *e = PairEnergy{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), -twist_b, twist_b};
   for (int j = 0; j < man.count; ++j) {
     KernelResult& r = kr[j];
     const Vec3 share = man.points[j].weight * ft;  // w_i F_t at x_i: F_t at the centroid, in sum

@@ -34,6 +34,14 @@ struct BlendedManifold {
   ManifoldKind kind = ManifoldKind::kNone;  ///< of the larger share
 };
 
+/// The twist spring's two sums over a manifold's points (law::patchTwist): j = sum_i w_i |r_i|^2 and
+/// arm_fn = sum_i F_n,i |r_i|, r_i the offset of point i from the centroid in the plane normal to n.
+struct TwistArms {
+  double j = 0.0;       ///< [m^2]
+  double arm_fn = 0.0;  ///< [N m]
+  void add(const BlendedManifold& man, int i, double fn);
+};
+
 /// Blends a face patch `patch` (weight beta = patchBlendWeight of its face angle) with the feature manifold
 /// `features` (1 - beta) into `out`. Either may be kNone; a kNone one gives its share to the other.
 void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out);
@@ -54,6 +62,15 @@ struct FaceCache {
 /// skipped; updated to what was found. Either shortcut gives the manifold the full search would give,
 /// except that a kept face pair is preferred to a new one of larger overlap volume (section 4).
 void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache = nullptr);
+
+inline void TwistArms::add(const BlendedManifold& man, int i, double fn) {
+  const ManifoldPoint& mp = man.points[i];
+  Vec3 r = mp.point - man.centroid;
+  r -= r.dot(man.normal) * man.normal;
+  const double r2 = r.squaredNorm();
+  j += mp.weight * r2;
+  arm_fn += fn * std::sqrt(r2);
+}
 
 /// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;
 /// the tube (curved) gets the vertex contacts alone.
@@ -92,6 +109,7 @@ class PatchContacts {
     bool touching = false;
     bool ok = true;
     ContactGap failed{};
+    Vec3 twist = Vec3::Zero();  ///< the twist spring's torque on the wall (the grain takes its negative)
   };
 
   std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
@@ -109,13 +127,14 @@ class PatchContacts {
 template <class Apply>
 PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World& w, int i, const Wall& wall,
                                            const ContactMaterial& m, double dt, double limit, Vec3& xi,
-                                           std::uint8_t& touch, double& e_normal, Apply&& apply) {
+                                           law::TwistHistory& twist, std::uint8_t& touch, double& e_normal,
+                                           Apply&& apply) {
   PatchContacts::WallResult res;
   BlendedManifold man;
   wallManifold(pc.core(w, i), wall, man);
   e_normal = 0.0;
   if (man.count == 0) {
-    if (touch) xi.setZero(), touch = 0;
+    if (touch) xi.setZero(), twist = law::TwistHistory{}, touch = 0;
     return res;
   }
   const Body A{w.x[i], w.v[i], w.omega[i]};
@@ -124,6 +143,7 @@ PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World&
   const bool first = touch == 0;
   std::array<KernelResult, kBlendMaxPoints> kr;
   double fn_sum = 0.0;
+  TwistArms arms;
   for (int j = 0; j < man.count; ++j) {
     const ManifoldPoint& mp = man.points[j];
     const ContactGap gap{mp.normal, mp.overlap, mp.point - mp.normal * (r - 0.5 * mp.overlap), mp.weight};
@@ -135,6 +155,7 @@ PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World&
       return res;
     }
     fn_sum += kr[j].force.fn;
+    arms.add(man, j, kr[j].force.fn);
     e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
   }
   touch = 1;
@@ -142,6 +163,9 @@ PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World&
   const Vec3 vrel = -(w.v[i] + w.omega[i].cross(man.centroid - w.x[i]));
   const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
   const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, dt, xi);
+  // The wall is B at rest: its twist relative to the grain is -omega . n; the grain takes -M n.
+  res.twist = law::patchTwist(m, arms.j, arms.arm_fn, -w.omega[i].dot(man.normal), dt, twist.theta, twist.k) *
+              man.normal;
   for (int j = 0; j < man.count; ++j) {
     const Vec3 share = man.points[j].weight * ft;
     kr[j].force.ft = share;

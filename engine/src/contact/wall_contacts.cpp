@@ -18,6 +18,7 @@ void WallHistory::reset() {
   for (auto& x : roll) x.setZero();
   for (auto& x : touch) x = 0;
   for (auto& x : grain_xi) x.setZero();
+  for (auto& x : grain_twist) x = law::TwistHistory{};
   for (auto& x : grain_touch) x = 0;
 }
 
@@ -38,6 +39,7 @@ void WallContacts::set(int k, const Wall& wall) {
   h.roll.assign(poly_ ? 0 : slots_, Vec3::Zero());
   h.touch.assign(slots_, 0);
   h.grain_xi.assign(grain_slots_, Vec3::Zero());
+  h.grain_twist.assign(grain_slots_, law::TwistHistory{});
   h.grain_touch.assign(grain_slots_, 0);
 }
 
@@ -48,6 +50,7 @@ void WallContacts::remove(int k) {
   release(h.roll);
   release(h.touch);
   release(h.grain_xi);
+  release(h.grain_twist);
   release(h.grain_touch);
 }
 
@@ -121,14 +124,20 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
         }
         if (ctx.patch) {  // the patch law: one manifold per grain and wall (contact/patch_contacts.h)
           if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
-            if (h.grain_touch[i]) h.grain_xi[i].setZero(), h.grain_touch[i] = 0;
+            if (h.grain_touch[i])
+              h.grain_xi[i].setZero(), h.grain_twist[i] = law::TwistHistory{}, h.grain_touch[i] = 0;
             continue;
           }
           const double limit = ctx.max_overlap_rel * (r + reach[i]);
           const PatchContacts::WallResult res =
-              patchWallContact(*ctx.patch, w, i, wall, m, dt, limit, h.grain_xi[i], h.grain_touch[i],
-                               ctx.patch->wall_energy[k][i], apply);
-          if (!res.ok) fail(res.failed, limit, w.mass[i]);
+              patchWallContact(*ctx.patch, w, i, wall, m, dt, limit, h.grain_xi[i], h.grain_twist[i],
+                               h.grain_touch[i], ctx.patch->wall_energy[k][i], apply);
+          if (!res.ok) {
+            fail(res.failed, limit, w.mass[i]);
+            continue;
+          }
+          w.torque[i] -= res.twist;  // after the points' forces, in the same order every step
+          if (energy) energy->tt[i] -= res.twist;
           continue;
         }
         if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) continue;

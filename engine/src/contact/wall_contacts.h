@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "contact/contact_context.h"
+#include "contact/law/patch_law.h"
 #include "contact/wall.h"
 #include "engine/world/world.h"
 
@@ -20,6 +21,7 @@ struct WallHistory {
   std::vector<std::uint8_t> touch;  ///< touching at the last step
   /// The patch law (polyhedra): one tangential history per grain against this wall, and its touching flag.
   std::vector<Vec3> grain_xi;
+  std::vector<law::TwistHistory> grain_twist;  ///< the patch law's twist spring per grain
   std::vector<std::uint8_t> grain_touch;
   void reset();
 };

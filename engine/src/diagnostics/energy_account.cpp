@@ -28,13 +28,15 @@ std::array<double, 3> elasticParts(const World& w, const ContactStore& store, co
     // current one after a step or primeForces).
     for (double x : patch->pair_energy) e[0] += x;
     for (const GrainPair& p : store.pairs)
-      if (p.touching) e[1] += Law::tangentialEnergy(m, p.xi);
+      if (p.touching) e[1] += Law::tangentialEnergy(m, p.xi) + law::twistEnergy(p.twist(), p.kTwist());
     for (int k = 0; k < 2; ++k) {
       if (!walls.present(k)) continue;
       for (double x : patch->wall_energy[k]) e[0] += x;
       const WallHistory& h = walls.history(k);
       for (int i = 0; i < w.size(); ++i)
-        if (h.grain_touch[i]) e[1] += Law::tangentialEnergy(walls.wall(k).material, h.grain_xi[i]);
+        if (h.grain_touch[i])
+          e[1] += Law::tangentialEnergy(walls.wall(k).material, h.grain_xi[i]) +
+                  law::twistEnergy(h.grain_twist[i].theta, h.grain_twist[i].k);
     }
     return e;
   }

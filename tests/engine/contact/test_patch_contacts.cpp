@@ -92,6 +92,73 @@ TEST(PatchFloor, TiltedFaceGetsTheClosedFormRestoringTorque) {
   }
 }
 
+// A sphero-cube face-down on the floor under gravity, spun about the vertical at omega_0. The centroid's
+// tangential spring sees no velocity (the centroid is on the spin axis), so only the twist spring resists
+// (law::patchTwist, docs/patch-contacts.md 7a): once it reaches its cap mu sum_i F_n,i |r_i| the cube
+// decelerates at alpha = mu m g (s / sqrt 6) / I_z (the four points of a square of side s lie s / sqrt 6
+// from its centre, each carrying m g / 4) and stops after omega_0^2 / (2 alpha) of turn, then stays put.
+// Without the twist spring it spins on for ever. The kinetic energy goes to friction: the budget closes.
+TEST(PatchFloor, SpinningFaceDownCubeStopsAtTheTwistFrictionRate) {
+  const Cube c = cube();
+  const double mu = 0.4, omega0 = 50.0, g = kGravity;
+  const double s = 2.0 * c.h;
+  const double alpha = mu * c.mass * g * (s / std::sqrt(6.0)) / c.inertia.z();
+  const double t_stop = omega0 / alpha, turn_expected = 0.5 * omega0 * omega0 / alpha;
+  World w;
+  w.shape = GrainShape::kSpheroPolyhedron;
+  const double delta = c.mass * g / kKn;  // resting overlap
+  addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia, Vec3(0, 0, c.h + c.r_s - delta),
+               Quat::Identity(), c.volume);
+  w.L[0] = Vec3(0, 0, c.inertia.z() * omega0);
+  SolverParams p = patchParams(0.02 * std::sqrt(c.mass / kKn), true);
+  p.gravity = Vec3(0, 0, -g);
+  p.grain_floor = material(mu);
+  p.track_energy = true;
+  Solver solver(w, p);
+  solver.startEnergyAccount();
+  const double total0 = solver.energyBudget().total();
+  const double ke0 = 0.5 * c.inertia.z() * omega0 * omega0;
+  // Fit omega_z(t) over the middle of the sliding phase (away from the spring's rise and the stop).
+  double st = 0, so = 0, stt = 0, sto = 0;
+  int n = 0;
+  double turn = 0.0;
+  const int steps = static_cast<int>(1.5 * t_stop / p.dt_s);
+  for (int k = 0; k < steps; ++k) {
+    ASSERT_TRUE(solver.step()) << solver.failure().message;
+    const double t = solver.time(), om = w.omega[0].z();
+    turn += om * p.dt_s;
+    if (t > 0.2 * t_stop && t < 0.8 * t_stop) st += t, so += om, stt += t * t, sto += t * om, ++n;
+  }
+  const double slope = (n * sto - st * so) / (n * stt - st * st);
+  // After the stop the twist spring holds the cube: it is left at its cap, so the cube swings elastically
+  // about its rest angle by at most cap / k_twist either way (the spring, like the centroid's, has no
+  // dashpot: docs/patch-contacts.md 7a), with k_twist = k_t s^2 / 6 and cap = mu m g s / sqrt 6.
+  const double swing = mu * c.mass * g * (s / std::sqrt(6.0)) / (p.grain_floor.k_t * s * s / 6.0);
+  const double omega_end = w.omega[0].z();
+  double lo = turn, hi = turn;
+  for (int k = 0; k < steps; ++k) {
+    ASSERT_TRUE(solver.step()) << solver.failure().message;
+    turn += w.omega[0].z() * p.dt_s;
+    lo = std::min(lo, turn), hi = std::max(hi, turn);
+  }
+  const EnergyBudget b = solver.energyBudget();
+  const double closure = std::abs(b.total() - total0);
+  std::printf(
+      "[measured] cube spun at %.0f rad/s face-down: d omega / dt = %.2f rad/s^2 (closed form %.2f, %+.3f "
+      "%%), "
+      "turn %.5f rad (closed form %.5f, %+.3f %%), then swings over %.2e rad (bound 2 cap / k_twist = %.2e), "
+      "|omega| %.2e rad/s at 1.5 t_stop, friction dissipated %.4e J of %.4e J, budget closure %.1e of it\n",
+      omega0, slope, -alpha, 100.0 * (-slope / alpha - 1.0), lo, turn_expected,
+      100.0 * (lo / turn_expected - 1.0), hi - lo, 2.0 * swing, std::abs(omega_end), b.dissipated_friction,
+      ke0, closure / ke0);
+  EXPECT_NEAR(-slope, alpha, 0.02 * alpha);
+  EXPECT_NEAR(lo, turn_expected, 0.02 * turn_expected);
+  EXPECT_LE(hi - lo, 2.0 * swing * 1.02);
+  EXPECT_LT(std::abs(omega_end), 0.02 * omega0);
+  EXPECT_NEAR(b.dissipated_friction, ke0, 0.01 * ke0);
+  EXPECT_LT(closure, 1e-3 * ke0);
+}
+
 // Two cubes face to face, the upper turned by theta about x: the pair's torque on the upper cube opposes
 // its tilt (about its own centre) and the lower cube gets the opposite force; the total angular momentum
 // change x_a x f_a + t_a + x_b x f_b + t_b vanishes.
