@@ -15,6 +15,7 @@
 //
 // Usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] [--json]
 //                     [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]
+//                     [--contact-model feature_sum|patch]
 //   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains; with --grains or
 //             --sweep: a budget of 2e7 sphere / 2e6 Voronoi particle-steps per repeat, at least 20 steps)
 //   --repeat  repeats per model (default 3)
@@ -45,6 +46,7 @@
 namespace {
 
 using runout::engine::ColumnDef;
+using runout::engine::ContactModel;
 using runout::engine::GrainShape;
 using runout::engine::SolverStats;
 using Clock = std::chrono::steady_clock;
@@ -292,7 +294,8 @@ nlohmann::json modelJson(const ModelResult& m) {
 int usage(const char* msg) {
   std::cerr << "runout_bench: " << msg
             << "\nusage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
-               "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]\n";
+               "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
+               "[--contact-model feature_sum|patch]\n";
   return 2;
 }
 
@@ -308,6 +311,7 @@ int main(int argc, char** argv) {
   double grains = 0.0;
   bool sweep = false, packed = false;
   std::vector<double> sizes;
+  std::string contact_model;  // empty: each case's own (the config's, or the default feature_sum)
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto value = [&](const char* name) -> const char* {
@@ -346,10 +350,15 @@ int main(int argc, char** argv) {
       }
     } else if (a == "--packed") {
       packed = true;
+    } else if (a == "--contact-model") {
+      contact_model = value("--contact-model");
+      if (contact_model != "feature_sum" && contact_model != "patch")
+        return usage("--contact-model must be feature_sum or patch");
     } else if (a == "-h" || a == "--help") {
       std::cout
           << "usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
-             "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]\n"
+             "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
+             "[--contact-model feature_sum|patch]\n"
              "  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3; default threads: 1\n";
       return 0;
     } else {
@@ -388,6 +397,11 @@ int main(int argc, char** argv) {
         defs.emplace_back(name + "_" + std::to_string(std::llround(n)), scaledDef(shape, n));
     }
   }
+  // The sphero-polyhedral contact law of every case (spheres have one law): the size sweep of the patch
+  // law's pairs-only lists (docs/engine.md 17) without a config per size.
+  if (!contact_model.empty())
+    for (auto& [name, def] : defs)
+      def.contact_model = contact_model == "patch" ? ContactModel::kPatch : ContactModel::kFeatureSum;
   const bool scaled = sweep || grains > 0.0;
   std::map<std::string, double> nominal;  // requested grain count of each scaled case
   for (const auto& [name, def] : defs) {
@@ -422,6 +436,7 @@ int main(int argc, char** argv) {
     out["repeat"] = repeat;
     out["threads"] = threads;
     out["packed"] = packed;
+    out["contact_model"] = contact_model.empty() ? "each case's own" : contact_model;
     for (const ModelResult& m : results) out["models"][m.model] = modelJson(m);
     std::cout << out.dump() << "\n";
   }
