@@ -609,13 +609,6 @@ Result<ColumnConfig> decodeColumnConfig(const std::string& json_text) {
     if (!k) return k.error();
     config.floor = *k == 0 ? Floor::kFlat : Floor::kRough;
   }
-  // The rough floor is a layer of spheres; under polyhedra it would need a sphere-polyhedron contact the
-  // engine does not have (docs/engine.md 7.1), so it is refused rather than run as something else.
-  if (config.floor == Floor::kRough && config.grain_model != GrainModel::kSphere) {
-    return makeError(ErrorCode::kOutOfRange, "/floor",
-                     "\"rough\" applies to grain_model \"sphere\" (a fixed layer of spheres); allowed with "
-                     "\"voronoi\": \"flat\"");
-  }
   // The MechSys conventions are rules for a sum of feature springs (damping per spring, history per
   // spring); the patch law has no such springs, so the pair would silently run the patch law's own
   // damping. Refused rather than ignored: a study asking for both would get numbers that are neither.

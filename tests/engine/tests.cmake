@@ -9,6 +9,7 @@ add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_tangential.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_patch_contacts.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_rough_floor.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/contact/test_rough_floor_voronoi.cpp
   ${CMAKE_CURRENT_LIST_DIR}/narrow/test_distance.cpp
   ${CMAKE_CURRENT_LIST_DIR}/narrow/test_feature_pair.cpp
   ${CMAKE_CURRENT_LIST_DIR}/step/test_integrate_energy.cpp

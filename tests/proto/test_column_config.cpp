@@ -418,8 +418,9 @@ TEST(ColumnConfigChoices, DefaultsValuesAndErrors) {
   }
 }
 
-// The floor (docs/engine.md 7.1): flat by default, rough for spheres, refused for Voronoi grains with the
-// field and the allowed value named; the canonical form names it only when rough (older keys unchanged).
+// The floor (docs/engine.md 7.1): flat by default, rough for either grain model (a fixed layer of spheres
+// under spheres and under Voronoi grains), a bad value refused with the field and the choices named; the
+// canonical form names it only when rough (older keys unchanged).
 TEST(ColumnConfigChoices, FloorDefaultsValuesErrorsAndCanonicalForm) {
   const Doc sphere = Doc::minimal().set("grain_model", "\"sphere\"");
   EXPECT_EQ(expectOk(sphere.text()).floor, Floor::kFlat);
@@ -431,10 +432,13 @@ TEST(ColumnConfigChoices, FloorDefaultsValuesErrorsAndCanonicalForm) {
   EXPECT_NE(bad.message.find("\"flat\" | \"rough\""), std::string::npos) << bad.message;
   EXPECT_NE(bad.message.find("\"bumpy\""), std::string::npos) << bad.message;
   expectError(Doc(sphere).set("floor", "true").text(), ErrorCode::kWrongType, "/floor");
-  const Error voronoi =
-      expectError(Doc::minimal().set("floor", "\"rough\"").text(), ErrorCode::kOutOfRange, "/floor");
-  EXPECT_NE(voronoi.message.find("grain_model \"sphere\""), std::string::npos) << voronoi.message;
-  EXPECT_NE(voronoi.message.find("\"flat\""), std::string::npos) << voronoi.message;
+  const ColumnConfig voronoi = expectOk(Doc::minimal().set("floor", "\"rough\"").text());
+  EXPECT_EQ(voronoi.grain_model, GrainModel::kVoronoi);
+  EXPECT_EQ(voronoi.floor, Floor::kRough);
+  const std::string rv = encodeColumnConfig(voronoi);
+  EXPECT_NE(rv.find("\"floor\":\"rough\""), std::string::npos) << rv;
+  expectSameConfig(expectOk(rv), voronoi);
+  expectError(Doc::minimal().set("floor", "\"bumpy\"").text(), ErrorCode::kOutOfRange, "/floor");
   EXPECT_EQ(expectOk(Doc::minimal().set("floor", "\"flat\"").text()).floor, Floor::kFlat);
   EXPECT_EQ(encodeColumnConfig(expectOk(sphere.text())).find("floor"), std::string::npos);
   const std::string r = encodeColumnConfig(rough);

@@ -907,7 +907,6 @@ TEST(Schemas, ColumnConfigSchemaHasEveryKeyTheDecoderKnows) {
     if (derived.count(key)) continue;
     auto decodes = [&](const Json& value) {
       Json doc = kSweepBase;
-      if (key == "floor") doc["grain_model"] = "sphere";  // "rough" is for spheres (the schema's if/then)
       doc[key] = value;
       return decodeColumnConfig(doc.dump()).ok();
     };

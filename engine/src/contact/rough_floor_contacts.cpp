@@ -1,10 +1,14 @@
 #include "contact/rough_floor_contacts.h"
 
+#include <algorithm>
+#include <cmath>
 #include <sstream>
+#include <string>
 
 #include "base/parallel.h"
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
+#include "narrow/point_core.h"
 #include "narrow/sphere_gap.h"
 
 namespace runout::engine {
@@ -14,13 +18,57 @@ using Law = law::ContactLaw;
 
 }  // namespace
 
+int RoughFloorContacts::polySlots(double bound_m, const RoughFloorDef& def) {
+  const double a = 2.0 * def.sphere_radius_m;
+  const double rho = bound_m + def.sphere_radius_m + a / std::sqrt(3.0);
+  return static_cast<int>(std::floor(kPi * rho * rho / (0.5 * std::sqrt(3.0) * a * a)));
+}
+
 void RoughFloorContacts::init(const World& w, const RoughFloorDef& def, const ContactMaterial& m) {
   lattice_ = RoughFloorLattice(def);
   m_ = m;
-  const std::size_t slots = static_cast<std::size_t>(w.size()) * kSlots;
+  poly_ = w.shape == GrainShape::kSpheroPolyhedron;
+  slots_ = kSlots;
+  if (poly_) {
+    double bound = 0.0;
+    for (int i = 0; i < w.size(); ++i) bound = std::max(bound, w.bound_radius[i]);
+    slots_ = std::max(1, polySlots(bound, def));
+  }
+  const std::size_t slots = static_cast<std::size_t>(w.size()) * slots_;
   site_.assign(slots, -1);
+  used_.assign(slots, 0);
   xi_.assign(slots, Vec3::Zero());
-  roll_.assign(slots, Vec3::Zero());
+  roll_.assign(poly_ ? 0 : slots, Vec3::Zero());  // a polyhedron has no rolling spring
+}
+
+// The floor contact of grain i with the site at c: the sphere pair for spheres, the closest core point for
+// sphero-polyhedra (narrow/point_core.h; the grain is A, the site B, the normal from the core point to c).
+// False when apart; `inside` when c is in the core, where the contact has no normal.
+bool RoughFloorContacts::siteGap(const World& w, int i, const Vec3& c, double r_sum, ContactGap& gap,
+                                 bool& inside) const {
+  if (!poly_) {
+    if (!sphereGap(w.x[i], c, r_sum, gap.n, gap.overlap)) return false;
+    gap.base = w.x[i];
+    return true;
+  }
+  // The bounding ball first: forEachNear's box reaches past it in the corners.
+  const double reach = w.bound_radius[i] + lattice_.sphereRadius();
+  if ((c - w.x[i]).squaredNorm() >= reach * reach) return false;
+  Vec3 p = Vec3::Zero();
+  double dist = 0.0;
+  switch (closestPointCore(w.shapes, w.vert_world.data(), w.normal_world.data(), i, c, r_sum, p, dist)) {
+    case PointCore::kApart:
+      return false;
+    case PointCore::kInside:
+      inside = true;
+      return false;
+    case PointCore::kNear:
+      break;
+  }
+  gap.n = (c - p) / dist;
+  gap.overlap = r_sum - dist;
+  gap.base = p;
+  return true;
 }
 
 std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, GrainEnergy* energy,
@@ -42,38 +90,59 @@ std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, G
       // Frozen on the floor: the springs keep their state (a capture wants every contact).
       if (ctx.asleep && !ctx.capture && ctx.asleep[i]) continue;
       const Body A{w.x[i], w.v[i], w.omega[i]};
-      const double r = w.radius[i];
+      const double r = w.radius[i];  // sphere radius, or a polyhedron's sphero-radius r_s
       const double r_sum = r + r_f;
       const double r_eff = r * r_f / r_sum;
-      // Spheres: of r_A + r_B, half the polyhedral limit, as for a grain pair (the fixed sphere is one).
+      // Of r_A + r_B, half the polyhedral limit, as for a sphere pair: the fixed sphere is one, and against
+      // a core the contact is one point as well, whose normal only turns over when the core reaches the
+      // site's centre (overlap r_sum), far past the guard.
       const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
       const double g_n = Law::dampingCoefficient(m_, w.mass[i], 1);  // m_eff = m: the site does not move
-      int* slot = &site_[static_cast<std::size_t>(i) * kSlots];
-      Vec3* xi = &xi_[static_cast<std::size_t>(i) * kSlots];
-      Vec3* roll = &roll_[static_cast<std::size_t>(i) * kSlots];
-      unsigned used = 0;  // bit q: slot q touched in this evaluation
+      // Spheres: their contact reach. Polyhedra: the bounding radius, corners included.
+      const double reach = poly_ ? w.bound_radius[i] + r_f : r_sum;
+      const int slots = slots_;
+      int* slot = &site_[static_cast<std::size_t>(i) * slots];
+      Vec3* xi = &xi_[static_cast<std::size_t>(i) * slots];
+      Vec3* roll = poly_ ? nullptr : &roll_[static_cast<std::size_t>(i) * slots];
+      // used[q]: slot q touched in this evaluation (a grain's own entries: no sharing between threads).
+      std::uint8_t* used = &used_[static_cast<std::size_t>(i) * slots];
+      std::fill(used, used + slots, std::uint8_t{0});
       bool failed = false;
-      lattice_.forEachNear(w.x[i], r_sum, [&](int s) {
+      lattice_.forEachNear(w.x[i], reach, [&](int s) {
         if (failed) return;
         ++evals;
         ContactGap gap;
-        if (!sphereGap(w.x[i], sites[s], r_sum, gap.n, gap.overlap)) return;
-        gap.base = w.x[i];
+        bool inside = false;
+        if (!siteGap(w, i, sites[s], r_sum, gap, inside)) {
+          if (inside) {  // only a grain driven through the guard, within one step, gets here
+            FailureNote fn;
+            fn.order = i;
+            fn.kind = FailureKind::kFloorOverlap;
+            fn.grain = i;
+            fn.message = std::string(
+                             "a fixed sphere's centre is inside the grain's core (the grain is "
+                             "pressed into the fixed layer): ") +
+                         kFloorOverlapHint;
+            note.merge(fn);
+            failed = true;
+          }
+          return;
+        }
         int q = -1;
-        for (int k = 0; k < kSlots; ++k)
+        for (int k = 0; k < slots; ++k)
           if (slot[k] == s) q = k;
         const bool first = q < 0;
         if (first) {
-          for (int k = 0; k < kSlots && q < 0; ++k)
+          for (int k = 0; k < slots && q < 0; ++k)
             if (slot[k] < 0) q = k;
-          if (q < 0) {  // see kSlots: only a grain driven deep into the layer gets here
+          // See kSlots: only a sphere driven deep into the layer gets here; polySlots is a bound.
+          if (q < 0) {
             FailureNote fn;
             fn.order = i;
             fn.kind = FailureKind::kFloorOverlap;
             fn.grain = i;
             std::ostringstream os;
-            os << "more than " << kSlots
-               << " simultaneous contacts with the rough floor's spheres (the grain "
+            os << "more than " << slots << " simultaneous contacts with the rough floor's spheres (the grain "
                << "is pressed into the fixed layer): " << kFloorOverlapHint;
             fn.message = os.str();
             note.merge(fn);
@@ -82,9 +151,9 @@ std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, G
           }
           slot[q] = s;
           xi[q].setZero();
-          roll[q].setZero();
+          if (roll) roll[q].setZero();
         }
-        used |= 1u << q;
+        used[q] = 1;
         const KernelResult res = contactKernel(gap, A, nullptr, {m_, g_n, dt, limit, r, first}, xi[q]);
         if (!res.ok) {
           FailureNote fn;
@@ -98,7 +167,7 @@ std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, G
           return;
         }
         applyWallResult(w, i, res, energy);
-        if (rolling) {
+        if (rolling && roll) {
           const Vec3 mr = Law::rolling(m_, r_eff, res.force.fn, w.omega[i], dt, roll[q]);
           w.torque[i] += mr;
           if (energy) energy->tr[i] += mr;
@@ -106,11 +175,11 @@ std::int64_t RoughFloorContacts::evaluate(World& w, const ContactContext& ctx, G
         if (ctx.capture) captured_.push_back({i, kContactFloor, res.g.point, -res.force.f, res.g.overlap});
       });
       // A site that no longer touches loses its history (the sphere-pair rule).
-      for (int k = 0; k < kSlots; ++k) {
-        if (slot[k] >= 0 && !(used & (1u << k))) {
+      for (int k = 0; k < slots; ++k) {
+        if (slot[k] >= 0 && !used[k]) {
           slot[k] = -1;
           xi[k].setZero();
-          roll[k].setZero();
+          if (roll) roll[k].setZero();
         }
       }
     }
@@ -130,15 +199,16 @@ std::array<double, 3> RoughFloorContacts::elasticParts(const World& w) const {
   const double r_f = lattice_.sphereRadius();
   for (int i = 0; i < w.size(); ++i) {
     const double r_sum = w.radius[i] + r_f;
-    for (int k = 0; k < kSlots; ++k) {
-      const std::size_t q = static_cast<std::size_t>(i) * kSlots + k;
+    for (int k = 0; k < slots_; ++k) {
+      const std::size_t q = static_cast<std::size_t>(i) * slots_ + k;
       if (site_[q] < 0) continue;
-      const double dist = (lattice_.sites()[site_[q]] - w.x[i]).norm();
-      if (dist >= r_sum) continue;
-      law::ContactGeom g{Vec3::Zero(), r_sum - dist, Vec3::Zero()};
+      ContactGap gap;
+      bool inside = false;
+      if (!siteGap(w, i, lattice_.sites()[site_[q]], r_sum, gap, inside)) continue;
+      law::ContactGeom g{Vec3::Zero(), gap.overlap, Vec3::Zero()};
       e[0] += Law::normalEnergy(m_, g);
       e[1] += Law::tangentialEnergy(m_, xi_[q]);
-      e[2] += Law::rollingEnergy(m_, w.radius[i] * r_f / r_sum, roll_[q]);
+      if (!poly_) e[2] += Law::rollingEnergy(m_, w.radius[i] * r_f / r_sum, roll_[q]);
     }
   }
   return e;
@@ -147,7 +217,7 @@ std::array<double, 3> RoughFloorContacts::elasticParts(const World& w) const {
 FailureNote RoughFloorContacts::checkExtent(const World& w) const {
   FailureNote note;
   for (int i = 0; i < w.size(); ++i) {
-    if (lattice_.covers(w.x[i], w.radius[i])) continue;
+    if (lattice_.covers(w.x[i], w.bound_radius[i])) continue;  // = radius for a sphere
     note.order = i;
     note.grain = i;
     note.kind = FailureKind::kLeftFloor;

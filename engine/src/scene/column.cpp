@@ -220,11 +220,8 @@ ColumnScene buildColumn(const ColumnDef& def) {
   ColumnScene scene;
   scene.info.H_i_m = def.H_i_m;
   if (def.floor == FloorKind::kRough) {
-    if (def.model != GrainShape::kSphere) {
-      scene.info.build_error =
-          "floor \"rough\" is built for sphere columns only (a fixed layer of spheres; docs/engine.md 7.1)";
-      return scene;
-    }
+    // Spheres of diameter d_m under either grain model (docs/engine.md 7.1): the sphere pair under
+    // spheres, one closest-core-point contact per site under Voronoi grains.
     const RoughFloorDef rf{0.5 * def.d_m, roughFloorExtent(def.R_i_m, def.H_i_m, def.d_m)};
     const std::int64_t n_fixed = RoughFloorLattice::siteCount(rf);
     if (n_fixed > kMaxRoughFloorSites) {

@@ -93,8 +93,6 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   const bool rough_floor = params.floor && params.rough_floor.sphere_radius_m > 0.0;
   if (params.floor && !rough_floor) walls.set(WallContacts::kFloor, floorWall(params));
   if (rough_floor) {
-    // A precondition, not a run-time failure: buildColumn and the config refuse rough with polyhedra.
-    RUNOUT_ASSERT(w.shape == GrainShape::kSphere);
     rough.init(w, params.rough_floor, params.grain_floor);
     stats.fixed_grains = static_cast<std::int64_t>(rough.lattice().sites().size());
   }
@@ -275,7 +273,13 @@ bool Solver::step() {
   {
     StageTimer t(s.stats.stage_s[SolverStats::kChecks]);
     if ((s.stats.steps & 15) == 0 || s.failure.failed) {
-      s.fail(checkState(s.w, s.params.floor, s.params.floor_escape_m), false);
+      // On the rough floor the depth counts from the layer's bottom (z = -2 r_f): a polyhedron's corner may
+      // dip into a hollow and bring its centre below the tops, and only a centre under the whole layer has
+      // gone through it. Rejected: floor_escape_m from z = 0, a fixed depth that a large grain (cm-sized
+      // d) resting with a corner in a hollow could reach and so fail a sound run.
+      const double escape =
+          s.params.floor_escape_m + (s.rough.present() ? 2.0 * s.rough.lattice().sphereRadius() : 0.0);
+      s.fail(checkState(s.w, s.params.floor, escape), false);
       if (s.rough.present()) s.fail(s.rough.checkExtent(s.w), false);
     }
   }

@@ -31,7 +31,7 @@ enum class Conventions {
 /// What the column stands on (docs/engine.md 7.1). JSON: "flat" | "rough".
 enum class Floor {
   kFlat,   ///< the plane z = 0 (default)
-  kRough,  ///< a fixed layer of spheres of diameter d_m on a hexagonal lattice, tops at z = 0 (spheres only)
+  kRough,  ///< a fixed layer of spheres of diameter d_m on a hexagonal lattice, tops at z = 0
 };
 
 /// "poured" | "lattice", "runout" | "mechsys", "flat" | "rough".
@@ -77,7 +77,7 @@ struct ColumnConfig {
   double polydispersity = 0.0;      ///< spheres: diameters uniform in d*(1 +- p/2), p in [0, 0.5]
   SphereBuild sphere_build = SphereBuild::kPoured;  ///< spheres only: "poured" (default) | "lattice"
   Conventions conventions = Conventions::kRunout;   ///< "runout" (default) | "mechsys"
-  Floor floor = Floor::kFlat;                       ///< "flat" (default) | "rough" (spheres only)
+  Floor floor = Floor::kFlat;                       ///< "flat" (default) | "rough" (either grain model)
   double density_kg_m3 = 2650.0;                    ///< grain density [kg/m^3], [1, 1e5]
   double restitution = 0.1;                         ///< normal coefficient of restitution e, (0, 1]
   double k_n_N_m = 4.0e3;                           ///< normal contact stiffness per contact [N/m], (0, 1e12]

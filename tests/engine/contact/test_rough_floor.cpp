@@ -317,14 +317,6 @@ TEST(RoughFloor, AGrainReachingTheEdgeFailsLoudly) {
   EXPECT_GT(std::hypot(w.x[0].x(), w.x[0].y()), 6.0 * kD - 2.0 * kD - 1e-12);
 }
 
-TEST(RoughFloor, VoronoiColumnsAreRefused) {
-  ColumnDef def;
-  def.floor = FloorKind::kRough;
-  const ColumnScene scene = buildColumn(def);
-  EXPECT_NE(scene.info.build_error.find("sphere columns only"), std::string::npos) << scene.info.build_error;
-  EXPECT_EQ(scene.world.size(), 0);
-}
-
 // A small column (R_i/d = 2.5, alpha = 2, lattice build) collapses to rest on the rough floor and stays
 // on the layer, beside the same column on the flat floor.
 TEST(RoughFloor, SmallColumnRunsToRest) {

@@ -252,6 +252,30 @@ TEST(ResultsPipeline, RoughFloorWritesTheFixedLayerOnce) {
   EXPECT_NE(text.find("results.h5:/floor/x"), std::string::npos);
 }
 
+// The rough floor under Voronoi grains (one closest-core-point contact per site): the summary names the floor
+// and counts the layer and its evaluations, results.h5 holds it once.
+TEST(ResultsPipeline, RoughFloorUnderVoronoiGrains) {
+  proto::ColumnConfig config = tinyColumn("voronoi");
+  config.floor = proto::Floor::kRough;
+  config.t_max_s = 0.01;
+  config.snapshot_times_s = {};
+  const std::string dir = (fs::path(outputRoot()) / "rough-voronoi").string();
+  fs::remove_all(dir);
+  Result<nlohmann::json> summary = pipeline::runColumnJob(config, dir);
+  ASSERT_TRUE(summary.ok()) << summary.error().describe();
+  const nlohmann::json& s = *summary;
+  ASSERT_EQ(s["status"], "time_limit") << s["message"];
+  EXPECT_EQ(s["floor"], "rough");
+  EXPECT_EQ(s["grain_model"], "voronoi");
+  const std::int64_t n_fixed = s["build"]["n_fixed"].get<std::int64_t>();
+  EXPECT_GT(n_fixed, 100);
+  EXPECT_GT(s["contacts"]["floor_site_evals_per_step"].get<double>(), 0.0);
+  Result<h5io::ResultsFile> rf = h5io::readResults((fs::path(dir) / "results.h5").string());
+  ASSERT_TRUE(rf.ok()) << rf.error().describe();
+  ASSERT_TRUE(rf->floor.has_value());
+  EXPECT_EQ(static_cast<std::int64_t>(rf->floor->size()), n_fixed);
+}
+
 TEST(ResultsPipeline, ResultsH5FalseWritesNoHdf5) {
   proto::ColumnConfig config = tinyColumn("sphere");
   config.results_h5 = false;

@@ -28,7 +28,7 @@ enum class SphereBuild {
 /// What the column stands on (docs/engine.md 7.1).
 enum class FloorKind {
   kFlat,   ///< the plane z = 0
-  kRough,  ///< a fixed layer of spheres of diameter d_m, tops at z = 0 (sphere columns only)
+  kRough,  ///< a fixed layer of spheres of diameter d_m, tops at z = 0 (sphere and Voronoi columns)
 };
 
 /// The rough floor's extent for a column: R_i (1 + 2 R_paper) + 10 d, R_paper the run-out the paper's
@@ -46,7 +46,7 @@ struct ColumnDef {
   double sphero_radius_m = 1e-4;                     ///< r_s [m]
   double polydispersity = 0.0;                       ///< spheres: diameters uniform in d (1 +- p/2)
   SphereBuild sphere_build = SphereBuild::kLattice;  ///< spheres only
-  FloorKind floor = FloorKind::kFlat;                ///< kRough: spheres only (buildColumn refuses it else)
+  FloorKind floor = FloorKind::kFlat;                ///< kRough: a fixed layer of spheres of diameter d_m
   double density_kg_m3 = 2650.0;
   double restitution = 0.1;
   double k_n_N_m = 4e3;

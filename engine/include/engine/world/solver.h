@@ -32,12 +32,14 @@ struct SolverParams {
   /// The law of sphero-polyhedral contacts (grain pairs and walls); spheres ignore it.
   ContactModel contact_model = ContactModel::kFeatureSum;
   /// The rough floor (docs/engine.md 7.1): with floor on and sphere_radius_m > 0 the floor is a fixed
-  /// layer of spheres whose tops are at z = 0 instead of the plane (spheres only), with grain_floor's law.
+  /// layer of spheres whose tops are at z = 0 instead of the plane, with grain_floor's law (spheres: the
+  /// sphere pair; sphero-polyhedra: one contact at the core's closest point to each touching site).
   RoughFloorDef rough_floor;
   /// A run stops when one contact's overlap exceeds this fraction of r_A + r_B (sphero-radii for
   /// polyhedra, radii for spheres): past it the cores interpenetrate and normals flip.
   double max_overlap_rel = 0.4;
-  /// A grain whose centre falls below -this [m] has tunnelled through the floor: the run stops.
+  /// A grain whose centre falls below -this [m] has tunnelled through the floor: the run stops. On the rough
+  /// floor the depth is counted from the layer's bottom, z = -2 r_f.
   double floor_escape_m = 0.01;
   /// Account the work of the dashpots, of Coulomb sliding and (spheres) of the rolling springs, for
   /// Solver::energyBudget. Off by default: the contact loops are compiled without the bookkeeping,
