@@ -46,9 +46,9 @@ class RoughFloorLattice {
     if (i < i_lo_[k] || i > i_hi_[k]) return -1;
     return row_begin_[k] + (i - i_lo_[k]);
   }
-  /// Whether a grain of radius r at p could only touch sites that exist: its centre plus the contact reach
-  /// r + r_f is within extent_m of the axis. A grain past it is at the layer's edge
-  /// (FailureKind::kLeftFloor).
+  /// Whether a grain reaching r from its centre p (a sphere's radius, a polyhedron's bounding radius) could
+  /// only touch sites that exist: its centre plus the contact reach r + r_f is within extent_m of the axis.
+  /// A grain past it is at the layer's edge (FailureKind::kLeftFloor).
   bool covers(const Vec3& p, double r) const {
     return std::hypot(p.x(), p.y()) + r + def_.sphere_radius_m <= def_.extent_m;
   }
