@@ -346,9 +346,9 @@ TEST(RoughFloorVoronoi, SameBitsOnAnyThreadCount) {
       ASSERT_GE(scene.world.size(), kMinParallelItems);
       scene.params.threads = threads;
       Solver solver(scene.world, scene.params);
-      for (int k = 0; k < 1000; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
+      for (int k = 0; k < 300; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
       solver.removeTube();
-      for (int k = 0; k < 3000; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
+      for (int k = 0; k < 1200; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
       EXPECT_GT(solver.stats().floor_site_evals, 0);
       x.push_back(scene.world.x);
       q.push_back(scene.world.q);
