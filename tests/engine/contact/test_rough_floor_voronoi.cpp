@@ -225,7 +225,8 @@ TEST(RoughFloorVoronoi, CubeOnOneSiteCarriesItsWeight) {
 // One Voronoi grain dropped with spin and a sideways velocity onto the layer, friction on: it bounces,
 // rolls over sites, comes to rest in the lattice and stays put; kinetic + potential + elastic + dissipated
 // stays constant.
-TEST(RoughFloorVoronoi, VoronoiGrainDroppedOnTheLayerComesToRestAndStays) {
+/// Grain 0 of voronoiWorld alone, with its own orientation, at (0.3 d, 0.1 d, 1.5 d) above the layer.
+World oneVoronoiGrain() {
   const World cells = voronoiWorld();
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
@@ -242,6 +243,12 @@ TEST(RoughFloorVoronoi, VoronoiGrainDroppedOnTheLayerComesToRestAndStays) {
     addPolyGrain(w, core, cells.radius[0], cells.mass[0], cells.inertia[0],
                  Vec3(0.3 * kD, 0.1 * kD, 1.5 * kD), cells.q[0], cells.volume[0]);
   }
+  updateWorldGeometry(w);
+  return w;
+}
+
+TEST(RoughFloorVoronoi, VoronoiGrainDroppedOnTheLayerComesToRestAndStays) {
+  World w = oneVoronoiGrain();
   w.v[0] = Vec3(0.08, -0.03, -0.1);
   w.L[0] = w.inertia[0].cwiseProduct(Vec3(40.0, -60.0, 100.0));
   const double m = w.mass[0];
@@ -286,6 +293,27 @@ TEST(RoughFloorVoronoi, VoronoiGrainDroppedOnTheLayerComesToRestAndStays) {
   EXPECT_GT(b1.dissipated_friction, 0.0);
   EXPECT_GT(b1.dissipated(), 0.5 * b0.kinetic());
   EXPECT_LT(worst, 1e-3 * b1.dissipated());
+}
+
+// Sleeping on the layer: the dropped grain falls asleep on its sites, keeps their springs frozen and stays
+// put bit for bit (a sleeper skips its site contacts, as a sphere does).
+TEST(RoughFloorVoronoi, GrainFallsAsleepOnTheLayerAndStays) {
+  World w = oneVoronoiGrain();
+  SolverParams p = roughParams(w.mass[0], 20.0 * kD, material(0.5, 0.4), 0.05);
+  p.sleep_speed_m_s = 1e-5;
+  p.sleep_time_s = 0.02;
+  Solver solver(w, p);
+  while (solver.time() < 0.4 && !solver.asleep(0)) ASSERT_TRUE(solver.step()) << solver.failure().message;
+  ASSERT_TRUE(solver.asleep(0));
+  const Vec3 x_sleep = w.x[0];
+  const std::int64_t evals = solver.stats().floor_site_evals;
+  for (int k = 0; k < 2000; ++k) ASSERT_TRUE(solver.step()) << solver.failure().message;
+  std::printf("[measured] Voronoi grain asleep on the layer at t = %.3f s, z = %.3e m\n", solver.time(),
+              x_sleep.z());
+  EXPECT_TRUE(solver.asleep(0));
+  EXPECT_EQ(w.x[0], x_sleep);
+  EXPECT_EQ(solver.stats().floor_site_evals, evals);  // asleep: no site evaluated
+  EXPECT_LT(x_sleep.z(), w.bound_radius[0]);
 }
 
 ColumnDef smallVoronoiColumn(ContactModel model) {
