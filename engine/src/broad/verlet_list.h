@@ -71,6 +71,9 @@ class VerletList {
   const std::vector<Vec3>& dx() const { return dx_; }          ///< (ngrain) x - x_ref [m]
   const std::vector<double>& rot() const { return rot_; }      ///< (ngrain) rotational displacement bound [m]
   const std::vector<double>& reach() const { return reach_; }  ///< (ngrain) [m]
+  /// (ngrain) each grain's reference position, where it was last listed [m]. Until its next re-listing
+  /// a sphere stays within half the skin of it (needsRebuild), which the wall candidates rely on.
+  const std::vector<Vec3>& xRef() const { return x_ref_; }
 
  private:
   struct Scratch {  // per thread, grown once

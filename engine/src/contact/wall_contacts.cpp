@@ -5,6 +5,7 @@
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
 #include "contact/patch_contacts.h"
+#include "engine/base/assert.h"
 
 namespace runout::engine {
 namespace {
@@ -23,6 +24,7 @@ void WallHistory::reset() {
 }
 
 void WallContacts::init(const World& w) {
+  stale_ = true;
   poly_ = w.shape == GrainShape::kSpheroPolyhedron;
   slots_ = poly_ ? static_cast<std::size_t>(w.shapes.vertCount()) : static_cast<std::size_t>(w.size());
   grain_slots_ = poly_ ? static_cast<std::size_t>(w.size()) : 0;  // the patch law's per-grain wall springs
@@ -32,6 +34,7 @@ void WallContacts::init(const World& w) {
 // when the column is released rather than held, zero, for the whole run-out.
 void WallContacts::set(int k, const Wall& wall) {
   walls_[k] = wall;
+  stale_ = true;
   present_[k] = true;
   WallHistory& h = hist_[k];
   if (h.xi.size() == slots_) return;  // replaced: the histories stay
@@ -45,6 +48,7 @@ void WallContacts::set(int k, const Wall& wall) {
 
 void WallContacts::remove(int k) {
   present_[k] = false;
+  stale_ = true;
   WallHistory& h = hist_[k];
   release(h.xi);
   release(h.roll);
@@ -54,11 +58,40 @@ void WallContacts::remove(int k) {
   release(h.grain_touch);
 }
 
+void WallContacts::listCandidates(const World& w, const std::vector<Vec3>& x_ref, double skin_m) {
+  stale_ = false;
+  cand_.clear();
+  cand_walls_.clear();
+  for (auto& g : cand_gn_) g.clear();
+  if (poly_) return;
+  const int n = w.size();
+  for (int i = 0; i < n; ++i) {
+    const double r = w.radius[i];
+    const double reach = r + skin_m;
+    std::uint8_t bits = 0;
+    for (int k = 0; k < 2; ++k) {
+      if (!present_[k]) continue;
+      const Wall& wall = walls_[k];
+      const bool near = !wall.surelyApart(x_ref[i], reach) && wall.gap(x_ref[i]) < reach;
+      if (near || hist_[k].touch[i]) bits |= static_cast<std::uint8_t>(1u << k);
+    }
+    if (bits == 0) continue;
+    cand_.push_back(i);
+    cand_walls_.push_back(bits);
+    for (int k = 0; k < 2; ++k)
+      cand_gn_[k].push_back((bits >> k) & 1u ? Law::dampingCoefficient(walls_[k].material, w.mass[i], 1)
+                                             : 0.0);
+  }
+}
+
 void WallContacts::evaluate(World& w, const std::vector<double>& reach, double margin,
                             const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure) {
   const int n = w.size();
   const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
-  const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, n);
+  // Spheres visit only the wall candidates (listCandidates), polyhedra every grain.
+  const int items = poly ? n : static_cast<int>(cand_.size());
+  RUNOUT_ASSERT(poly || !stale_);
+  const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, items);
   notes_.assign(nt, FailureNote{});
   if (ctx.capture) captured_[0].clear(), captured_[1].clear();
   const double dt = ctx.dt;
@@ -68,14 +101,16 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
   parallelRun(nt, [&](int t, int T) {
     FailureNote& note = notes_[t];
     const std::vector<Vec3>& vw = w.vert_world;
-    const auto [i_lo, i_hi] = blockOf(n, t, T);
-    for (int i = static_cast<int>(i_lo); i < i_hi; ++i) {
+    const auto [j_lo, j_hi] = blockOf(items, t, T);
+    for (int j = static_cast<int>(j_lo); j < j_hi; ++j) {
+      const int i = poly ? j : cand_[j];
       // Frozen on the wall: the springs keep their state (a capture wants every contact).
       if (ctx.asleep && !ctx.capture && ctx.asleep[i]) continue;
       const Body A{w.x[i], w.v[i], w.omega[i]};
       const double r = w.radius[i];
+      const unsigned bits = poly ? 3u : cand_walls_[j];
       for (int k = 0; k < 2; ++k) {
-        if (!present_[k]) continue;
+        if (!present_[k] || !((bits >> k) & 1u)) continue;
         const Wall& wall = walls_[k];
         const ContactMaterial& m = wall.material;
         WallHistory& h = hist_[k];
@@ -108,8 +143,8 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
           h.touch[i] = 1;
           const ContactGap gap{wall.normal(w.x[i]), r - gap_c, w.x[i], 1.0};
           const double limit = ctx.max_overlap_rel * r;
-          const KernelResult res = contactKernel(
-              gap, A, nullptr, {m, Law::dampingCoefficient(m, w.mass[i], 1), dt, limit, r, first}, h.xi[i]);
+          const KernelResult res =
+              contactKernel(gap, A, nullptr, {m, cand_gn_[k][j], dt, limit, r, first}, h.xi[i]);
           if (!res.ok) {
             fail(gap, limit, w.mass[i]);
             continue;

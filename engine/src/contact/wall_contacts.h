@@ -40,6 +40,14 @@ class WallContacts {
   const Wall& wall(int k) const { return walls_[k]; }
   const WallHistory& history(int k) const { return hist_[k]; }
 
+  /// Spheres: list the grains that may touch a present wall before they are next re-listed by the Verlet
+  /// list, from their reference positions `x_ref` (VerletList::xRef) and the list's skin, with each one's
+  /// damping coefficient against each wall. To be called after every Verlet rebuild (full or partial) and
+  /// whenever candidatesStale() (a wall set or removed since). Polyhedra: nothing (their loop visits every
+  /// grain).
+  void listCandidates(const World& w, const std::vector<Vec3>& x_ref, double skin_m);
+  bool candidatesStale() const { return stale_; }
+
   /// Add every wall force to w.force / w.torque (and to `energy`). `reach`: each grain's farthest core
   /// vertex [m]; `margin`: a polyhedral grain whose centre is farther than bound + margin from a wall is
   /// skipped [m].
@@ -53,6 +61,25 @@ class WallContacts {
   bool poly_ = false;
   std::size_t slots_ = 0;
   std::size_t grain_slots_ = 0;
+  /// Spheres, the wall candidates (listCandidates), in increasing grain order so that a grain's floor and
+  /// tube forces are added in the order of the loop over every grain. Grain cand_[j] may touch wall k
+  /// when bit k of cand_walls_[j] is set; cand_gn_[k][j] is its damping coefficient against that wall.
+  /// Why nothing is lost: a grain stays within half the skin of its reference until it is re-listed (the
+  /// Verlet trigger, checked before every force evaluation), and a wall's gap is 1-Lipschitz in the
+  /// position (a plane's z; the tube's R - rho), so a grain with gap(x_ref) >= r + skin has gap(x) >=
+  /// r + skin / 2 at every evaluation until then: it is apart from the wall, with a margin of half the
+  /// skin against the few ulps of rounding in gap() (skin 0: x = x_ref bitwise, the same gap). The loop
+  /// over every grain would take its "apart" branch, which only clears a spring that touched at the last
+  /// step; a grain whose touch flag is set is therefore listed whatever its gap (so the loop clears it as
+  /// before), and a grain not listed has a zero flag and history, which nothing but the loop sets.
+  /// g_n is the same call on the same mass and material (fixed between re-listings: a world edited by
+  /// hand goes through Solver::invalidateLists, which re-lists it), so the same bits.
+  /// Rejected: a list per wall, looped one wall after the other: the thread blocks of two lists split at
+  /// different grains, so one grain's floor and tube forces could be added by two threads at once.
+  std::vector<int> cand_;
+  std::vector<std::uint8_t> cand_walls_;
+  std::array<std::vector<double>, 2> cand_gn_;
+  bool stale_ = true;
   std::vector<FailureNote> notes_;
   std::array<std::vector<ContactRecord>, 2> captured_;
 };

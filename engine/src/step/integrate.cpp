@@ -45,7 +45,7 @@ void refreshDerived(World& w, int threads) {
   refreshOmega(w, threads);
 }
 
-void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
+void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads, const Vec3* gravity) {
   const int n = w.size();
   const double h = 0.5 * dt;
   const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
@@ -53,7 +53,10 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     // Spheres: omega = L / I in the same pass (what refreshDerived would do next, for every grain, asleep
     // ones included: the same bits), so the step streams the grain arrays once instead of twice and has one
     // parallel region fewer (integrate barely scaled on two threads). Rejected: omega = L * (1 / I), one
-    // division less per grain but different bits.
+    // division less per grain but different bits. The external force reset in the same pass too (gravity):
+    // the same expression on the same operands as the solver's own reset loop, one pass fewer.
+    const bool reset = gravity != nullptr;
+    const Vec3 g = reset ? *gravity : Vec3::Zero();
     parallelFor(threads, n, [&](long i) {
       if (!(asleep && asleep[i])) {
         w.v[i] += h * w.inv_mass[i] * w.force[i];
@@ -61,6 +64,10 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
         w.L[i] += h * w.torque[i];
       }
       w.omega[i] = w.L[i] / w.inertia[i].x();
+      if (reset) {
+        w.force[i] = w.mass[i] * g;
+        w.torque[i].setZero();
+      }
     });
     return;
   }

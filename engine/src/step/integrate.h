@@ -12,8 +12,11 @@
 namespace runout::engine {
 
 /// Half kick, drift, rotation; then the world geometry and omega of every grain. `asleep` (null: none)
-/// marks grains that are frozen.
-void integrateFirstHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads);
+/// marks grains that are frozen. `gravity` (spheres only; null: leave them): once a grain's kick has read
+/// its force and torque, set them to m g and zero, the start of the next force evaluation, for every grain
+/// (asleep ones included, as Solver::Impl::computeForces would).
+void integrateFirstHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads,
+                        const Vec3* gravity = nullptr);
 
 /// Second half kick; then omega.
 void integrateSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads);

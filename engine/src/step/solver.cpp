@@ -158,10 +158,12 @@ void Solver::Impl::computeForces() {
   {
     StageTimer t(stats.stage_s[SolverStats::kExternal]);
     const Vec3 g = params.gravity;
-    parallelFor(threads, n, [&](long i) {
-      w.force[i] = w.mass[i] * g;
-      w.torque[i].setZero();
-    });
+    if (!forces_reset)  // else integrateFirstHalf did it in its pass over the grains
+      parallelFor(threads, n, [&](long i) {
+        w.force[i] = w.mass[i] * g;
+        w.torque[i].setZero();
+      });
+    forces_reset = false;
     if (params.track_energy) energy.clearParts();
     if (capture) capture->clear();
   }
@@ -170,7 +172,8 @@ void Solver::Impl::computeForces() {
     // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
     // moved past half the skin are re-listed (broad/verlet_list.h).
     const bool full = need_rebuild;
-    if (full || list.needsRebuild(w, params.skin_m, threads)) {
+    const bool rebuilt = full || list.needsRebuild(w, params.skin_m, threads);
+    if (rebuilt) {
       StageTimer tr(stats.rebuild_s);
       ++stats.rebuilds;
       need_rebuild = false;
@@ -188,6 +191,8 @@ void Solver::Impl::computeForces() {
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
+    // After the re-listing: the wall candidates are those near a wall at the new references.
+    if (rebuilt || walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
   }
   const ContactContext ctx = context();
   if (ctx.patch) {
@@ -255,7 +260,10 @@ bool Solver::step() {
   const double dt = s.params.dt_s;
   {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
-    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads);
+    // Spheres: the first half resets the forces in its pass (one pass over the grains fewer).
+    const bool fold = s.w.shape == GrainShape::kSphere;
+    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr);
+    s.forces_reset = fold;
   }
   s.computeForces();
   {

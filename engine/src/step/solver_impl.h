@@ -26,7 +26,8 @@ struct Solver::Impl {
   int threads = 1;
   double time = 0.0;
   bool need_rebuild = true;
-  bool primed = false;  ///< forces of the current configuration are in world.force
+  bool primed = false;        ///< forces of the current configuration are in world.force
+  bool forces_reset = false;  ///< world.force / torque already hold m g and zero (integrateFirstHalf)
   SolverStats stats;
   SolverFailure failure;
 
