@@ -23,7 +23,7 @@ struct GrainPair {
   Vec3 xi;         ///< spheres: tangential history [m]
   Vec3 roll;       ///< spheres: rolling history [rad]
   bool touching;   ///< some feature touched at the last step (its histories may be non-zero)
-  double d0_min;   ///< polyhedra: smallest feature distance d0 of the pair at the last rebuild [m]
+  double d0_min;   ///< polyhedra: smallest feature distance d0 at the last rebuild [m]; spheres: rSum()
   double m_eff;    ///< m_a m_b / (m_a + m_b) [kg]
   double g_n;      ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
   // The patch law has no rolling slot, so its twist spring (law::patchTwist) keeps its history in `roll`:
@@ -33,6 +33,12 @@ struct GrainPair {
   double& kTwist() { return roll.y(); }
   double twist() const { return roll.x(); }
   double kTwist() const { return roll.y(); }
+  // Spheres have no feature distance, so d0_min holds r_a + r_b, computed at adopt() from the radii
+  // (fixed between re-listings: a world edited by hand goes through Solver::invalidateLists): the gap
+  // test of the ~85 % of listed pairs that do not touch reads it from the pair it loads anyway, not the
+  // two radii (about 5 instructions of ~40 a pair, callgrind). The same sum of the same doubles: the
+  // same bits.
+  double rSum() const { return d0_min; }
 };
 
 /// A feature pair of the list with its tangential history.
@@ -102,10 +108,12 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
   const std::vector<ListedPair>& lp = list.pairs();
   const std::vector<ListedFeature>& lf = list.features();
   pairs.resize(lp.size());
+  const bool sphere = w.shape == GrainShape::kSphere;
   for (std::size_t k = 0; k < lp.size(); ++k) {
     const ListedPair& p = lp[k];
     const double m_eff = w.mass[p.a] * w.mass[p.b] / (w.mass[p.a] + w.mass[p.b]);
-    pairs[k] = {p.a, p.b, p.begin, p.end, Vec3::Zero(), Vec3::Zero(), false, p.d0_min, m_eff, g_n_of(m_eff)};
+    const double d0 = sphere ? w.radius[p.a] + w.radius[p.b] : p.d0_min;  // GrainPair::rSum
+    pairs[k] = {p.a, p.b, p.begin, p.end, Vec3::Zero(), Vec3::Zero(), false, d0, m_eff, g_n_of(m_eff)};
   }
   features.resize(lf.size());
   for (std::size_t f = 0; f < lf.size(); ++f)

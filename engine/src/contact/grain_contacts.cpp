@@ -69,6 +69,54 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
   }
 }
 
+// A sphere pair that touches (sphereBlock's rare branch): out of line, so that the loop over the pairs
+// that do not touch keeps its pointers in registers (spilled and reloaded for every pair while this was
+// inlined: about 4 instructions of its ~38, callgrind). The same operations in the same order: the same bits.
+[[gnu::noinline]] void sphereTouching(World& w, ContactStore& store, const ContactMaterial& m,
+                                      const ContactContext& ctx, GrainEnergy* energy, bool direct,
+                                      bool rolling, long k, const ContactGap& gap, FailureNote& note) {
+  GrainPair& p = store.pairs[k];
+  const int a = p.a, b = p.b;
+  const double dt = ctx.dt;
+  const double r_sum = p.rSum();
+  const double* radius = w.radius.data();
+  std::uint8_t* act = store.active.data();
+  const bool first = !p.touching;
+  p.touching = true;
+  const Body A{w.x[a], w.v[a], w.omega[a]};
+  const Body B{w.x[b], w.v[b], w.omega[b]};
+  // Spheres: of r_A + r_B, half the polyhedral limit (the cores are points).
+  const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
+  const KernelResult r = contactKernel(gap, A, &B, {m, p.g_n, dt, limit, radius[a], first}, p.xi);
+  if (!r.ok) {
+    sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
+    return;
+  }
+  PairForce local;
+  PairForce& pf = direct ? local : store.force[k];
+  const Vec3& f = r.force.f;
+  pf.f_b = f;
+  pf.t_b = r.rb.cross(f);
+  pf.t_a = -r.ra.cross(f);
+  if (rolling) {
+    const double r_eff = radius[a] * radius[b] / r_sum;
+    pf.roll_a = Law::rolling(m, r_eff, r.force.fn, w.omega[a] - w.omega[b], dt, p.roll);
+  }
+  if (ctx.energy) {
+    const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
+    PairEnergy& e = store.energy[k];
+    e.fd_b = fd;
+    e.td_a = -r.ra.cross(fd);
+    e.td_b = r.rb.cross(fd);
+    e.ft_b = r.force.ft;
+    e.tt_a = -r.ra.cross(r.force.ft);
+    e.tt_b = r.rb.cross(r.force.ft);
+  }
+  if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
+  act[k] = 1;
+  if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+}
+
 // The sphere pairs k_lo .. k_hi - 1 (the sphere branch of GrainContacts::evaluate, one thread's block). A
 // function of its own so the loop is only what a sphere pair needs: most listed pairs do not touch (about
 // 15 % do in the example column), so the gap test comes first and reads only the two centres and radii;
@@ -79,19 +127,22 @@ std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m
                          GrainEnergy* energy, bool direct, bool rolling, long k_lo, long k_hi,
                          FailureNote& note) {
   std::int64_t active = 0;
-  const double dt = ctx.dt;
   const Vec3* x = w.x.data();
-  const double* radius = w.radius.data();
   GrainPair* pairs = store.pairs.data();
   std::uint8_t* act = store.active.data();
+  // bothAsleep's test with its pointers in a local (the stores to act[] may alias ctx, which was read
+  // again for every pair), and the gap in locals until the pair touches (a ContactGap's default weight
+  // was stored for every pair): about 4 instructions of the ~55 a pair that does not touch costs.
+  const std::uint8_t* const asleep = ctx.capture ? nullptr : ctx.asleep;
   for (long k = k_lo; k < k_hi; ++k) {
     GrainPair& p = pairs[k];
     const int a = p.a, b = p.b;
     act[k] = 0;
-    if (bothAsleep(ctx, a, b)) continue;
-    const double r_sum = radius[a] + radius[b];
-    ContactGap gap;
-    if (!sphereGap(x[a], x[b], r_sum, gap.n, gap.overlap)) [[likely]] {
+    if (asleep && (asleep[a] & asleep[b]) != 0) continue;
+    const double r_sum = p.rSum();
+    Vec3 n;
+    double overlap;
+    if (!sphereGap(x[a], x[b], r_sum, n, overlap)) [[likely]] {
       if (p.touching) {
         p.xi.setZero();
         p.roll.setZero();
@@ -99,42 +150,8 @@ std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m
       }
       continue;
     }
-    gap.base = x[a];
-    const bool first = !p.touching;
-    p.touching = true;
     ++active;
-    const Body A{w.x[a], w.v[a], w.omega[a]};
-    const Body B{w.x[b], w.v[b], w.omega[b]};
-    // Spheres: of r_A + r_B, half the polyhedral limit (the cores are points).
-    const double limit = ctx.max_overlap_rel * 0.5 * r_sum;
-    const KernelResult r = contactKernel(gap, A, &B, {m, p.g_n, dt, limit, radius[a], first}, p.xi);
-    if (!r.ok) {
-      sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
-      continue;
-    }
-    PairForce local;
-    PairForce& pf = direct ? local : store.force[k];
-    const Vec3& f = r.force.f;
-    pf.f_b = f;
-    pf.t_b = r.rb.cross(f);
-    pf.t_a = -r.ra.cross(f);
-    if (rolling) {
-      const double r_eff = radius[a] * radius[b] / r_sum;
-      pf.roll_a = Law::rolling(m, r_eff, r.force.fn, w.omega[a] - w.omega[b], dt, p.roll);
-    }
-    if (ctx.energy) {
-      const Vec3 fd = (r.force.fn - r.force.fn_elastic) * r.g.n;
-      PairEnergy& e = store.energy[k];
-      e.fd_b = fd;
-      e.td_a = -r.ra.cross(fd);
-      e.td_b = r.rb.cross(fd);
-      e.ft_b = r.force.ft;
-      e.tt_a = -r.ra.cross(r.force.ft);
-      e.tt_b = r.rb.cross(r.force.ft);
-    }
-    if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
-    act[k] = 1;
-    if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+    sphereTouching(w, store, m, ctx, energy, direct, rolling, k, {n, overlap, x[a], 1.0}, note);
   }
   return active;
 }

@@ -55,18 +55,37 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     // parallel region fewer (integrate barely scaled on two threads). Rejected: omega = L * (1 / I), one
     // division less per grain but different bits. The external force reset in the same pass too (gravity):
     // the same expression on the same operands as the solver's own reset loop, one pass fewer.
+    // The arrays and scalars are read into locals per thread block: Eigen's packet stores may alias
+    // anything, so through `w` and the lambda's captures every pointer and scalar was reloaded after each
+    // store (about a third of the loop's instructions, callgrind).
     const bool reset = gravity != nullptr;
     const Vec3 g = reset ? *gravity : Vec3::Zero();
-    parallelFor(threads, n, [&](long i) {
-      if (!(asleep && asleep[i])) {
-        w.v[i] += h * w.inv_mass[i] * w.force[i];
-        w.x[i] += dt * w.v[i];
-        w.L[i] += h * w.torque[i];
-      }
-      w.omega[i] = w.L[i] / w.inertia[i].x();
-      if (reset) {
-        w.force[i] = w.mass[i] * g;
-        w.torque[i].setZero();
+    parallelRun(loopThreads(threads, n), [&](int t, int T) {
+      const auto [lo, hi] = blockOf(n, t, T);
+      Vec3* const x = w.x.data();
+      Vec3* const v = w.v.data();
+      Vec3* const L = w.L.data();
+      Vec3* const omega = w.omega.data();
+      Vec3* const force = w.force.data();
+      Vec3* const torque = w.torque.data();
+      const double* const inv_mass = w.inv_mass.data();
+      const double* const mass = w.mass.data();
+      const Vec3* const inertia = w.inertia.data();
+      const std::uint8_t* const frozen = asleep;
+      const double hh = h, step = dt;
+      const bool zero = reset;
+      const Vec3 mg = g;
+      for (long i = lo; i < hi; ++i) {
+        if (!(frozen && frozen[i])) {
+          v[i] += hh * inv_mass[i] * force[i];
+          x[i] += step * v[i];
+          L[i] += hh * torque[i];
+        }
+        omega[i] = L[i] / inertia[i].x();
+        if (zero) {
+          force[i] = mass[i] * mg;
+          torque[i].setZero();
+        }
       }
     });
     return;
@@ -93,13 +112,26 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
 void integrateSecondHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
   const int n = w.size();
   const double h = 0.5 * dt;
-  if (w.shape == GrainShape::kSphere) {  // omega in the same pass, as in integrateFirstHalf
-    parallelFor(threads, n, [&](long i) {
-      if (!(asleep && asleep[i])) {
-        w.v[i] += h * w.inv_mass[i] * w.force[i];
-        w.L[i] += h * w.torque[i];
+  if (w.shape ==
+      GrainShape::kSphere) {  // omega in the same pass, the arrays in locals, as in integrateFirstHalf
+    parallelRun(loopThreads(threads, n), [&](int t, int T) {
+      const auto [lo, hi] = blockOf(n, t, T);
+      Vec3* const v = w.v.data();
+      Vec3* const L = w.L.data();
+      Vec3* const omega = w.omega.data();
+      const Vec3* const force = w.force.data();
+      const Vec3* const torque = w.torque.data();
+      const double* const inv_mass = w.inv_mass.data();
+      const Vec3* const inertia = w.inertia.data();
+      const std::uint8_t* const frozen = asleep;
+      const double hh = h;
+      for (long i = lo; i < hi; ++i) {
+        if (!(frozen && frozen[i])) {
+          v[i] += hh * inv_mass[i] * force[i];
+          L[i] += hh * torque[i];
+        }
+        omega[i] = L[i] / inertia[i].x();
       }
-      w.omega[i] = w.L[i] / w.inertia[i].x();
     });
     return;
   }
