@@ -8,6 +8,12 @@
 
 namespace runout::engine {
 
+namespace {
+/// The empty manifold, once: blendManifolds with it and a full-weight patch is the patch alone (a fresh
+/// PatchManifold{} per call zeroed its four points every time).
+const PatchManifold kNoManifold{};
+}  // namespace
+
 void blendManifolds(const PatchManifold& patch, const PatchManifold& features, BlendedManifold& out) {
   double beta = patch.kind == ManifoldKind::kFaceFace ? patchBlendWeight(patch.face_angle_rad) : 0.0;
   if (features.kind == ManifoldKind::kNone || features.count == 0) beta = patch.count > 0 ? 1.0 : 0.0;
@@ -53,8 +59,8 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
   }
   if (cache && cache->fa >= 0) {
     PatchManifold m;
-    if (faceFacePatchOf(a, cache->fa, b, cache->fb, m) && patchBlendWeight(m.face_angle_rad) >= 1.0) {
-      blendManifolds(m, PatchManifold{}, out);
+    if (fullWeightFacePatchOf(a, cache->fa, b, cache->fb, m)) {
+      blendManifolds(m, kNoManifold, out);
       return;
     }
   }
@@ -69,7 +75,7 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
     blendManifolds(m, featureManifold(a, b), out);
     return;
   }
-  blendManifolds(m, PatchManifold{}, out);
+  blendManifolds(m, kNoManifold, out);
 }
 
 void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out) {
@@ -97,7 +103,7 @@ void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out) {
     // Floor: gap(p) = p.z = 0 - n . p with n = -z (grain into wall). A face at full weight is the whole
     // manifold, so the vertex reduction is made only when the face patch does not cover it.
     if (facePlanePatch(a, Vec3(0, 0, -1), 0.0, face) && patchBlendWeight(face.face_angle_rad) >= 1.0) {
-      blendManifolds(face, PatchManifold{}, out);
+      blendManifolds(face, kNoManifold, out);
       return;
     }
   }

@@ -42,20 +42,39 @@ bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) 
     outside |= f[k] < 0.0;
   }
   if (!outside) return false;
-  out.n = 0;
+  // The count in a local (a store through out.n after every vertex otherwise: the compiler cannot tell it
+  // from the point stores). Each input vertex emits at most two (the crossing before it and itself), so
+  // below half the capacity no emit needs the capacity test; the tested loop is the same arithmetic.
+  int m = 0;
   double f_prev = f[in.n - 1];
   Vec2 prev = in.p[in.n - 1];
+  if (2 * in.n <= kPatchMaxPolygon) {
+    for (int k = 0; k < in.n; ++k) {
+      const Vec2& cur = in.p[k];
+      const double f_cur = f[k];
+      if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
+        const double t = f_prev / (f_prev - f_cur);
+        out.p[m++] = prev + t * (cur - prev);
+      }
+      if (f_cur >= 0.0) out.p[m++] = cur;
+      prev = cur;
+      f_prev = f_cur;
+    }
+    out.n = m;
+    return true;
+  }
   for (int k = 0; k < in.n; ++k) {
     const Vec2& cur = in.p[k];
     const double f_cur = f[k];
     if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
       const double t = f_prev / (f_prev - f_cur);
-      if (out.n < kPatchMaxPolygon) out.p[out.n++] = prev + t * (cur - prev);
+      if (m < kPatchMaxPolygon) out.p[m++] = prev + t * (cur - prev);
     }
-    if (f_cur >= 0.0 && out.n < kPatchMaxPolygon) out.p[out.n++] = cur;
+    if (f_cur >= 0.0 && m < kPatchMaxPolygon) out.p[m++] = cur;
     prev = cur;
     f_prev = f_cur;
   }
+  out.n = m;
   return true;
 }
 
@@ -285,16 +304,21 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
   out.mean_overlap = sum;
 }
 
-/// The manifold of the face pair (fa, fb) from its clipped polygon.
-void fillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb, const Polygon2& poly,
-                   const PatchFrame& fr, const AreaMoments& mom, PatchManifold& out) {
+/// Angle between A's face fa and B's inward face fb [rad].
+double faceAngle(const PosedCore& a, int fa, const PosedCore& b, int fb) {
+  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
+  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
+  return std::atan2(sn, c);
+}
+
+/// The manifold of the face pair (fa, fb) from its clipped polygon; `angle_rad` goes to face_angle_rad.
+void fillFacePatch(int fa, int fb, const Polygon2& poly, const PatchFrame& fr, const AreaMoments& mom,
+                   double angle_rad, PatchManifold& out) {
   // Every field is set below (count, points and mean_overlap by patchPoints): no zeroing of the record.
   out.kind = ManifoldKind::kFaceFace;
   out.face_a = fa;
   out.face_b = fb;
-  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
-  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
-  out.face_angle_rad = std::atan2(sn, c);
+  out.face_angle_rad = angle_rad;
   out.normal = fr.n;
   out.area = mom.area;
   out.centroid = fr.point(mom.centroid);
@@ -344,7 +368,8 @@ bool facePatchImpl(const PosedCore& a, const PosedCore& b, const CullCodes& code
     }
   }
   if (best_fa < 0) return false;
-  if (out) fillFacePatch(a, best_fa, b, best_fb, best_poly, best_fr, best_mom, *out);
+  if (out)
+    fillFacePatch(best_fa, best_fb, best_poly, best_fr, best_mom, faceAngle(a, best_fa, b, best_fb), *out);
   if (polygon) {
     polygon->count = best_poly.n;
     for (int k = 0; k < best_poly.n; ++k) {
@@ -658,7 +683,39 @@ bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, Pat
   const double area = clipFacePair(a, fa, b, fb, 0.0, clip, fr, mom);
   if (area <= 0.0) return false;
   if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
-  fillFacePatch(a, fa, b, fb, clip.cur(), fr, mom, out);
+  fillFacePatch(fa, fb, clip.cur(), fr, mom, faceAngle(a, fa, b, fb), out);
+  return true;
+}
+
+bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
+  // The angle first, without atan2 where it is clear: with c = -n_a . n_b > 0 and s = |n_a x n_b| the
+  // angle is atan2(s, c), at most kPatchAngleTol / 2 exactly when s <= tan(kPatchAngleTol / 2) c. Outside a
+  // band of +-10 % in tan about that limit (about +-0.25 degrees, some 1e13 times the round-off of s^2, c^2
+  // and atan2) the squared test decides the same; inside it atan2 is evaluated as faceAngle does, so the
+  // answer is faceFacePatchOf's followed by patchBlendWeight >= 1 in every case, and the clip is skipped for
+  // pairs that would fail it on the angle. Rejected: comparing cosines alone (no band), which would decide
+  // differently from atan2 at round-off next to the limit.
+  static const double t_lo = std::tan(0.5 * kPatchAngleTol);
+  static const double below2 = (0.9 * t_lo) * (0.9 * t_lo), above2 = (1.1 * t_lo) * (1.1 * t_lo);
+  const Vec3& na = a.face_normal[fa];
+  const Vec3& nb = b.face_normal[fb];
+  const double c = -na.dot(nb);
+  if (c < std::cos(kPatchAngleTol)) return false;
+  const double s2 = na.cross(nb).squaredNorm();
+  const double c2 = c * c;
+  if (s2 >= above2 * c2) return false;
+  double angle = 0.0;  // left at 0 below the band: any angle up to the limit has the full weight
+  if (s2 > below2 * c2) {
+    angle = faceAngle(a, fa, b, fb);
+    if (patchBlendWeight(angle) < 1.0) return false;
+  }
+  ClipBuffers clip;
+  PatchFrame fr;
+  AreaMoments mom;
+  const double area = clipFacePair(a, fa, b, fb, 0.0, clip, fr, mom);
+  if (area <= 0.0) return false;
+  if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
+  fillFacePatch(fa, fb, clip.cur(), fr, mom, angle, out);
   return true;
 }
 

@@ -209,6 +209,13 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
 /// and overlap volume. The contact loop tries the pair of the previous step first (temporal coherence).
 bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out);
 
+/// faceFacePatchOf restricted to patches at full blend weight (face angle at most kPatchAngleTol / 2, so
+/// patchBlendWeight = 1): true exactly when faceFacePatchOf is true and patchBlendWeight(face_angle_rad) >=
+/// 1, with the same points, normal, centroid, area and overlaps. The angle is tested before the clip and
+/// measured (atan2) only near the limit; `out.face_angle_rad` is that angle near the limit and 0 well below
+/// it (the weight is 1 either way, which is all the contact loop's cached path reads).
+bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out);
+
 /// Only the fallback: the touching vertex-face, face-vertex and edge-edge contacts reduced to at most four
 /// points with overlap-proportional weights. kNone when none touches.
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr);
