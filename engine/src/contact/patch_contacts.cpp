@@ -86,6 +86,9 @@ void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out) {
   std::array<PointContact, kPatchMaxVerts> pts;
   int n = 0;
   for (int v = 0; v < nv; ++v) {
+    // surelyApart decides "gap >= r_s" without the tube's hypot wherever it can, and only where the
+    // hypot would decide the same (wall.h): the same vertices are kept.
+    if (wall.surelyApart(a.vert[v], a.r_s)) continue;
     const double gap = wall.gap(a.vert[v]);
     if (!(gap < a.r_s)) continue;
     PointContact& p = pts[n++];

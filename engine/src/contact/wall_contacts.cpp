@@ -123,7 +123,8 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
           continue;
         }
         if (ctx.patch) {  // the patch law: one manifold per grain and wall (contact/patch_contacts.h)
-          if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
+          if (wall.surelyApart(w.x[i], w.bound_radius[i] + margin) ||
+              wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
             if (h.grain_touch[i])
               h.grain_xi[i].setZero(), h.grain_twist[i] = law::TwistHistory{}, h.grain_touch[i] = 0;
             continue;

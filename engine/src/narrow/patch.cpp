@@ -34,7 +34,8 @@ struct Polygon2 {
 /// when no vertex is outside: the result is then `in` itself (the clip would copy it vertex for vertex), and
 /// the caller keeps it instead of paying the copy. Most clips of a packing's patches are of that kind (one
 /// face inside the other's edges, the overlap positive everywhere).
-bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g, Polygon2& out) {
+[[gnu::always_inline]] inline bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g,
+                                                 Polygon2& out) {
   std::array<double, kPatchMaxPolygon> f;
   bool outside = false;
   for (int k = 0; k < in.n; ++k) {
