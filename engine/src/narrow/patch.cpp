@@ -237,9 +237,11 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   clip.c = 0;
   Polygon2& ring_b = clip.buf[0];
   ring_b.n = nb_v;
+  double r2_b = 0.0;  // largest |p|^2 on B's ring: the clipped polygon lies in that disc about o
   for (int k = 0; k < nb_v; ++k) {
     const Vec3 d = b.vert[sb.face_vert[b0 + nb_v - 1 - k]] - fr.o;
     ring_b.p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+    r2_b = std::max(r2_b, ring_b.p[k].squaredNorm());
   }
   for (int k = 0; k < na_v; ++k) {
     const Vec2& p = ring_a[k];
@@ -247,11 +249,22 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
     // Inside = left of the edge: cross(e, x - p) = (-e.y, e.x) . x - cross(e, p) >= 0.
     clip.clip(-cross2(e, p), Vec2(-e.y(), e.x()));
   }
-  clip.clip(fr.d0, fr.dg);  // no tension: keep overlap >= 0
+  // An affine f = c0 + g . p is at least c0 - |g| r_b on that disc. Where this bound exceeds the round-off
+  // of f's terms by far (1e-9 of their size; f and the clipped vertices are good to a few ulp), no vertex
+  // has f < 0, so the clip would keep the polygon as it is (clipHalfPlane returns false): its evaluation
+  // per vertex is skipped, with the same result to the bit (in the packed example column: 0.9 % fewer
+  // instructions a step, docs/patch-contacts.md 9).
+  auto surelyInside = [r2_b](double c0, const Vec2& g) {
+    const double m = std::sqrt(g.squaredNorm() * r2_b);
+    return c0 - m > 1e-9 * (std::abs(c0) + m);
+  };
+  if (!surelyInside(fr.d0, fr.dg)) clip.clip(fr.d0, fr.dg);  // no tension: keep overlap >= 0
   // Keep core gap h_b - h_a >= 0: B's face in front of A's. Without it two faces on the far sides of the
   // pair (A's side face and B's opposite side face, normals opposed but facing away from each other) would
   // make a "patch" as deep as a grain.
-  clip.clip(hb0 - ha0, hbg - hag);
+  const double gap0 = hb0 - ha0;
+  const Vec2 gap_g = hbg - hag;
+  if (!surelyInside(gap0, gap_g)) clip.clip(gap0, gap_g);
   mom = areaMoments(clip.cur());
   // A patch thinner than round-off of the face sizes is none (the features carry it).
   const double scale = sa.face_radius[fa] + sb.face_radius[fb];
