@@ -289,6 +289,47 @@ TEST(Patch, HandOverToFeaturesAtTheAngleTolerance) {
   EXPECT_EQ(patchBlendWeight(0.0), 1.0);
 }
 
+// The contact loop's cached path: fullWeightFacePatchOf is faceFacePatchOf followed by patchBlendWeight >= 1,
+// with the same bits, over a sweep of tilts through the full-weight limit kPatchAngleTol / 2 (its angle
+// test skips atan2 outside a band about the limit, and the clip for pairs past it).
+TEST(Patch, FullWeightPatchOfIsThePatchAtFullWeight) {
+  const PatchShape cube = cubeShape();
+  const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
+  const PatchManifold ref = computePatchManifold(a.view(), tiltedCube(cube, 0.0, 0.01).view());
+  ASSERT_EQ(ref.kind, ManifoldKind::kFaceFace);
+  const double lo = 0.5 * kPatchAngleTol;
+  std::vector<double> thetas = {lo * (1 - 1e-12), lo, lo * (1 + 1e-12), 0.9 * lo, 1.1 * lo, kPatchAngleTol};
+  for (int k = 0; k <= 60; ++k) thetas.push_back(1.2 * kPatchAngleTol * k / 60.0);
+  int full = 0, not_full = 0;
+  for (const double theta : thetas) {
+    const PosedGrain b = tiltedCube(cube, theta, 0.01, Vec3(0.05, -0.03, 0.0));
+    PatchManifold m_ref, m_new;
+    const bool ok_ref = faceFacePatchOf(a.view(), ref.face_a, b.view(), ref.face_b, m_ref) &&
+                        patchBlendWeight(m_ref.face_angle_rad) >= 1.0;
+    const bool ok_new = fullWeightFacePatchOf(a.view(), ref.face_a, b.view(), ref.face_b, m_new);
+    ASSERT_EQ(ok_ref, ok_new) << "theta " << theta;
+    if (!ok_new) {
+      ++not_full;
+      continue;
+    }
+    ++full;
+    EXPECT_EQ(m_new.kind, m_ref.kind);
+    EXPECT_EQ(m_new.count, m_ref.count);
+    EXPECT_EQ(m_new.area, m_ref.area);
+    EXPECT_EQ(m_new.mean_overlap, m_ref.mean_overlap);
+    EXPECT_EQ((m_new.normal - m_ref.normal).norm(), 0.0);
+    EXPECT_EQ((m_new.centroid - m_ref.centroid).norm(), 0.0);
+    for (int i = 0; i < m_ref.count; ++i) {
+      EXPECT_EQ((m_new.points[i].point - m_ref.points[i].point).norm(), 0.0);
+      EXPECT_EQ(m_new.points[i].overlap, m_ref.points[i].overlap);
+      EXPECT_EQ(m_new.points[i].weight, m_ref.points[i].weight);
+    }
+    EXPECT_LE(m_new.face_angle_rad, lo);
+  }
+  EXPECT_GT(full, 20);
+  EXPECT_GT(not_full, 20);
+}
+
 TEST(Patch, CubeEdgeOnFaceUsesTheFallback) {
   const PatchShape cube = cubeShape();
   const double delta = 0.01;
