@@ -55,6 +55,9 @@ KNOBS = [
     ("sleep", {"sleep_speed_rel": 1e-3}, "grain sleeping below 1e-3 sqrt(g d) for 0.02 s"),
     ("sphere", {"grain_model": "sphere"}, "spheres instead of polyhedra"),
     ("patch", {"contact_model": "patch"}, "one contact manifold per grain pair"),
+    # The patch law's stiffest pair is k_n however many features touch (docs/patch-contacts.md 8), where the
+    # feature sum's reaches s k_n with s up to 83: the same dt_safety is a far smaller step for it.
+    ("patch_dt0.15", {"contact_model": "patch", "dt_safety": 0.15}, "patch law at 3x the time step"),
 ]
 PRESETS = ["reference", "standard", "draft"]
 QUANTITIES = [("runout", "R"), ("R95", "R95"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]
