@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} - α_{c∞}'
 set ylabel 'ξ / H_t'
 set title 'Displacement correlation length'
-plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 'xi_over_H_t.dat' index 0 using 1:2:4 with yerrorbars pt 7 lc 1 notitle, 0.0960568 * x**(0.770958) title sprintf('fit: ζ = %.2f', -0.770958)
+plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 'xi_over_H_t.dat' index 0 using 1:2:4 with yerrorbars pt 7 lc 1 notitle, 0.101189 * x**(0.771052) title sprintf('fit: ζ = %.2f', -0.771052)
