@@ -689,16 +689,27 @@ bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, C
   return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
 }
 
-bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
-  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+namespace {
+
+// The clip of one face pair into `out` (kind kFaceFace) when it has positive area and overlap volume.
+// `angle` [rad]: the face angle to record, or < 0 to compute it (faceAngle) once the clip succeeded.
+bool clipAndFillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb, double angle,
+                          PatchManifold& out) {
   ClipBuffers clip;
   PatchFrame fr;
   AreaMoments mom;
   const double area = clipFacePair(a, fa, b, fb, 0.0, clip, fr, mom);
   if (area <= 0.0) return false;
   if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
-  fillFacePatch(fa, fb, clip.cur(), fr, mom, faceAngle(a, fa, b, fb), out);
+  fillFacePatch(fa, fb, clip.cur(), fr, mom, angle < 0.0 ? faceAngle(a, fa, b, fb) : angle, out);
   return true;
+}
+
+}  // namespace
+
+bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
+  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+  return clipAndFillFacePatch(a, fa, b, fb, -1.0, out);
 }
 
 bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
@@ -723,14 +734,7 @@ bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int f
     angle = faceAngle(a, fa, b, fb);
     if (patchBlendWeight(angle) < 1.0) return false;
   }
-  ClipBuffers clip;
-  PatchFrame fr;
-  AreaMoments mom;
-  const double area = clipFacePair(a, fa, b, fb, 0.0, clip, fr, mom);
-  if (area <= 0.0) return false;
-  if (!(area * std::max(0.0, fr.overlap(mom.centroid)) > 0.0)) return false;
-  fillFacePatch(fa, fb, clip.cur(), fr, mom, angle, out);
-  return true;
+  return clipAndFillFacePatch(a, fa, b, fb, angle, out);
 }
 
 PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
