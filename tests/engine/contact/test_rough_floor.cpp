@@ -17,6 +17,7 @@
 #include "engine/world/solver.h"
 #include "engine/world/world.h"
 #include "engine/world/world_builder.h"
+#include "rough_floor_setup.h"
 
 namespace runout::engine {
 namespace {
@@ -27,24 +28,12 @@ constexpr double kRho = 2650.0;
 constexpr double kKn = 4000.0;
 
 ContactMaterial material(double e, double mu, double mu_roll) {
-  ContactMaterial m;
-  m.k_n = kKn;
-  m.k_t = 0.5 * kKn;
-  m.zeta = dampingRatioForRestitution(e);
-  m.mu = mu;
-  m.mu_roll = mu_roll;
-  return m;
+  return rough_test::material(kKn, e, mu, mu_roll);
 }
 
 SolverParams roughParams(double m_grain, double extent_m, const ContactMaterial& floor_m,
                          double dt_factor = 0.02) {
-  SolverParams p;
-  p.dt_s = dt_factor * std::sqrt(m_grain / kKn);
-  p.grain_grain = floor_m;
-  p.grain_floor = floor_m;
-  p.grain_tube = floor_m;
-  p.rough_floor = {kR, extent_m};
-  return p;
+  return rough_test::params(kKn, kR, m_grain, extent_m, floor_m, dt_factor);
 }
 
 TEST(RoughFloorLattice, SitesTouchTheirNeighboursAndTheLookupFindsThem) {

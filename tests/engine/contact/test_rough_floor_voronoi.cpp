@@ -19,6 +19,7 @@
 #include "engine/world/world.h"
 #include "engine/world/world_builder.h"
 #include "narrow/point_core.h"
+#include "rough_floor_setup.h"
 
 namespace runout::engine {
 namespace {
@@ -30,24 +31,11 @@ constexpr double kKn = 4000.0;
 constexpr double kRs = 0.05 * kD;                   // sphero-radius [m]
 const Vec3 kHalf(0.25 * kD, 0.25 * kD, 0.25 * kD);  // the test cube's core half-extents [m]
 
-ContactMaterial material(double e, double mu) {
-  ContactMaterial m;
-  m.k_n = kKn;
-  m.k_t = 0.5 * kKn;
-  m.zeta = dampingRatioForRestitution(e);
-  m.mu = mu;
-  return m;
-}
+ContactMaterial material(double e, double mu) { return rough_test::material(kKn, e, mu); }
 
 SolverParams roughParams(double m_grain, double extent_m, const ContactMaterial& floor_m,
                          double dt_factor = 0.02) {
-  SolverParams p;
-  p.dt_s = dt_factor * std::sqrt(m_grain / kKn);
-  p.grain_grain = floor_m;
-  p.grain_floor = floor_m;
-  p.grain_tube = floor_m;
-  p.rough_floor = {kRf, extent_m};
-  return p;
+  return rough_test::params(kKn, kRf, m_grain, extent_m, floor_m, dt_factor);
 }
 
 World cubeWorld(const Vec3& x, const Quat& q) {
