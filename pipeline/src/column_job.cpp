@@ -168,6 +168,12 @@ nlohmann::json summarize(const proto::ColumnConfig& c, const engine::ColumnRun& 
   s["R_inf_m"] = hist.R_inf_m;
   s["runout"] = analysis::normalisedRunout(hist.R_inf_m, c.R_i_m);
   s["runout_rule"] = {{"bin_width_m", rs.bin_width_m}, {"threshold", rs.threshold}};
+  nlohmann::json sens = nlohmann::json::object();
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j)
+      sens[kSensitivityBinName[i]][kSensitivityThresholdName[j]] = a.runout_sensitivity_m[i][j];
+  }
+  s["runout_sensitivity"] = sens;
   s["H_inf_m"] = h_inf;
   s["halt_time_s"] = run.halt_time_s;
   s["end_time_s"] = run.end_time_s;

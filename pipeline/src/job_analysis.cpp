@@ -9,9 +9,14 @@ namespace runout::pipeline {
 
 namespace {
 
-/// Height of the top of every grain above its centre [m]: spheres their radius; sphero-polyhedra the
-/// highest core vertex of the current orientation plus the sphero-radius.
-std::vector<double> grainTops(const engine::World& w) {
+/// Height of the top of every grain above its centre [m] in the orientations q: spheres their radius;
+/// sphero-polyhedra the highest core vertex plus the sphero-radius. Every height the summary reports
+/// (H_inf, the H_t of the correlation and of the force network) is max(z + top) over the grains.
+/// Rejected: z + bound_radius, the first rule. The bounding ball holds a Voronoi cell's farthest corner
+/// in any orientation, so it put the top 0.2-0.4 d too high: a flat column of alpha 0.5 at R_i/d 5
+/// (H_i = 2.5 d) reported H_inf = 3.09 d, higher than it was built, and every xi / H_t was biased low by
+/// the same amount over a small column's height.
+std::vector<double> grainTops(const engine::World& w, const std::vector<engine::Quat>& q) {
   std::vector<double> top(w.size());
   for (int k = 0; k < w.size(); ++k) {
     if (w.shape != engine::GrainShape::kSpheroPolyhedron) {
@@ -19,7 +24,7 @@ std::vector<double> grainTops(const engine::World& w) {
       continue;
     }
     double hi = -w.bound_radius[k];
-    const engine::Mat3 R = w.q[k].toRotationMatrix();
+    const engine::Mat3 R = q[k].toRotationMatrix();
     for (int v = w.shapes.vert_begin[k]; v < w.shapes.vert_begin[k + 1]; ++v) {
       hi = std::max(hi, (R * w.shapes.vert_body[v]).z());
     }
@@ -28,11 +33,16 @@ std::vector<double> grainTops(const engine::World& w) {
   return top;
 }
 
-/// max z + bound radius over grains, from centres recorded at some time.
-double columnHeight(const std::vector<engine::Vec3>& x, const std::vector<double>& bound_radius) {
+/// The column's height [m]: max z + top over the grains, from centres and orientations recorded at some
+/// time (non-finite grains left out).
+double columnHeight(const engine::World& w, const std::vector<engine::Vec3>& x,
+                    const std::vector<engine::Quat>& q) {
+  if (x.size() != static_cast<std::size_t>(w.size()) || q.size() != x.size()) return 0.0;
+  const std::vector<double> top = grainTops(w, q);
   double h = 0.0;
-  for (std::size_t k = 0; k < x.size() && k < bound_radius.size(); ++k)
-    h = std::max(h, x[k].z() + bound_radius[k]);
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (std::isfinite(x[k].z()) && std::isfinite(top[k])) h = std::max(h, x[k].z() + top[k]);
+  }
   return h;
 }
 
@@ -60,7 +70,7 @@ JobAnalysis analyzeRun(const proto::ColumnConfig& c, const engine::ColumnRun& ru
   const int n = w.size();
   // Final-state observables over the grains with a finite position: a failed run can stop on a NaN, and
   // one non-finite grain must not take the histogram of the others with it (n_total says how many count).
-  const std::vector<double> all_tops = grainTops(w);
+  const std::vector<double> all_tops = grainTops(w, w.q);
   std::vector<double> x, y, z, radial, tops;
   for (int k = 0; k < n; ++k) {
     const engine::Vec3& p = w.x[k];
@@ -70,11 +80,17 @@ JobAnalysis analyzeRun(const proto::ColumnConfig& c, const engine::ColumnRun& ru
     z.push_back(p.z());
     radial.push_back(std::hypot(p.x(), p.y()));
     tops.push_back(std::isfinite(all_tops[k]) ? all_tops[k] : w.bound_radius[k]);
-    a.H_inf_m = std::max(a.H_inf_m, p.z() + w.bound_radius[k]);
+    a.H_inf_m = std::max(a.H_inf_m, p.z() + tops.back());
   }
   a.runout_settings.bin_width_m = c.runout_bin_rel * c.d_m;
   a.runout_settings.threshold = c.runout_threshold;
   a.runout = analysis::runoutHistogram(radial, a.runout_settings);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const analysis::RunoutSettings rs{kSensitivityBinRel[i] * c.d_m, kSensitivityThreshold[j]};
+      a.runout_sensitivity_m[i][j] = analysis::runoutHistogram(radial, rs).R_inf_m;
+    }
+  }
   a.profile = analysis::depositProfile(x, y, z, tops, a.runout_settings.bin_width_m);
 
   const engine::RunRecord& rec = run.record;
@@ -98,7 +114,7 @@ JobAnalysis analyzeRun(const proto::ColumnConfig& c, const engine::ColumnRun& ru
     CorrelationResult r;
     r.t_s = s.t_s;
     r.dt_s = run.dt_s;
-    r.H_t_m = columnHeight(s.x, w.bound_radius);
+    r.H_t_m = columnHeight(w, s.x, s.q);
     std::vector<double> cx(n), cy(n), cz(n), dz(n);
     for (int k = 0; k < n; ++k) {
       cx[k] = s.x[k].x();
@@ -123,7 +139,7 @@ JobAnalysis analyzeRun(const proto::ColumnConfig& c, const engine::ColumnRun& ru
     const engine::ContactSnapshot& s = *rec.contacts;
     ForceNetworkResult r;
     r.t_s = s.t_s;
-    r.H_t_m = columnHeight(s.x, w.bound_radius);
+    r.H_t_m = columnHeight(w, s.x, s.q);
     r.pairs = mergePairForces(s.contacts);
     std::vector<analysis::ForceLink> links;
     links.reserve(r.pairs.size());

@@ -71,6 +71,7 @@ void RunRecorder::atRelease(Solver& solver, const World& w) {
   if (capture_armed_) {
     record_.contacts->t_s = 0.0;
     record_.contacts->x = w.x;
+    record_.contacts->q = w.q;
     capture_armed_ = false;
     contacts_pending_ = false;
   }
@@ -81,6 +82,7 @@ void RunRecorder::handle(Solver& solver, const World& w, double t_rel) {
   if (capture_armed_) {  // the step that just ended evaluated the forces at t_rel
     record_.contacts->t_s = t_rel;
     record_.contacts->x = w.x;
+    record_.contacts->q = w.q;
     capture_armed_ = false;
     contacts_pending_ = false;
   }

@@ -43,11 +43,21 @@ struct ForceNetworkResult {
 };
 
 /// Everything computed for one job.
+/// The run-out rules every run also reports (docs/results-format.md, `runout_sensitivity`): a histogram
+/// bin of half, one and two grain diameters, and P_dm thresholds of 1, 5 and 10 % of the peak.
+inline constexpr double kSensitivityBinRel[3] = {0.5, 1.0, 2.0};
+inline constexpr double kSensitivityThreshold[3] = {0.01, 0.05, 0.10};
+inline constexpr const char* kSensitivityBinName[3] = {"bin_half_d", "bin_1d", "bin_2d"};
+inline constexpr const char* kSensitivityThresholdName[3] = {"thr_1pct", "thr_5pct", "thr_10pct"};
+
 struct JobAnalysis {
-  analysis::RunoutSettings runout_settings;         ///< dr = runout_bin_rel d, the configured threshold
-  analysis::RunoutHistogram runout;                 ///< final state
-  analysis::DepositProfile profile;                 ///< final state, same bin width
-  double H_inf_m = 0.0;                             ///< final height: max z + bound radius [m]
+  analysis::RunoutSettings runout_settings;  ///< dr = runout_bin_rel d, the configured threshold
+  analysis::RunoutHistogram runout;          ///< final state
+  analysis::DepositProfile profile;          ///< final state, same bin width
+  double H_inf_m = 0.0;                      ///< final height: max z + the grain's top [m]
+  /// R_inf [m] of the final state under other run-out rules: bin widths kSensitivityBinRel[i] d (rows) and
+  /// thresholds kSensitivityThreshold[j] (columns), for the rule's sensitivity in docs/validation.md.
+  double runout_sensitivity_m[3][3] = {};
   std::optional<analysis::EnergyBudget> energy;     ///< when the series has >= 2 samples
   std::optional<CorrelationResult> correlation;     ///< when correlation_t_s was recorded
   std::optional<ForceNetworkResult> force_network;  ///< when a contact snapshot was recorded

@@ -70,11 +70,26 @@ void runAndCheck(const std::string& model) {
   if (model == "voronoi") {
     EXPECT_DOUBLE_EQ(s["alpha"].get<double>(), 1.5);
     EXPECT_EQ(s["contact_model"], "feature_sum");  // analyze's replicate key without a config.json reads it
+    // Heights are the grains' real tops, not their bounding balls: at the release (the force network's
+    // snapshot) the top cells are cut by the plane z = H_i, so the column is H_i high to a fraction of a
+    // grain (by the bounding ball it was 0.2-0.4 d higher than it was built).
+    const double H_i = s["H_i_m"].get<double>(), d_m = 0.002;
+    EXPECT_LE(s["diagnostics"]["force_network"]["H_t_m"].get<double>(), H_i * (1 + 1e-12));
+    EXPECT_GT(s["diagnostics"]["force_network"]["H_t_m"].get<double>(), H_i - 0.1 * d_m);
+    EXPECT_LE(s["H_inf_m"].get<double>(), H_i * (1 + 1e-12));  // 0.04 s: it has not grown
   } else {
     EXPECT_FALSE(s.contains("contact_model"));
   }
   EXPECT_DOUBLE_EQ(s["runout_rule"]["bin_width_m"].get<double>(), 0.001);
   EXPECT_DOUBLE_EQ(s["runout_rule"]["threshold"].get<double>(), 0.1);
+  // The other rules (docs/results-format.md): the configured one (dr = d / 2, 10 %) is among them, and a
+  // lower threshold never gives a shorter run-out on the same bins.
+  const nlohmann::json& rules = s["runout_sensitivity"];
+  EXPECT_DOUBLE_EQ(rules["bin_half_d"]["thr_10pct"].get<double>(), s["R_inf_m"].get<double>());
+  for (const char* b : {"bin_half_d", "bin_1d", "bin_2d"}) {
+    EXPECT_GE(rules[b]["thr_1pct"].get<double>(), rules[b]["thr_5pct"].get<double>()) << b;
+    EXPECT_GE(rules[b]["thr_5pct"].get<double>(), rules[b]["thr_10pct"].get<double>()) << b;
+  }
   ASSERT_TRUE(s["diagnostics"].is_object());
   const nlohmann::json& d = s["diagnostics"];
   ASSERT_TRUE(d.contains("energy")) << d.dump();
@@ -172,10 +187,12 @@ TEST(JobAnalysis, HandMadeRunGivesTheDocumentedObservables) {
   s.t_s = 0.02;
   s.x = x;
   s.v = {{0, 0, -1.0}, {0, 0, -1.0}, {0, 0, -1.0}, {0, 0, -2.0}};
+  s.q.assign(x.size(), engine::Quat::Identity());
   run.record.correlation = s;
   engine::ContactSnapshot cs;
   cs.t_s = 0.01;
   cs.x = x;
+  cs.q.assign(x.size(), engine::Quat::Identity());
   cs.contacts = {{0, 3, engine::Vec3::Zero(), engine::Vec3(0, 0, -0.2), 1e-7},
                  {0, engine::kContactFloor, engine::Vec3::Zero(), engine::Vec3(0, 0, 0.3), 1e-7}};
   run.record.contacts = cs;
@@ -195,7 +212,7 @@ TEST(JobAnalysis, HandMadeRunGivesTheDocumentedObservables) {
   EXPECT_DOUBLE_EQ(a.profile.h_m[2], 0.0);
   EXPECT_DOUBLE_EQ(a.H_inf_m, 4 * r);
   EXPECT_FALSE(a.energy.has_value());  // no series
-  // Correlation: dz = v_z dt with the solver dt; H_t = max z + bound radius.
+  // Correlation: dz = v_z dt with the solver dt; H_t = max z + top (a sphere's top is its radius).
   ASSERT_TRUE(a.correlation.has_value());
   EXPECT_EQ(a.correlation->t_s, 0.02);
   EXPECT_EQ(a.correlation->dt_s, 2e-6);

@@ -69,6 +69,7 @@ struct ContactSnapshot {
   double t_s = 0.0;
   std::vector<ContactRecord> contacts;
   std::vector<Vec3> x;  ///< grain centres at t_s [m], for the force network
+  std::vector<Quat> q;  ///< orientations at t_s, for the column height (the grains' real tops)
 };
 
 /// Everything recorded during one run, in time order.
