@@ -312,8 +312,66 @@ def study_section(spec, study, rows, cli, out_dir, args):
             sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)) if len(v) > 1 else float("nan")
             lines.append("| %g | %d | %s | %s |" % (size, len(v), fmt(m), fmt(sd)))
         lines.append("")
+    lines += rule_sensitivity(sel, cli, args)
     lines += ["Fits and per-point means: [%s/analysis.txt](%s/analysis.txt) (`--json`: analysis.json)." % (rel, rel), ""]
     return lines, analysis
+
+
+#: The run-out rules every run reports beside its configured one (summary `runout_sensitivity`,
+#: docs/results-format.md): bins of d/2, d, 2d and thresholds of 1, 5, 10 % of max P_dm.
+RULE_BINS = [("bin_half_d", "d/2"), ("bin_1d", "d"), ("bin_2d", "2 d")]
+RULE_THRESHOLDS = [("thr_1pct", "1 %"), ("thr_5pct", "5 %"), ("thr_10pct", "10 %")]
+BIN_REL = {"bin_half_d": 0.5, "bin_1d": 1.0, "bin_2d": 2.0}
+THRESHOLD = {"thr_1pct": 0.01, "thr_5pct": 0.05, "thr_10pct": 0.10}
+
+
+def rule_sensitivity(sel, cli, args):
+    """alpha_c and R_c per size refitted under each of the nine run-out rules, from the runs of the study
+    that report them (every run since 2026-12-22): what the histogram rule alone moves the transition by."""
+    have = []
+    for r in sel:
+        extra = json.loads(r["extra"] or "{}")
+        if all("runout_sensitivity.%s.%s" % (b, t) in extra for b, _ in RULE_BINS for t, _ in RULE_THRESHOLDS):
+            have.append((r, extra))
+    if not have:
+        return []
+    sizes = sorted({float(r["R_i_over_d"]) for r, _ in have})
+    lines = ["**The run-out rule.** The same %d runs refitted under nine histogram rules (bin width x "
+             "threshold; the runs' own rule is marked): alpha_c and R_c per size with bootstrap errors over "
+             "the seeds. A rule moves the transition by more than its error bar where these differ." % len(have),
+             "", "| bin | threshold | " + " | ".join("alpha_c at %g | R_c at %g" % (s, s) for s in sizes) + " |",
+             "|---|---|" + "---|---|" * len(sizes)]
+    for b, bname in RULE_BINS:
+        for th, tname in RULE_THRESHOLDS:
+            rows = []
+            own = True
+            for r, extra in have:
+                R_inf = extra["runout_sensitivity.%s.%s" % (b, th)]
+                R_i = float(r["R_i_m"])
+                own = own and abs(float(r["runout_bin_width_m"]) / float(r["d_m"]) - BIN_REL[b]) < 1e-9 \
+                    and abs(float(r["runout_threshold"]) - THRESHOLD[th]) < 1e-12
+                q = dict(r)
+                q["R_inf_m"] = repr(R_inf)
+                q["runout"] = repr((R_inf - R_i) / R_i)
+                rows.append(q)
+            with tempfile.TemporaryDirectory() as tmp:
+                materialise(rows, tmp)
+                rc, out, err = run_cli(cli, ["analyze", "--from", tmp, "--json", "--bootstrap",
+                                             str(min(args.bootstrap, 200)), "--seed", "1"])
+            by_size = {}
+            if rc == 0:
+                for s in json.loads(out).get("sizes", []):
+                    by_size[float(s.get("R_i_over_d"))] = s
+            cells = []
+            for size in sizes:
+                s = by_size.get(size)
+                if not s or not s.get("ok", True):
+                    cells += ["–", "–"]
+                else:
+                    cells += [fmt(s.get("alpha_c"), rb_std(s, "alpha_c")), fmt(s.get("R_c"), rb_std(s, "R_c"))]
+            lines.append("| %s | %s%s | %s |" % (bname, tname, " (runs' own)" if own else "", " | ".join(cells)))
+    lines.append("")
+    return lines
 
 
 def main(argv=None):
