@@ -33,3 +33,9 @@ add_executable(test_patch ${CMAKE_CURRENT_LIST_DIR}/narrow/test_patch.cpp ${CMAK
 target_include_directories(test_patch PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_link_libraries(test_patch PRIVATE runout_engine GTest::gtest_main)
 gtest_discover_tests(test_patch TEST_PREFIX "test_patch.")
+
+# test_patch_front: the diagnostics of the R95 question (docs/patch-contacts.md 11), run by hand and not
+# registered with ctest (minutes; they print measurements rather than assert them).
+add_executable(test_patch_front ${CMAKE_CURRENT_LIST_DIR}/contact/test_patch_front.cpp)
+target_include_directories(test_patch_front PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
+target_link_libraries(test_patch_front PRIVATE runout_engine GTest::gtest_main)

@@ -29,6 +29,7 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
     for (int i = 0; i < m.count; ++i) {
       ManifoldPoint p = m.points[i];
       p.weight *= share;
+      p.tension *= share;
       if (!(p.weight > 0.0)) continue;  // a feature contact at zero overlap carries nothing
       csum += p.weight * p.point;
       out.points[out.count++] = p;
@@ -198,10 +199,12 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
       res.failed = gap;
       return res;
     }
-    fn_sum += kr[j].force.fn;
     arms.add(man, j, kr[j].force.fn);
+    addZeroLinePull(m, mp, kr[j]);
+    fn_sum += kr[j].force.fn;
     e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
   }
+  fn_sum = std::max(0.0, fn_sum);
   p.touching = true;
   res.touching = true;
   res.points = man.count;

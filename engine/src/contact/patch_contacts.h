@@ -72,6 +72,20 @@ inline void TwistArms::add(const BlendedManifold& man, int i, double fn) {
   arm_fn += fn * std::sqrt(r2);
 }
 
+/// Adds point mp's share of its patch's zero-line pull, k_n * mp.tension along its normal, to the kernel's
+/// result (docs/patch-contacts.md 11): after the no-tension cut-off, because the pull is the part of the
+/// elastic force that the area normalisation owes (the gradient of the patch energy where the clip line
+/// moves), not a spring of its own. The pair's normal force fn then is the net load the Coulomb cap uses;
+/// the twist cap keeps the points' own forces (their levers are those of the springs). fn_elastic takes it
+/// too, so fn - fn_elastic stays the dashpot's part, which the energy account counts as damping.
+inline void addZeroLinePull(const ContactMaterial& m, const ManifoldPoint& mp, KernelResult& r) {
+  if (mp.tension == 0.0) return;
+  const double pull = m.k_n * mp.tension;
+  r.force.fn += pull;
+  r.force.fn_elastic += pull;  // elastic: fn - fn_elastic stays the dashpot's part (the energy account's)
+  r.force.f += pull * r.g.n;
+}
+
 /// The manifold of grain `a` against `wall`: face-plane patch (floor) blended with the vertex contacts;
 /// the tube (curved) gets the vertex contacts alone.
 void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out);
@@ -154,10 +168,12 @@ PatchContacts::WallResult patchWallContact(const PatchContacts& pc, const World&
       res.failed = gap;
       return res;
     }
-    fn_sum += kr[j].force.fn;
     arms.add(man, j, kr[j].force.fn);
+    addZeroLinePull(m, mp, kr[j]);
+    fn_sum += kr[j].force.fn;
     e_normal += law::PatchPointLaw::normalEnergy(m, kr[j].g);
   }
+  fn_sum = std::max(0.0, fn_sum);
   touch = 1;
   res.touching = true;
   const Vec3 vrel = -(w.v[i] + w.omega[i].cross(man.centroid - w.x[i]));

@@ -272,6 +272,49 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   return mom.area;
 }
 
+/// The pull of the zero-overlap line (docs/patch-contacts.md 11). The patch's elastic energy is
+/// U = (k_n / 2A) int_P delta^2 dA over the clipped polygon P (section 3); the four springs k_n w_i delta_i
+/// give only the first part of its gradient, (k_n / A) int_P delta d(delta). Where the no-tension clip cuts
+/// P along the line delta = 0, that line moves with the pose and changes A while int delta^2 stays (delta
+/// is 0 on it), so dU has a second part -(U / A) dA: a pull of density k_n <delta^2> / (2 A |grad delta|)
+/// along the cut edge (length L_0), i.e. k_n t at its midpoint x_0 with t = <delta^2> L_0 / (2 A |grad
+/// delta|). Without it the law is not a gradient: a face lifting off by tilting got back k_n h^2 / 4 for
+/// the k_n h^2 / 6 it stores (a strip of depth h: force k_n h / 2, dU/dh = k_n h / 3), and Voronoi columns
+/// gained 2 % of their released energy. The pull is spread over the four points (shares -t/4 (1 + r_i .
+/// S^-1 (x_0 - c))), exact in force and moment since the points reproduce S. Left out: the same boundary
+/// term on the edges that come from the faces' own rims, (k_n / 2A) (delta^2 - <delta^2>) per unit of
+/// their normal motion, which is zero at uniform overlap and acts only when tilted faces slide.
+void zeroLinePull(const Polygon2& poly, const AreaMoments& m, const PatchFrame& fr, const Vec2* p2,
+                  PatchManifold& out) {
+  const double gn = fr.dg.norm();
+  if (!(gn > 0.0) || !(m.area > 0.0) || poly.n < 3) return;
+  double dmax = 0.0;
+  for (int k = 0; k < poly.n; ++k) dmax = std::max(dmax, fr.overlap(poly.p[k]));
+  // A vertex made by the clip lies on the line to round-off of d0 + dg . p, far below 1e-9 of the deepest.
+  const double tol = 1e-9 * dmax;
+  int k0 = -1;
+  for (int k = 0; k < poly.n; ++k) {
+    const int k1 = k + 1 == poly.n ? 0 : k + 1;
+    if (fr.overlap(poly.p[k]) <= tol && fr.overlap(poly.p[k1]) <= tol) {
+      k0 = k;
+      break;
+    }
+  }
+  if (k0 < 0) return;
+  const Vec2& pa = poly.p[k0];
+  const Vec2& pb = poly.p[k0 + 1 == poly.n ? 0 : k0 + 1];
+  const double len = (pb - pa).norm();
+  double mean_sq = 0.0;
+  for (int i = 0; i < 4; ++i) mean_sq += out.points[i].weight * out.points[i].overlap * out.points[i].overlap;
+  const double t = mean_sq * len / (2.0 * m.area * gn);
+  if (!(t > 0.0)) return;
+  const double det = m.sxx * m.syy - m.sxy * m.sxy;
+  if (!(det > 0.0)) return;
+  const Vec2 d = 0.5 * (pa + pb) - m.centroid;
+  const Vec2 sd((m.syy * d.x() - m.sxy * d.y()) / det, (m.sxx * d.y() - m.sxy * d.x()) / det);  // S^-1 d
+  for (int i = 0; i < 4; ++i) out.points[i].tension = -0.25 * t * (1.0 + (p2[i] - m.centroid).dot(sd));
+}
+
 /// The four points c +- sqrt(2 l1) e1, c +- sqrt(2 l2) e2 on the principal axes of the patch, weights 1/4:
 /// for any field affine in p (the overlap is), their weighted sum and first moment equal the area mean and
 /// the area-weighted first moment over the polygon exactly (docs/patch-contacts.md 2).
@@ -313,9 +356,11 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
     mp.normal = fr.n;
     mp.overlap = std::max(0.0, fr.overlap(p2[i]));
     mp.weight = 0.25;
+    mp.tension = 0.0;
     sum += mp.weight * mp.overlap;
   }
   out.mean_overlap = sum;
+  zeroLinePull(poly, m, fr, p2, out);
 }
 
 /// Angle between A's face fa and B's inward face fb [rad].

@@ -127,6 +127,11 @@ struct ManifoldPoint {
   Vec3 normal = Vec3::UnitZ();  ///< unit, from A to B
   double overlap = 0.0;         ///< penetration of the dilated surfaces at the point, >= 0 [m]
   double weight = 0.0;          ///< share of the pair's stiffness, >= 0; the weights of a manifold sum to 1
+  /// The point's share of the zero-line pull of a face patch cut by the no-tension clip [m], signed, < 0
+  /// pulls: the law adds k_n * tension along normal to the point's spring (docs/patch-contacts.md 11). The
+  /// four shares sum to -t and their first moment about the centroid is -t (x_0 - c), i.e. a pull k_n t at
+  /// the midpoint x_0 of the patch's edge on the line overlap = 0. 0 for feature contacts and uncut patches.
+  double tension = 0.0;
 };
 
 /// The contact of one grain pair.

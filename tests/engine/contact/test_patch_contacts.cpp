@@ -92,6 +92,72 @@ TEST(PatchFloor, TiltedFaceGetsTheClosedFormRestoringTorque) {
   }
 }
 
+// A sphero-cube tilted by theta about x with only a strip of its bottom face in the floor: the overlap
+// falls linearly from h at the lowest edge to 0 inside the face (the no-tension clip cuts the patch along the
+// line delta = 0). The patch's elastic energy is U = (k_n / 2A) int delta^2 dA = k_n h^2 / 6 over the strip,
+// and the force and torque the law applies must be its gradient (docs/patch-contacts.md 11): F_z = -dU/dz
+// = k_n h / 3 and tau_x = -dU/dtheta, measured here by central differences of the solver's own elastic
+// energy. Without the zero-line pull the four springs gave the strip's mean k_n h / 2, 1.5 times the
+// gradient: a face that lifts off by tilting got back more than it stored (Voronoi columns gained 2 % of
+// their released energy, and their front grains ran further).
+TEST(PatchFloor, StripPatchForceIsTheGradientOfItsEnergy) {
+  const Cube c = cube();
+  const double s = 2.0 * c.h;
+  for (const double theta_deg : {0.5, 2.0}) {  // full patch weight (blend from 2.5 deg, section 4)
+    const double theta0 = theta_deg * kPi / 180.0;
+    const double h = 0.3 * s * std::sin(theta0);  // overlap at the lowest edge: a strip of 30 % of the face
+    // Grain with tilt theta and its lowest bottom edge at overlap h + dz (dz > 0: deeper).
+    auto state = [&](double theta, double dz, Vec3& f, Vec3& t) {
+      const Quat q(Eigen::AngleAxisd(theta, Vec3::UnitX()));
+      double zmin = 1e9;
+      for (const double y : {-c.h, c.h}) zmin = std::min(zmin, (q * Vec3(0, y, -c.h)).z());
+      World w;
+      w.shape = GrainShape::kSpheroPolyhedron;
+      addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia,
+                   Vec3(0, 0, c.r_s - h - dz - zmin), q, c.volume);
+      SolverParams p = patchParams(1e-6, true);
+      p.track_energy = true;
+      Solver solver(w, p);
+      solver.primeForces();
+      EXPECT_FALSE(solver.failure().failed) << solver.failure().message;
+      solver.startEnergyAccount();
+      f = w.force[0], t = w.torque[0];
+      return solver.energyBudget().elastic_normal;
+    };
+    Vec3 f, t, fu, tu;
+    state(theta0, 0.0, f, t);
+    const double dz = 1e-3 * h, dth = 1e-4 * theta0;
+    const double dU_dz = (state(theta0, 0.5 * dz, fu, tu) - state(theta0, -0.5 * dz, fu, tu)) / dz;
+    // Turning about x through the grain's centre with the lowest edge kept at depth h would mix in dz;
+    // the pose is rebuilt at the same centre instead (the lowest edge moves with the turn).
+    auto turned = [&](double theta) {
+      const Quat q0(Eigen::AngleAxisd(theta0, Vec3::UnitX()));
+      double zmin0 = 1e9;
+      for (const double y : {-c.h, c.h}) zmin0 = std::min(zmin0, (q0 * Vec3(0, y, -c.h)).z());
+      const Vec3 x(0, 0, c.r_s - h - zmin0);
+      World w;
+      w.shape = GrainShape::kSpheroPolyhedron;
+      addPolyGrain(w, boxCore(Vec3::Constant(c.h)), c.r_s, c.mass, c.inertia, x,
+                   Quat(Eigen::AngleAxisd(theta, Vec3::UnitX())), c.volume);
+      SolverParams p = patchParams(1e-6, true);
+      p.track_energy = true;
+      Solver solver(w, p);
+      solver.primeForces();
+      solver.startEnergyAccount();
+      return solver.energyBudget().elastic_normal;
+    };
+    const double dU_dth = (turned(theta0 + 0.5 * dth) - turned(theta0 - 0.5 * dth)) / dth;
+    const double U = state(theta0, 0.0, fu, tu);
+    std::printf(
+        "[measured] strip patch, tilt %.1f deg, edge overlap %.3e m: U = %.6e J (k_n h^2 / 6 = %.6e), F_z = "
+        "%.6e N against -dU/dz = %.6e N (k_n h / 3 = %.6e), tau_x = %.6e N m against -dU/dtheta = %.6e N m\n",
+        theta_deg, h, U, kKn * h * h / 6.0, f.z(), dU_dz, kKn * h / 3.0, t.x(), -dU_dth);
+    EXPECT_NEAR(U, kKn * h * h / 6.0, 1e-6 * kKn * h * h);
+    EXPECT_NEAR(f.z(), dU_dz, 1e-4 * std::abs(dU_dz));  // dU/dz with z = depth: the upward force
+    EXPECT_NEAR(t.x(), -dU_dth, 1e-4 * std::abs(dU_dth));
+  }
+}
+
 // A sphero-cube face-down on the floor under gravity, spun about the vertical at omega_0. The centroid's
 // tangential spring sees no velocity (the centroid is on the spin axis), so only the twist spring resists
 // (law::patchTwist, docs/patch-contacts.md 7a): once it reaches its cap mu sum_i F_n,i |r_i| the cube
