@@ -8,7 +8,9 @@
 //   neighbouring cells face to face);
 // - ColumnTracks (MODEL=p|f SEED=n): an R_i/d 2.5, alpha 4 column with the energy budget every 20 ms and the
 //   tracks of its front grains;
-// - DebugDriftOnFloor (GI, GO: grain and pose): the drift of one landing split by the floor manifold's kind.
+// - DebugDriftOnFloor (GI, GO: grain and pose): the drift of one landing split by the floor manifold's kind;
+// - RoughSmallColumn (TEND): RoughFloorVoronoi.SmallColumnRunsToRest's column under patch, the kinetic
+//   energy and the fastest grain every 20 ms, with that grain's grain contacts at the end.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -542,6 +544,63 @@ TEST(PatchFront, DebugDriftOnFloor) {
   std::printf(
       "[measured] drift %.3e of dissipated %.3e: none %.2e, vertices only %.2e, blend %.2e, full face %.2e\n",
       b.total() - tot0, b.dissipated(), sum_by_kind[0], sum_by_kind[1], sum_by_kind[2], sum_by_kind[3]);
+}
+
+}  // namespace
+}  // namespace runout::engine
+
+namespace runout::engine {
+namespace {
+
+// The small rough-floor column of RoughFloorVoronoi.SmallColumnRunsToRest under patch: kinetic energy and
+// the fastest grain every 20 ms.
+TEST(PatchFront, RoughSmallColumn) {
+  ColumnDef def;
+  def.d_m = kD;
+  def.R_i_m = 2.0 * kD;
+  def.H_i_m = 2.0 * def.R_i_m;
+  def.sphero_radius_m = 0.05 * kD;
+  def.floor = FloorKind::kRough;
+  def.contact_model = ContactModel::kPatch;
+  def.seed = 3;
+  ColumnScene scene = buildColumn(def);
+  World& w = scene.world;
+  Solver solver(w, scene.params);
+  solver.removeTube();
+  for (int i = 0; i < w.size(); ++i) w.v[i].setZero(), w.L[i].setZero();
+  updateAngularVelocity(w);
+  const double pe0 = potentialEnergy(w);
+  const double dt = scene.params.dt_s;
+  const int every = static_cast<int>(std::lround(0.02 / dt));
+  const double t_end = std::getenv("TEND") ? std::atof(std::getenv("TEND")) : 0.6;
+  for (long k = 1; solver.time() < t_end; ++k) {
+    if (!solver.step()) break;
+    if (k % every == 0) {
+      int fast = 0;
+      for (int i = 0; i < w.size(); ++i)
+        if (w.v[i].norm() + w.omega[i].norm() * kD > w.v[fast].norm() + w.omega[fast].norm() * kD) fast = i;
+      std::printf("t %.3f KE/PE0 %.3e fastest %d |v| %.3e |w| %.3e z %.3e r %.3e\n", solver.time(),
+                  kineticEnergy(w).total() / pe0, fast, w.v[fast].norm(), w.omega[fast].norm(), w.x[fast].z(),
+                  std::hypot(w.x[fast].x(), w.x[fast].y()));
+      std::fflush(stdout);
+      if (solver.time() > t_end - 0.03) {
+        PatchContacts pc;
+        pc.init(w);
+        pc.pose(w, 1);
+        for (int j = 0; j < w.size(); ++j) {
+          if (j == fast) continue;
+          BlendedManifold man;
+          pairManifold(pc.core(w, std::min(j, fast)), pc.core(w, std::max(j, fast)), man);
+          if (man.count == 0) continue;
+          double tsum = 0;
+          for (int q = 0; q < man.count; ++q) tsum += man.points[q].tension;
+          std::printf("  touches %d: %d points, kind %d, tension sum %.3e m, normal z %.3f\n", j, man.count,
+                      static_cast<int>(man.kind), tsum, man.normal.z());
+        }
+        std::printf("  omega %.3e %.3e %.3e\n", w.omega[fast].x(), w.omega[fast].y(), w.omega[fast].z());
+      }
+    }
+  }
 }
 
 }  // namespace
