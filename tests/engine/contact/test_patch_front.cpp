@@ -565,10 +565,13 @@ TEST(PatchFront, RoughSmallColumn) {
   def.seed = 3;
   ColumnScene scene = buildColumn(def);
   World& w = scene.world;
+  scene.params.track_energy = true;
   Solver solver(w, scene.params);
   solver.removeTube();
   for (int i = 0; i < w.size(); ++i) w.v[i].setZero(), w.L[i].setZero();
   updateAngularVelocity(w);
+  solver.startEnergyAccount();
+  const double total0 = solver.energyBudget().total();
   const double pe0 = potentialEnergy(w);
   const double dt = scene.params.dt_s;
   const int every = static_cast<int>(std::lround(0.02 / dt));
@@ -579,9 +582,13 @@ TEST(PatchFront, RoughSmallColumn) {
       int fast = 0;
       for (int i = 0; i < w.size(); ++i)
         if (w.v[i].norm() + w.omega[i].norm() * kD > w.v[fast].norm() + w.omega[fast].norm() * kD) fast = i;
-      std::printf("t %.3f KE/PE0 %.3e fastest %d |v| %.3e |w| %.3e z %.3e r %.3e\n", solver.time(),
-                  kineticEnergy(w).total() / pe0, fast, w.v[fast].norm(), w.omega[fast].norm(), w.x[fast].z(),
-                  std::hypot(w.x[fast].x(), w.x[fast].y()));
+      const EnergyBudget b = solver.energyBudget();
+      std::printf(
+          "t %.3f KE/PE0 %.3e fastest %d |v| %.3e |w| %.3e z %.3e r %.3e drift/PE0 %+.3e damp %.4e fric "
+          "%.4e\n",
+          solver.time(), kineticEnergy(w).total() / pe0, fast, w.v[fast].norm(), w.omega[fast].norm(),
+          w.x[fast].z(), std::hypot(w.x[fast].x(), w.x[fast].y()), (b.total() - total0) / pe0,
+          b.dissipated_damping, b.dissipated_friction);
       std::fflush(stdout);
       if (solver.time() > t_end - 0.03) {
         PatchContacts pc;
