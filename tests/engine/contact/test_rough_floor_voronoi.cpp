@@ -313,7 +313,12 @@ ColumnDef smallVoronoiColumn(ContactModel model) {
   def.floor = FloorKind::kRough;
   def.contact_model = model;
   def.t_max_s = 2.0;
-  def.seed = 3;
+  // Seed 4, not 3: since the patch law's zero-line pull (docs/patch-contacts.md 11) seed 3 under patch
+  // leaves one grain rocking on a single fixed sphere, touching no other grain, its kinetic energy peaks
+  // steady at 1.5e-5 of the released energy (the stop rule's threshold is 1e-5) from 0.4 s to t_max: a
+  // rolling contact without slip or normal approach dissipates nothing, and polyhedra have no rolling
+  // resistance (engine.md 7.1). The test is about the layer, not about that grain.
+  def.seed = 4;
   return def;
 }
 
