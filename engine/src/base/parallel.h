@@ -40,6 +40,13 @@ void parallelRun(int nt, Body&& body) {
   body(omp_get_thread_num(), omp_get_num_threads());
 }
 
+/// Inside parallelRun's body: wait until every thread of the team has reached it (no-op on one thread,
+/// where the body runs outside any parallel region). For a loop whose second phase reads what other
+/// threads wrote in the first: cheaper than a second parallel region (no fork, the team already spins).
+inline void threadBarrier() {
+#pragma omp barrier
+}
+
 /// Block t of T of the range [0, n): contiguous, in order, the blocks covering the range.
 inline std::pair<long, long> blockOf(long n, int t, int T) { return {n * t / T, n * (t + 1) / T}; }
 

@@ -4,6 +4,7 @@
 // broad phase and moves the histories over by a sorted merge on (grain pair, feature key): no hashing.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -58,6 +59,15 @@ struct PairForce {
   Vec3 roll_a;  ///< spheres: rolling torque on a (b gets its negative) [N m]
 };
 
+/// Grain a's side of a sphere pair across two threads' grain blocks (ContactStore::cross): what grain b's
+/// thread computed for a, which a's thread adds after the barrier (GrainContacts::evaluate). 72 bytes: a
+/// PairForce less t_b, which b's thread added at once.
+struct SideForce {
+  Vec3 f_b;     ///< force on b (a gets -f_b) [N]
+  Vec3 t_a;     ///< torque on a from the contact force [N m]
+  Vec3 roll_a;  ///< rolling torque on a [N m]
+};
+
 /// Parts of a pair's force the energy account needs (SolverParams::track_energy only).
 struct PairEnergy {
   Vec3 fd_b, td_a, td_b;  ///< dashpot force on b, dashpot torques on a and b
@@ -67,14 +77,32 @@ struct PairEnergy {
 class ContactStore {
  public:
   /// Take the new lists of `list`, keeping the histories of the pairs and features that stay listed.
-  /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient. `slots`: keep per-pair force slots and
-  /// the incidence for a parallel contact loop and gather (more than one thread); without them the
-  /// contact loop applies each pair to its grains at once (the same additions in the same order).
+  /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient. `threads` > 1, polyhedra: keep per-pair
+  /// force slots and the incidence for a parallel contact loop and gather; spheres: split the grains in
+  /// `threads` blocks (split_grain ..); one thread: neither, the contact loop applies each pair to its
+  /// grains at once (the same additions in the same order).
   template <class DampingFn>
-  void adopt(const World& w, const VerletList& list, DampingFn g_n_of, bool slots);
+  void adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads);
 
-  /// Whether force, incidence_begin and incidence are kept (adopt's `slots`).
+  /// Whether force, incidence_begin and incidence are kept (polyhedra on more than one thread).
   bool slots = true;
+
+  // Spheres on more than one thread: the grains in `split` contiguous blocks, block u owned by one thread,
+  // the blocks chosen so that the pairs whose a lies in a block (a contiguous range of the list, which is
+  // sorted by a) cost about the same (splitBlocks). A pair whose b lies in a's block is applied by that
+  // thread at once, as on one thread; a cross pair (b in a later block) is evaluated by b's thread, which
+  // adds b's side at once and leaves a's side in a SideForce slot for a's thread to add after a barrier. Why
+  // that keeps every grain's sum order that of the list: docs/engine.md section 15. Empty for split <= 1.
+  int split = 1;
+  std::vector<int> split_grain;  ///< (split + 1) block u: grains [split_grain[u], split_grain[u + 1])
+  /// (split + 1) the pairs with a in block u: [split_pair[u], split_pair[u + 1]).
+  std::vector<int> split_pair;
+  std::vector<int> cross;  ///< the cross pairs in list order; slot j is pair cross[j]
+  /// (split + 1) block u's cross pairs as a's block: slots [cross_out[u], cross_out[u + 1]).
+  std::vector<int> cross_out;
+  /// Block u's cross pairs as b's block, in list order: slots cross_in[cross_in_begin[u] .. [u + 1]).
+  std::vector<int> cross_in_begin, cross_in;
+  std::vector<SideForce> cross_force;  ///< (cross) a's side of each cross pair
 
   std::vector<GrainPair> pairs;
   std::vector<FeaturePair> features;
@@ -95,13 +123,15 @@ class ContactStore {
   std::vector<int> incidence_begin, incidence;
 
  private:
+  void splitBlocks(const std::vector<Vec3>& x);
+
   std::vector<GrainPair> old_pairs_;
   std::vector<FeaturePair> old_features_;
   std::vector<std::uint8_t> old_touch_;
 };
 
 template <class DampingFn>
-void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, bool with_slots) {
+void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads) {
   old_pairs_.swap(pairs);
   old_features_.swap(features);
   old_touch_.swap(feat_touch);
@@ -155,8 +185,10 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     feat_d0[f] = d;
   }
   active.assign(pairs.size(), 0);
-  slots = with_slots;
-  if (!slots) {  // one thread: 96 + 8 bytes a pair not held (docs/engine.md section 17)
+  slots = threads > 1 && !sphere;
+  split = sphere ? std::max(threads, 1) : 1;
+  if (split > 1) splitBlocks(w.x);
+  if (!slots) {  // one thread, or spheres: 96 + 8 bytes a pair not held (docs/engine.md section 17)
     release(force);
     release(incidence_begin);
     release(incidence);
@@ -177,6 +209,64 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     incidence[fill[pairs[k].a]++] = 2 * static_cast<int>(k);
     incidence[fill[pairs[k].b]++] = 2 * static_cast<int>(k) + 1;
   }
+}
+
+inline void ContactStore::splitBlocks(const std::vector<Vec3>& x) {
+  const int n = static_cast<int>(x.size());
+  const int S = split;
+  const long np = static_cast<long>(pairs.size());
+  split_grain.assign(S + 1, n);
+  split_pair.assign(S + 1, static_cast<int>(np));
+  split_grain[0] = 0;
+  split_pair[0] = 0;
+  // Block u starts at the first pair of the grain a where the pairs' cost passes u / S of the total, a pair
+  // costing 14 if its spheres overlap now and 1 if not: about 550 and 37 instructions a step (callgrind,
+  // runout_bench --model sphere --grains 5000: 2.42e6 touching pairs at 514 in sphereTouching, 6.8e7 apart
+  // ones), and the overlapping ones crowd the pile's bottom, the low indices. Equal pair counts gave the
+  // first of two threads twice the second's work; weights of 4 still 1.7 times (2,398 against 1,432
+  // million instructions). A guess used only to place the boundaries: no bits depend on it.
+  std::vector<std::uint8_t> weight(np);
+  std::int64_t total = 0;
+  for (long k = 0; k < np; ++k) {
+    const GrainPair& p = pairs[k];
+    weight[k] = (x[p.b] - x[p.a]).squaredNorm() < p.rSum() * p.rSum() ? 14 : 1;
+    total += weight[k];
+  }
+  std::int64_t cost = 0;
+  int u = 1;
+  for (long k = 0; k < np && u < S; ++k) {
+    if (k > 0 && pairs[k].a != pairs[k - 1].a) {  // k starts grain pairs[k].a's pairs
+      while (u < S && cost * S >= total * u) {
+        split_grain[u] = pairs[k].a;
+        split_pair[u] = static_cast<int>(k);
+        ++u;
+      }
+    }
+    cost += weight[k];
+  }
+  // The block of each pair's b, walking the blocks in order (a < b, so b's block is a's or later).
+  cross.clear();
+  cross_out.assign(S + 1, 0);
+  cross_in_begin.assign(S + 1, 0);
+  std::vector<int> b_block;  // of each cross pair, in list order
+  for (int u = 0; u < S; ++u) {
+    cross_out[u] = static_cast<int>(cross.size());
+    for (int k = split_pair[u]; k < split_pair[u + 1]; ++k) {
+      const int b = pairs[k].b;
+      if (b < split_grain[u + 1]) continue;
+      int v = u + 1;
+      while (b >= split_grain[v + 1]) ++v;
+      cross.push_back(k);
+      b_block.push_back(v);
+      ++cross_in_begin[v + 1];
+    }
+  }
+  cross_out[S] = static_cast<int>(cross.size());
+  for (int v = 0; v < S; ++v) cross_in_begin[v + 1] += cross_in_begin[v];
+  cross_in.resize(cross.size());
+  std::vector<int> fill(cross_in_begin.begin(), cross_in_begin.end() - 1);
+  for (std::size_t j = 0; j < cross.size(); ++j) cross_in[fill[b_block[j]]++] = static_cast<int>(j);
+  cross_force.resize(cross.size());
 }
 
 }  // namespace runout::engine

@@ -38,42 +38,59 @@ void sphereOverlapFailure(FailureNote& note, std::int64_t order, const World& w,
   note.merge(n);
 }
 
-// One pair's forces onto its two grains, in the order gather() adds them for each grain (a's sums, then
-// b's; the order between two grains does not matter). Used when there are no per-pair slots (one thread:
-// ContactStore::slots), where the pairs are visited in list order, so every grain receives the same
-// additions in the same order as from gather(): the same bits (test_solver_threads).
-inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const PairEnergy* pe, bool rolling,
-                      const ContactContext& ctx, GrainEnergy* energy) {
-  const int a = p.a, b = p.b;
-  w.force[a] -= pf.f_b;
-  w.torque[a] += pf.t_a;
-  if (rolling) w.torque[a] += pf.roll_a;
-  w.force[b] += pf.f_b;
-  w.torque[b] += pf.t_b;
-  if (rolling) w.torque[b] -= pf.roll_a;
+// Grain a's side of one pair (force -f_b, torque t_a, rolling torque roll_a) and grain b's side (f_b, t_b,
+// -roll_a), in the order gather() adds them for each grain. A side writes only its own grain's arrays, so
+// two threads may add the two sides of one pair (the sphere split, ContactStore::split).
+inline void applySideA(World& w, int a, int b, const Vec3& f_b, const Vec3& t_a, const Vec3& roll_a,
+                       const PairEnergy* pe, bool rolling, const ContactContext& ctx, GrainEnergy* energy) {
+  w.force[a] -= f_b;
+  w.torque[a] += t_a;
+  if (rolling) w.torque[a] += roll_a;
   if (ctx.asleep) {  // a sleeping grain touched by a moving one wakes next step
     if (ctx.asleep[a] && !ctx.asleep[b] && ctx.speed[b] > ctx.sleep_speed) ctx.wake[a] = 1;
-    if (ctx.asleep[b] && !ctx.asleep[a] && ctx.speed[a] > ctx.sleep_speed) ctx.wake[b] = 1;
   }
   if (energy && pe) {
     energy->fd[a] -= pe->fd_b;
     energy->td[a] += pe->td_a;
     energy->ft[a] -= pe->ft_b;
     energy->tt[a] += pe->tt_a;
-    if (rolling) energy->tr[a] += pf.roll_a;
+    if (rolling) energy->tr[a] += roll_a;
+  }
+}
+
+inline void applySideB(World& w, int a, int b, const Vec3& f_b, const Vec3& t_b, const Vec3& roll_a,
+                       const PairEnergy* pe, bool rolling, const ContactContext& ctx, GrainEnergy* energy) {
+  w.force[b] += f_b;
+  w.torque[b] += t_b;
+  if (rolling) w.torque[b] -= roll_a;
+  if (ctx.asleep) {
+    if (ctx.asleep[b] && !ctx.asleep[a] && ctx.speed[a] > ctx.sleep_speed) ctx.wake[b] = 1;
+  }
+  if (energy && pe) {
     energy->fd[b] += pe->fd_b;
     energy->td[b] += pe->td_b;
     energy->ft[b] += pe->ft_b;
     energy->tt[b] += pe->tt_b;
-    if (rolling) energy->tr[b] -= pf.roll_a;
+    if (rolling) energy->tr[b] -= roll_a;
   }
+}
+
+// One pair's forces onto its two grains. Used when there are no per-pair slots (one thread:
+// ContactStore::slots), where the pairs are visited in list order, so every grain receives the same
+// additions in the same order as from gather(): the same bits (test_solver_threads).
+inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const PairEnergy* pe, bool rolling,
+                      const ContactContext& ctx, GrainEnergy* energy) {
+  applySideA(w, p.a, p.b, pf.f_b, pf.t_a, pf.roll_a, pe, rolling, ctx, energy);
+  applySideB(w, p.a, p.b, pf.f_b, pf.t_b, pf.roll_a, pe, rolling, ctx, energy);
 }
 
 // A sphere pair that touches (sphereBlock's rare branch): out of line, so that the loop over the pairs
 // that do not touch keeps its pointers in registers (spilled and reloaded for every pair while this was
 // inlined: about 4 instructions of its ~38, callgrind). The same operations in the same order: the same bits.
+// a_slot null: both sides applied at once; else b's side at once and a's into *a_slot (a cross pair of the
+// sphere split, evaluated by b's thread).
 [[gnu::noinline]] void sphereTouching(World& w, ContactStore& store, const ContactMaterial& m,
-                                      const ContactContext& ctx, GrainEnergy* energy, bool direct,
+                                      const ContactContext& ctx, GrainEnergy* energy, SideForce* a_slot,
                                       bool rolling, long k, const ContactGap& gap, FailureNote& note) {
   GrainPair& p = store.pairs[k];
   const int a = p.a, b = p.b;
@@ -92,8 +109,7 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
     sphereOverlapFailure(note, k, w, a, b, gap, limit, m, A, B);
     return;
   }
-  PairForce local;
-  PairForce& pf = direct ? local : store.force[k];
+  PairForce pf;
   const Vec3& f = r.force.f;
   pf.f_b = f;
   pf.t_b = r.rb.cross(f);
@@ -114,17 +130,54 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
   }
   if (ctx.capture) ctx.capture->push_back({a, b, r.g.point, -f, r.g.overlap});
   act[k] = 1;
-  if (direct) applyPair(w, p, pf, ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+  const PairEnergy* pe = ctx.energy ? &store.energy[k] : nullptr;
+  if (!a_slot) {
+    applyPair(w, p, pf, pe, rolling, ctx, energy);
+    return;
+  }
+  applySideB(w, a, b, pf.f_b, pf.t_b, pf.roll_a, pe, rolling, ctx, energy);
+  a_slot->f_b = pf.f_b;
+  a_slot->t_a = pf.t_a;
+  if (rolling) a_slot->roll_a = pf.roll_a;  // else never read (and never set)
 }
 
-// The sphere pairs k_lo .. k_hi - 1 (the sphere branch of GrainContacts::evaluate, one thread's block). A
-// function of its own so the loop is only what a sphere pair needs: most listed pairs do not touch (about
-// 15 % do in the example column), so the gap test comes first and reads only the two centres and radii;
-// the bodies, the force slot and the apply are touched only by a pair that touches. Rejected: keeping it
-// in the shared loop, where every pair paid the polyhedral set-up and an out-of-line apply guard.
-// The same operations in the same order as the shared loop had: the same bits (test_engine's hashes).
+// One sphere pair k (sphereBlock's body): the gap test first, reading only the two centres and r_a + r_b;
+// the rest in sphereTouching. Returns whether it touches. a_slot as for sphereTouching.
+[[gnu::always_inline]] inline bool spherePair(World& w, ContactStore& store, const ContactMaterial& m,
+                                              const ContactContext& ctx, GrainEnergy* energy,
+                                              SideForce* a_slot, bool rolling, const Vec3* x,
+                                              GrainPair* pairs, std::uint8_t* act, const std::uint8_t* asleep,
+                                              long k, FailureNote& note) {
+  GrainPair& p = pairs[k];
+  const int a = p.a, b = p.b;
+  act[k] = 0;
+  if (asleep && (asleep[a] & asleep[b]) != 0) return false;
+  const double r_sum = p.rSum();
+  Vec3 n;
+  double overlap;
+  if (!sphereGap(x[a], x[b], r_sum, n, overlap)) [[likely]] {
+    if (p.touching) {
+      p.xi.setZero();
+      p.roll.setZero();
+      p.touching = false;
+    }
+    return false;
+  }
+  sphereTouching(w, store, m, ctx, energy, a_slot, rolling, k, {n, overlap, x[a], 1.0}, note);
+  return true;
+}
+
+// The sphere pairs k_lo .. k_hi - 1, each applied to both grains at once (the sphere branch of
+// GrainContacts::evaluate): on one thread every pair; with the split (Split), one block's pairs with b below
+// b_end, its cross pairs being evaluated by b's thread. A function of its own so the loop is only what a
+// sphere pair needs: most listed pairs do not touch (about 15 % do in the example column), so the gap test
+// comes first and reads only the two centres and radii; the bodies, the force and the apply are touched
+// only by a pair that touches. Rejected: keeping it in the shared loop, where every pair paid the
+// polyhedral set-up and an out-of-line apply guard. The same operations in the same order as the shared
+// loop had: the same bits (test_engine's hashes). A template, so the one-thread loop has no b_end test.
+template <bool Split>
 std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
-                         GrainEnergy* energy, bool direct, bool rolling, long k_lo, long k_hi,
+                         GrainEnergy* energy, bool rolling, long k_lo, long k_hi, int b_end,
                          FailureNote& note) {
   std::int64_t active = 0;
   const Vec3* x = w.x.data();
@@ -135,23 +188,51 @@ std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m
   // was stored for every pair): about 4 instructions of the ~55 a pair that does not touch costs.
   const std::uint8_t* const asleep = ctx.capture ? nullptr : ctx.asleep;
   for (long k = k_lo; k < k_hi; ++k) {
-    GrainPair& p = pairs[k];
-    const int a = p.a, b = p.b;
-    act[k] = 0;
-    if (asleep && (asleep[a] & asleep[b]) != 0) continue;
-    const double r_sum = p.rSum();
-    Vec3 n;
-    double overlap;
-    if (!sphereGap(x[a], x[b], r_sum, n, overlap)) [[likely]] {
-      if (p.touching) {
-        p.xi.setZero();
-        p.roll.setZero();
-        p.touching = false;
-      }
-      continue;
+    if (Split && pairs[k].b >= b_end) continue;  // a cross pair: b's thread has it
+    if (spherePair(w, store, m, ctx, energy, nullptr, rolling, x, pairs, act, asleep, k, note)) ++active;
+  }
+  return active;
+}
+
+// The sphere split on its threads (ContactStore::split, more than one thread). Block u's thread: (1) its
+// incoming cross pairs (b in u, a in an earlier block), in list order: b's side added at once, a's into
+// the pair's SideForce; (2) its own pairs with b in u, in list order, both sides at once; barrier; (3) a's
+// side of its outgoing cross pairs (a in u), in list order. For a grain i of block u the list order of its
+// pairs is exactly that: the pairs (a', i) with a' before u come first in a list sorted by (a, b), then the
+// pairs inside u in list order, and the pairs (i, b) with b after u last (b is sorted within a), so every
+// grain gets the additions of the one-thread loop in its order: the same bits. A team smaller than
+// store.split (the runtime may give fewer threads) takes blocks u = t, t + T, ..: still one owner each.
+// Rejected: per-pair slots and a gather over every grain's incidence (the polyhedra's path, and the
+// spheres' before): for a sphere pair, ~38 instructions when apart, the slot, the incidence and the
+// gather cost more than the pair itself, and two threads ran slower than one (docs/engine.md 17).
+std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
+                         GrainEnergy* energy, bool rolling, int t, int T, FailureNote& note) {
+  std::int64_t active = 0;
+  const int S = store.split;
+  const Vec3* x = w.x.data();
+  GrainPair* pairs = store.pairs.data();
+  std::uint8_t* act = store.active.data();
+  SideForce* slot = store.cross_force.data();
+  const int* cross = store.cross.data();
+  const std::uint8_t* const asleep = ctx.capture ? nullptr : ctx.asleep;
+  for (int u = t; u < S; u += T) {
+    for (int e = store.cross_in_begin[u]; e < store.cross_in_begin[u + 1]; ++e) {
+      const int j = store.cross_in[e];
+      if (spherePair(w, store, m, ctx, energy, slot + j, rolling, x, pairs, act, asleep, cross[j], note))
+        ++active;
     }
-    ++active;
-    sphereTouching(w, store, m, ctx, energy, direct, rolling, k, {n, overlap, x[a], 1.0}, note);
+    active += sphereBlock<true>(w, store, m, ctx, energy, rolling, store.split_pair[u],
+                                store.split_pair[u + 1], store.split_grain[u + 1], note);
+  }
+  threadBarrier();
+  for (int u = t; u < S; u += T) {
+    for (int j = store.cross_out[u]; j < store.cross_out[u + 1]; ++j) {
+      const int k = cross[j];
+      if (!act[k]) continue;
+      const SideForce& sf = slot[j];
+      applySideA(w, pairs[k].a, pairs[k].b, sf.f_b, sf.t_a, sf.roll_a,
+                 ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
+    }
   }
   return active;
 }
@@ -164,10 +245,12 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
   const long np = static_cast<long>(store.pairs.size());
   // Without slots (one thread) the pairs are applied to their grains as they are evaluated, serially.
   const bool direct = !store.slots;
-  const int nt = ctx.capture || direct ? 1 : loopThreads(ctx.threads, np);
+  const bool sphere = w.shape == GrainShape::kSphere;
+  // Spheres: the split on store.split threads (each its blocks), else one thread in list order.
+  const bool split = sphere && store.split > 1 && !ctx.capture && loopThreads(store.split, np) > 1;
+  const int nt = split ? store.split : ctx.capture || direct ? 1 : loopThreads(ctx.threads, np);
   touch_.resize(nt);
   notes_.assign(nt, FailureNote{});
-  const bool sphere = w.shape == GrainShape::kSphere;
   const bool rolling = sphere && Law::RollingSlot::active(m);
   const double dt = ctx.dt;
   if (ctx.energy) store.energy.resize(np);
@@ -185,7 +268,9 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     const Vec3* nw = w.normal_world.data();
     const auto [k_lo, k_hi] = blockOf(np, t, T);
     if (sphere) {
-      counts_[t] = {sphereBlock(w, store, m, ctx, energy, direct, rolling, k_lo, k_hi, note), 0, 0};
+      counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note)
+                          : sphereBlock<false>(w, store, m, ctx, energy, rolling, 0, np, 0, note),
+                    0, 0};
       return;
     }
     for (long k = k_lo; k < k_hi; ++k) {

@@ -184,8 +184,7 @@ void Solver::Impl::computeForces() {
       stats.relisted_grains += relisted;
       const ContactMaterial& m = params.grain_grain;
       store.adopt(
-          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); },
-          threads > 1);
+          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
