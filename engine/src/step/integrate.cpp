@@ -1,5 +1,6 @@
 #include "step/integrate.h"
 
+#include <atomic>
 #include <cmath>
 
 #include "base/parallel.h"
@@ -45,7 +46,8 @@ void refreshDerived(World& w, int threads) {
   refreshOmega(w, threads);
 }
 
-void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads, const Vec3* gravity) {
+void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads, const Vec3* gravity,
+                        DriftTest* drift) {
   const int n = w.size();
   const double h = 0.5 * dt;
   const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
@@ -60,6 +62,9 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     // store (about a third of the loop's instructions, callgrind).
     const bool reset = gravity != nullptr;
     const Vec3 g = reset ? *gravity : Vec3::Zero();
+    // The drift test's flag: set (never cleared) by any thread whose block has a grain past, so the
+    // answer is the OR over blocks whatever the split; relaxed, it is read after the region's barrier.
+    std::atomic<bool> moved{false};
     parallelRun(loopThreads(threads, n), [&](int t, int T) {
       const auto [lo, hi] = blockOf(n, t, T);
       Vec3* const x = w.x.data();
@@ -75,6 +80,9 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
       const double hh = h, step = dt;
       const bool zero = reset;
       const Vec3 mg = g;
+      const Vec3* const x_ref = drift ? drift->x_ref : nullptr;
+      const double half2 = drift ? drift->half2 : 0.0;
+      bool past = false;
       for (long i = lo; i < hi; ++i) {
         if (!(frozen && frozen[i])) {
           v[i] += hh * inv_mass[i] * force[i];
@@ -86,8 +94,11 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
           force[i] = mass[i] * mg;
           torque[i].setZero();
         }
+        if (x_ref && (x[i] - x_ref[i]).squaredNorm() > half2) past = true;
       }
+      if (past) moved.store(true, std::memory_order_relaxed);
     });
+    if (drift) drift->moved = moved.load(std::memory_order_relaxed);
     return;
   }
   parallelFor(threads, n, [&](long i) {

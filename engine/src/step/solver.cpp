@@ -170,7 +170,8 @@ void Solver::Impl::computeForces() {
     // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
     // moved past half the skin are re-listed (broad/verlet_list.h).
     const bool full = need_rebuild;
-    const bool rebuilt = full || list.needsRebuild(w, params.skin_m, threads);
+    const bool rebuilt = full || (drift_known ? drift_moved : list.needsRebuild(w, params.skin_m, threads));
+    drift_known = false;
     if (rebuilt) {
       StageTimer tr(stats.rebuild_s);
       ++stats.rebuilds;
@@ -259,8 +260,19 @@ bool Solver::step() {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
     // Spheres: the first half resets the forces in its pass (one pass over the grains fewer).
     const bool fold = s.w.shape == GrainShape::kSphere;
-    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr);
+    // Spheres on more than one thread: the list's rebuild test in the drift's pass too (DriftTest), when
+    // the list is current (need_rebuild rebuilds anyway; x_ref may not match a world edited by hand). On
+    // one thread the separate pass (VerletList::needsRebuild, which stops at the first grain past) costs
+    // fewer instructions than a test per grain in the drift, and there is no region to save.
+    const double half = 0.5 * s.params.skin_m;
+    DriftTest drift{s.list.xRef().data(), half * half};
+    const bool test = fold && s.threads > 1 && !s.need_rebuild &&
+                      s.list.xRef().size() == static_cast<std::size_t>(s.w.size());
+    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr,
+                       test ? &drift : nullptr);
     s.forces_reset = fold;
+    s.drift_known = test;
+    s.drift_moved = drift.moved;
   }
   s.computeForces();
   {

@@ -26,7 +26,9 @@ struct Solver::Impl {
   int threads = 1;
   double time = 0.0;
   bool need_rebuild = true;
-  bool primed = false;        ///< forces of the current configuration are in world.force
+  bool primed = false;       ///< forces of the current configuration are in world.force
+  bool drift_known = false;  ///< drift_moved holds the list's rebuild test, made by integrateFirstHalf
+  bool drift_moved = false;
   bool forces_reset = false;  ///< world.force / torque already hold m g and zero (integrateFirstHalf)
   SolverStats stats;
   SolverFailure failure;
