@@ -39,6 +39,50 @@ void refreshGeometry(World& w, int threads) {
   parallelFor(threads, n, [&](long i) { updateGrainGeometry(w, static_cast<int>(i)); });
 }
 
+// The arrays of the sphere first half, read once per thread block.
+struct SphereArrays {
+  Vec3 *x, *v, *L, *omega, *force, *torque;
+  const double *inv_mass, *mass;
+  const Vec3* inertia;
+  const std::uint8_t* frozen;
+};
+
+// The sphere first half on grains lo .. hi - 1 (integrateFirstHalf); Test: the drift test too (DriftTest),
+// returning whether a grain is past. A template, so the loop without the test is the one it was (one
+// thread: the test's branch and loads per grain were about 5 instructions a particle-step, callgrind).
+// The arrays and scalars are parameters, so in registers: Eigen's packet stores may alias anything, so
+// through `w` and the lambda's captures every pointer and scalar was reloaded after each store (about a
+// third of the loop's instructions, callgrind).
+template <bool Test>
+bool sphereFirstHalf(const SphereArrays a, long lo, long hi, double hh, double step, bool zero, const Vec3 mg,
+                     const Vec3* const x_ref, double half2) {
+  Vec3* const x = a.x;
+  Vec3* const v = a.v;
+  Vec3* const L = a.L;
+  Vec3* const omega = a.omega;
+  Vec3* const force = a.force;
+  Vec3* const torque = a.torque;
+  const double* const inv_mass = a.inv_mass;
+  const double* const mass = a.mass;
+  const Vec3* const inertia = a.inertia;
+  const std::uint8_t* const frozen = a.frozen;
+  bool past = false;
+  for (long i = lo; i < hi; ++i) {
+    if (!(frozen && frozen[i])) {
+      v[i] += hh * inv_mass[i] * force[i];
+      x[i] += step * v[i];
+      L[i] += hh * torque[i];
+    }
+    omega[i] = L[i] / inertia[i].x();
+    if (zero) {
+      force[i] = mass[i] * mg;
+      torque[i].setZero();
+    }
+    if (Test && (x[i] - x_ref[i]).squaredNorm() > half2) past = true;
+  }
+  return past;
+}
+
 }  // namespace
 
 void refreshDerived(World& w, int threads) {
@@ -57,9 +101,7 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     // parallel region fewer (integrate barely scaled on two threads). Rejected: omega = L * (1 / I), one
     // division less per grain but different bits. The external force reset in the same pass too (gravity):
     // the same expression on the same operands as the solver's own reset loop, one pass fewer.
-    // The arrays and scalars are read into locals per thread block: Eigen's packet stores may alias
-    // anything, so through `w` and the lambda's captures every pointer and scalar was reloaded after each
-    // store (about a third of the loop's instructions, callgrind).
+    // The arrays and scalars into locals per thread block (sphereFirstHalf).
     const bool reset = gravity != nullptr;
     const Vec3 g = reset ? *gravity : Vec3::Zero();
     // The drift test's flag: set (never cleared) by any thread whose block has a grain past, so the
@@ -67,35 +109,11 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     std::atomic<bool> moved{false};
     parallelRun(loopThreads(threads, n), [&](int t, int T) {
       const auto [lo, hi] = blockOf(n, t, T);
-      Vec3* const x = w.x.data();
-      Vec3* const v = w.v.data();
-      Vec3* const L = w.L.data();
-      Vec3* const omega = w.omega.data();
-      Vec3* const force = w.force.data();
-      Vec3* const torque = w.torque.data();
-      const double* const inv_mass = w.inv_mass.data();
-      const double* const mass = w.mass.data();
-      const Vec3* const inertia = w.inertia.data();
-      const std::uint8_t* const frozen = asleep;
-      const double hh = h, step = dt;
-      const bool zero = reset;
-      const Vec3 mg = g;
-      const Vec3* const x_ref = drift ? drift->x_ref : nullptr;
-      const double half2 = drift ? drift->half2 : 0.0;
-      bool past = false;
-      for (long i = lo; i < hi; ++i) {
-        if (!(frozen && frozen[i])) {
-          v[i] += hh * inv_mass[i] * force[i];
-          x[i] += step * v[i];
-          L[i] += hh * torque[i];
-        }
-        omega[i] = L[i] / inertia[i].x();
-        if (zero) {
-          force[i] = mass[i] * mg;
-          torque[i].setZero();
-        }
-        if (x_ref && (x[i] - x_ref[i]).squaredNorm() > half2) past = true;
-      }
+      const SphereArrays a{w.x.data(),       w.v.data(),      w.L.data(),        w.omega.data(),
+                           w.force.data(),   w.torque.data(), w.inv_mass.data(), w.mass.data(),
+                           w.inertia.data(), asleep};
+      const bool past = drift ? sphereFirstHalf<true>(a, lo, hi, h, dt, reset, g, drift->x_ref, drift->half2)
+                              : sphereFirstHalf<false>(a, lo, hi, h, dt, reset, g, nullptr, 0.0);
       if (past) moved.store(true, std::memory_order_relaxed);
     });
     if (drift) drift->moved = moved.load(std::memory_order_relaxed);
