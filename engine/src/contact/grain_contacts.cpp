@@ -206,7 +206,8 @@ std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m
 // spheres' before): for a sphere pair, ~38 instructions when apart, the slot, the incidence and the
 // gather cost more than the pair itself, and two threads ran slower than one (docs/engine.md 17).
 std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
-                         GrainEnergy* energy, bool rolling, int t, int T, FailureNote& note) {
+                         GrainEnergy* energy, bool rolling, int t, int T, FailureNote& note,
+                         const GrainBlockFn* after) {
   std::int64_t active = 0;
   const int S = store.split;
   const Vec3* x = w.x.data();
@@ -233,6 +234,7 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
       applySideA(w, pairs[k].a, pairs[k].b, sf.f_b, sf.t_a, sf.roll_a,
                  ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
     }
+    if (after) (*after)(t, store.split_grain[u], store.split_grain[u + 1]);  // block u's forces are complete
   }
   return active;
 }
@@ -241,13 +243,13 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
 
 PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletList& list,
                                    const ContactMaterial& m, const ContactContext& ctx, GrainEnergy* energy,
-                                   FailureNote& failure) {
+                                   FailureNote& failure, const GrainBlockFn* after) {
   const long np = static_cast<long>(store.pairs.size());
   // Without slots (one thread) the pairs are applied to their grains as they are evaluated, serially.
   const bool direct = !store.slots;
   const bool sphere = w.shape == GrainShape::kSphere;
   // Spheres: the split on store.split threads (each its blocks), else one thread in list order.
-  const bool split = sphere && store.split > 1 && !ctx.capture && loopThreads(store.split, np) > 1;
+  const bool split = splits(w, store, ctx);
   const int nt = split ? store.split : ctx.capture || direct ? 1 : loopThreads(ctx.threads, np);
   touch_.resize(nt);
   notes_.assign(nt, FailureNote{});
@@ -268,7 +270,7 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     const Vec3* nw = w.normal_world.data();
     const auto [k_lo, k_hi] = blockOf(np, t, T);
     if (sphere) {
-      counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note)
+      counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note, after)
                           : sphereBlock<false>(w, store, m, ctx, energy, rolling, 0, np, 0, note),
                     0, 0};
       return;
@@ -424,6 +426,12 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
   for (const FailureNote& n : notes_) failure.merge(n);
   if (sphere) c.max_springs = c.active > 0 ? 1 : 0;
   return c;
+}
+
+bool GrainContacts::splits(const World& w, const ContactStore& store, const ContactContext& ctx) {
+  const long np = static_cast<long>(store.pairs.size());
+  return w.shape == GrainShape::kSphere && store.split > 1 && !ctx.capture &&
+         loopThreads(store.split, np) > 1;
 }
 
 void GrainContacts::gather(World& w, const ContactStore& store, const ContactMaterial& m,

@@ -22,13 +22,34 @@ struct PairCounts {
   std::int64_t evals = 0;        ///< feature-pair distance evaluations
 };
 
+/// Work for the thread `t` that owns grains [lo, hi) once their pair forces are complete (the sphere
+/// split): a reference to a callable void(int t, int lo, int hi), which must outlive the call it is passed
+/// to. Rejected: std::function, which allocates for a lambda of five references, at every step.
+class GrainBlockFn {
+ public:
+  template <class F>
+  explicit GrainBlockFn(F& f)
+      : obj_(&f), call_([](void* o, int t, int lo, int hi) { (*static_cast<F*>(o))(t, lo, hi); }) {}
+  void operator()(int t, int lo, int hi) const { call_(obj_, t, lo, hi); }
+
+ private:
+  void* obj_;
+  void (*call_)(void*, int, int, int);
+};
+
 class GrainContacts {
  public:
   /// Forces of every listed pair into store.force / store.active (and store.energy when ctx.energy);
   /// without slots (store.slots false: one thread) straight onto w.force / w.torque (and `energy`), in
-  /// list order. A guard that fires is noted in `failure` (the first in list order).
+  /// list order. A guard that fires is noted in `failure` (the first in list order). `after` (null: none):
+  /// called inside the region for each grain block once its forces are complete, when splits() (every
+  /// grain in exactly one call); else not called.
   PairCounts evaluate(World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
-                      const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure);
+                      const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure,
+                      const GrainBlockFn* after = nullptr);
+
+  /// Whether evaluate() runs the sphere split (ContactStore::split) on more than one thread.
+  static bool splits(const World& w, const ContactStore& store, const ContactContext& ctx);
 
   /// Add each grain's pair forces to w.force / w.torque (and to `energy`), in list order; flag sleeping
   /// grains pushed by a moving neighbour in ctx.wake. Nothing to do without slots.

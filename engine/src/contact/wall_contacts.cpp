@@ -1,5 +1,7 @@
 #include "contact/wall_contacts.h"
 
+#include <algorithm>
+
 #include "base/parallel.h"
 #include "base/release.h"
 #include "contact/kernel.h"
@@ -94,128 +96,143 @@ void WallContacts::evaluate(World& w, const std::vector<double>& reach, double m
   const int nt = ctx.capture ? 1 : loopThreads(ctx.threads, items);
   notes_.assign(nt, FailureNote{});
   if (ctx.capture) captured_[0].clear(), captured_[1].clear();
-  const double dt = ctx.dt;
-  const ShapeTable& s = w.shapes;
   if (ctx.patch && poly)
     for (int k = 0; k < 2; ++k) ctx.patch->wall_energy[k].assign(n, 0.0);  // walls absent store none
   parallelRun(nt, [&](int t, int T) {
-    FailureNote& note = notes_[t];
-    const std::vector<Vec3>& vw = w.vert_world;
     const auto [j_lo, j_hi] = blockOf(items, t, T);
-    for (int j = static_cast<int>(j_lo); j < j_hi; ++j) {
-      const int i = poly ? j : cand_[j];
-      // Frozen on the wall: the springs keep their state (a capture wants every contact).
-      if (ctx.asleep && !ctx.capture && ctx.asleep[i]) continue;
-      const Body A{w.x[i], w.v[i], w.omega[i]};
-      const double r = w.radius[i];
-      const unsigned bits = poly ? 3u : cand_walls_[j];
-      for (int k = 0; k < 2; ++k) {
-        if (!present_[k] || !((bits >> k) & 1u)) continue;
-        const Wall& wall = walls_[k];
-        const ContactMaterial& m = wall.material;
-        WallHistory& h = hist_[k];
-        auto fail = [&](const ContactGap& gap, double limit, double m_eff) {
-          FailureNote fn;
-          fn.order = static_cast<std::int64_t>(k) * n + i;
-          fn.kind = wall.overlap_kind;
-          fn.grain = i;
-          fn.message = overlapMessage(wall.overlap_hint, gap.overlap, limit,
-                                      approachSpeed(gap, A, nullptr, r), m_eff, m.k_n);
-          note.merge(fn);
-        };
-        auto apply = [&](const KernelResult& res) {
-          applyWallResult(w, i, res, energy);
-          if (ctx.capture)
-            captured_[k].push_back({i, wall.record_id, res.g.point, -res.force.f, res.g.overlap});
-        };
-        if (!poly) {
-          const bool apart = wall.surelyApart(w.x[i], r);
-          const double gap_c = apart ? r : wall.gap(w.x[i]);
-          if (apart || gap_c >= r) {
-            if (h.touch[i]) {
-              h.xi[i].setZero();
-              h.roll[i].setZero();
-              h.touch[i] = 0;
-            }
-            continue;
-          }
-          const bool first = h.touch[i] == 0;
-          h.touch[i] = 1;
-          const ContactGap gap{wall.normal(w.x[i]), r - gap_c, w.x[i], 1.0};
-          const double limit = ctx.max_overlap_rel * r;
-          const KernelResult res =
-              contactKernel(gap, A, nullptr, {m, cand_gn_[k][j], dt, limit, r, first}, h.xi[i]);
-          if (!res.ok) {
-            fail(gap, limit, w.mass[i]);
-            continue;
-          }
-          apply(res);
-          if (Law::RollingSlot::active(m)) {
-            const Vec3 mr = Law::rolling(m, r, res.force.fn, w.omega[i], dt, h.roll[i]);
-            w.torque[i] += mr;
-            if (energy) energy->tr[i] += mr;
-          }
-          continue;
-        }
-        if (ctx.patch) {  // the patch law: one manifold per grain and wall (contact/patch_contacts.h)
-          if (wall.surelyApart(w.x[i], w.bound_radius[i] + margin) ||
-              wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
-            if (h.grain_touch[i])
-              h.grain_xi[i].setZero(), h.grain_twist[i] = law::TwistHistory{}, h.grain_touch[i] = 0;
-            continue;
-          }
-          const double limit = ctx.max_overlap_rel * (r + reach[i]);
-          const PatchContacts::WallResult res =
-              patchWallContact(*ctx.patch, w, i, wall, m, dt, limit, h.grain_xi[i], h.grain_twist[i],
-                               h.grain_touch[i], ctx.patch->wall_energy[k][i], apply);
-          if (!res.ok) {
-            fail(res.failed, limit, w.mass[i]);
-            continue;
-          }
-          w.torque[i] -= res.twist;  // after the points' forces, in the same order every step
-          if (energy) energy->tt[i] -= res.twist;
-          continue;
-        }
-        if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) continue;
-        const int v0 = s.vert_begin[i], v1 = s.vert_begin[i + 1];
-        // For a convex core against a plane or the inside of a cylinder the nearest core point is a
-        // vertex (the gap is concave along any edge), so vertex contacts are exact; a face lying flat
-        // gives one contact per vertex of that face.
-        int springs = 0;
-        for (int v = v0; v < v1; ++v) {
-          if (wall.gap(vw[v]) < r) {
-            ++springs;
-          } else if (h.touch[v]) {
-            h.xi[v].setZero();
-            h.touch[v] = 0;
-          }
-        }
-        if (springs == 0) continue;
-        // A plane or a cylinder keeps its normal however deep a vertex goes, so nothing flips when the
-        // core itself crosses the wall (unlike a feature pair): the guard only catches a grain driven into
-        // the wall by a fraction of its own size. Against r_s alone it would stop a sphero-cube landing on
-        // a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
-        const double limit = ctx.max_overlap_rel * (r + reach[i]);
-        const double g_n = Law::dampingCoefficient(m, w.mass[i], springs);
-        for (int v = v0; v < v1; ++v) {
-          const double gap_v = wall.gap(vw[v]);
-          if (gap_v >= r) continue;
-          const ContactGap gap{wall.normal(vw[v]), r - gap_v, vw[v], 1.0};
-          const KernelResult res =
-              contactKernel(gap, A, nullptr, {m, g_n, dt, limit, r, h.touch[v] == 0}, h.xi[v]);
-          if (!res.ok) {
-            fail(gap, limit, w.mass[i] / springs);
-            break;
-          }
-          h.touch[v] = 1;
-          apply(res);
-        }
-      }
-    }
+    range(w, reach, margin, ctx, energy, static_cast<int>(j_lo), static_cast<int>(j_hi), notes_[t]);
   });
   for (const FailureNote& note : notes_) failure.merge(note);
   if (ctx.capture)
     for (const auto& c : captured_) ctx.capture->insert(ctx.capture->end(), c.begin(), c.end());
+}
+
+void WallContacts::range(World& w, const std::vector<double>& reach, double margin, const ContactContext& ctx,
+                         GrainEnergy* energy, int j_lo, int j_hi, FailureNote& note) {
+  const int n = w.size();
+  const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
+  const double dt = ctx.dt;
+  const ShapeTable& s = w.shapes;
+  const std::vector<Vec3>& vw = w.vert_world;
+  for (int j = j_lo; j < j_hi; ++j) {
+    const int i = poly ? j : cand_[j];
+    // Frozen on the wall: the springs keep their state (a capture wants every contact).
+    if (ctx.asleep && !ctx.capture && ctx.asleep[i]) continue;
+    const Body A{w.x[i], w.v[i], w.omega[i]};
+    const double r = w.radius[i];
+    const unsigned bits = poly ? 3u : cand_walls_[j];
+    for (int k = 0; k < 2; ++k) {
+      if (!present_[k] || !((bits >> k) & 1u)) continue;
+      const Wall& wall = walls_[k];
+      const ContactMaterial& m = wall.material;
+      WallHistory& h = hist_[k];
+      auto fail = [&](const ContactGap& gap, double limit, double m_eff) {
+        FailureNote fn;
+        fn.order = static_cast<std::int64_t>(k) * n + i;
+        fn.kind = wall.overlap_kind;
+        fn.grain = i;
+        fn.message = overlapMessage(wall.overlap_hint, gap.overlap, limit, approachSpeed(gap, A, nullptr, r),
+                                    m_eff, m.k_n);
+        note.merge(fn);
+      };
+      auto apply = [&](const KernelResult& res) {
+        applyWallResult(w, i, res, energy);
+        if (ctx.capture)
+          captured_[k].push_back({i, wall.record_id, res.g.point, -res.force.f, res.g.overlap});
+      };
+      if (!poly) {
+        const bool apart = wall.surelyApart(w.x[i], r);
+        const double gap_c = apart ? r : wall.gap(w.x[i]);
+        if (apart || gap_c >= r) {
+          if (h.touch[i]) {
+            h.xi[i].setZero();
+            h.roll[i].setZero();
+            h.touch[i] = 0;
+          }
+          continue;
+        }
+        const bool first = h.touch[i] == 0;
+        h.touch[i] = 1;
+        const ContactGap gap{wall.normal(w.x[i]), r - gap_c, w.x[i], 1.0};
+        const double limit = ctx.max_overlap_rel * r;
+        const KernelResult res =
+            contactKernel(gap, A, nullptr, {m, cand_gn_[k][j], dt, limit, r, first}, h.xi[i]);
+        if (!res.ok) {
+          fail(gap, limit, w.mass[i]);
+          continue;
+        }
+        apply(res);
+        if (Law::RollingSlot::active(m)) {
+          const Vec3 mr = Law::rolling(m, r, res.force.fn, w.omega[i], dt, h.roll[i]);
+          w.torque[i] += mr;
+          if (energy) energy->tr[i] += mr;
+        }
+        continue;
+      }
+      if (ctx.patch) {  // the patch law: one manifold per grain and wall (contact/patch_contacts.h)
+        if (wall.surelyApart(w.x[i], w.bound_radius[i] + margin) ||
+            wall.gap(w.x[i]) >= w.bound_radius[i] + margin) {
+          if (h.grain_touch[i])
+            h.grain_xi[i].setZero(), h.grain_twist[i] = law::TwistHistory{}, h.grain_touch[i] = 0;
+          continue;
+        }
+        const double limit = ctx.max_overlap_rel * (r + reach[i]);
+        const PatchContacts::WallResult res =
+            patchWallContact(*ctx.patch, w, i, wall, m, dt, limit, h.grain_xi[i], h.grain_twist[i],
+                             h.grain_touch[i], ctx.patch->wall_energy[k][i], apply);
+        if (!res.ok) {
+          fail(res.failed, limit, w.mass[i]);
+          continue;
+        }
+        w.torque[i] -= res.twist;  // after the points' forces, in the same order every step
+        if (energy) energy->tt[i] -= res.twist;
+        continue;
+      }
+      if (wall.gap(w.x[i]) >= w.bound_radius[i] + margin) continue;
+      const int v0 = s.vert_begin[i], v1 = s.vert_begin[i + 1];
+      // For a convex core against a plane or the inside of a cylinder the nearest core point is a
+      // vertex (the gap is concave along any edge), so vertex contacts are exact; a face lying flat
+      // gives one contact per vertex of that face.
+      int springs = 0;
+      for (int v = v0; v < v1; ++v) {
+        if (wall.gap(vw[v]) < r) {
+          ++springs;
+        } else if (h.touch[v]) {
+          h.xi[v].setZero();
+          h.touch[v] = 0;
+        }
+      }
+      if (springs == 0) continue;
+      // A plane or a cylinder keeps its normal however deep a vertex goes, so nothing flips when the
+      // core itself crosses the wall (unlike a feature pair): the guard only catches a grain driven into
+      // the wall by a fraction of its own size. Against r_s alone it would stop a sphero-cube landing on
+      // a vertex at 0.7 m/s with the paper's k_n (test_extremes, FastGrains...).
+      const double limit = ctx.max_overlap_rel * (r + reach[i]);
+      const double g_n = Law::dampingCoefficient(m, w.mass[i], springs);
+      for (int v = v0; v < v1; ++v) {
+        const double gap_v = wall.gap(vw[v]);
+        if (gap_v >= r) continue;
+        const ContactGap gap{wall.normal(vw[v]), r - gap_v, vw[v], 1.0};
+        const KernelResult res =
+            contactKernel(gap, A, nullptr, {m, g_n, dt, limit, r, h.touch[v] == 0}, h.xi[v]);
+        if (!res.ok) {
+          fail(gap, limit, w.mass[i] / springs);
+          break;
+        }
+        h.touch[v] = 1;
+        apply(res);
+      }
+    }
+  }
+}
+
+void WallContacts::evaluateGrains(World& w, const ContactContext& ctx, GrainEnergy* energy, int grain_lo,
+                                  int grain_hi, FailureNote& note) {
+  RUNOUT_ASSERT(w.shape != GrainShape::kSpheroPolyhedron && !stale_ && !ctx.capture);
+  const auto j_lo = std::lower_bound(cand_.begin(), cand_.end(), grain_lo) - cand_.begin();
+  const auto j_hi = std::lower_bound(cand_.begin() + j_lo, cand_.end(), grain_hi) - cand_.begin();
+  static const std::vector<double> kNoReach;  // spheres: read only by the polyhedral branches
+  range(w, kNoReach, 0.0, ctx, energy, static_cast<int>(j_lo), static_cast<int>(j_hi), note);
 }
 
 }  // namespace runout::engine

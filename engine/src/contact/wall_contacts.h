@@ -54,7 +54,17 @@ class WallContacts {
   void evaluate(World& w, const std::vector<double>& reach, double margin, const ContactContext& ctx,
                 GrainEnergy* energy, FailureNote& failure);
 
+  /// Spheres, no capture: evaluate()'s work for the candidates whose grain lies in [grain_lo, grain_hi),
+  /// failures into `note`; for the thread that owns those grains once their pair forces are complete
+  /// (GrainContacts' sphere split, which calls it inside its parallel region: one region a step fewer).
+  void evaluateGrains(World& w, const ContactContext& ctx, GrainEnergy* energy, int grain_lo, int grain_hi,
+                      FailureNote& note);
+
  private:
+  /// evaluate()'s loop over the candidates (spheres) or grains (polyhedra) j_lo .. j_hi - 1.
+  void range(World& w, const std::vector<double>& reach, double margin, const ContactContext& ctx,
+             GrainEnergy* energy, int j_lo, int j_hi, FailureNote& note);
+
   std::array<Wall, 2> walls_{};
   std::array<bool, 2> present_{false, false};
   std::array<WallHistory, 2> hist_;  ///< allocated by set(), freed by remove()

@@ -199,15 +199,26 @@ void Solver::Impl::computeForces() {
   }
   GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
   FailureNote pair_failure, wall_failure;
+  // Spheres on the split (GrainContacts::splits) without a rough floor: each thread adds the walls to its
+  // own grains in the contacts' region, once their pair forces are complete; a grain's walls still come
+  // after its pairs, floor then tube, so the same bits, and one parallel region fewer a step (the walls'
+  // time then counts in the contacts stage). Rejected with the rough floor: its lattice loop is its own.
+  const bool walls_in_pairs = !rough.present() && GrainContacts::splits(w, store, ctx);
+  if (walls_in_pairs) wall_notes.assign(threads, FailureNote{});
+  auto walls_fn = [&](int t, int lo, int hi) { walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]); };
+  const GrainBlockFn walls_of(walls_fn);
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure);
+    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure,
+                                        walls_in_pairs ? &walls_of : nullptr);
     pairs.gather(w, store, params.grain_grain, ctx, parts);
     stats.active_contacts = c.active;
     stats.max_springs_per_pair = c.max_springs;
     stats.feature_evals += c.evals;
   }
-  {
+  if (walls_in_pairs) {
+    for (const FailureNote& n : wall_notes) wall_failure.merge(n);
+  } else {
     StageTimer t(stats.stage_s[SolverStats::kWalls]);
     // The rough floor first: it is the floor, and the serial order is floor, then tube.
     if (rough.present()) stats.floor_site_evals += rough.evaluate(w, ctx, parts, wall_failure);

@@ -26,7 +26,8 @@ struct Solver::Impl {
   int threads = 1;
   double time = 0.0;
   bool need_rebuild = true;
-  bool primed = false;       ///< forces of the current configuration are in world.force
+  bool primed = false;                  ///< forces of the current configuration are in world.force
+  std::vector<FailureNote> wall_notes;  ///< per thread, the walls evaluated in the contacts' region
   bool drift_known = false;  ///< drift_moved holds the list's rebuild test, made by integrateFirstHalf
   bool drift_moved = false;
   bool forces_reset = false;  ///< world.force / torque already hold m g and zero (integrateFirstHalf)
