@@ -80,9 +80,11 @@ class ContactStore {
   /// `g_n_of(m_eff)` gives a sphere pair's damping coefficient. `threads` > 1, polyhedra: keep per-pair
   /// force slots and the incidence for a parallel contact loop and gather; spheres: split the grains in
   /// `threads` blocks (split_grain ..); one thread: neither, the contact loop applies each pair to its
-  /// grains at once (the same additions in the same order).
+  /// grains at once (the same additions in the same order). `wall_grains` (sorted; null: none): the
+  /// spheres' wall candidates, whose walls the split's threads add too (their cost places the blocks).
   template <class DampingFn>
-  void adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads);
+  void adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads,
+             const std::vector<int>* wall_grains = nullptr);
 
   /// Whether force, incidence_begin and incidence are kept (polyhedra on more than one thread).
   bool slots = true;
@@ -123,7 +125,7 @@ class ContactStore {
   std::vector<int> incidence_begin, incidence;
 
  private:
-  void splitBlocks(const std::vector<Vec3>& x);
+  void splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains);
 
   std::vector<GrainPair> old_pairs_;
   std::vector<FeaturePair> old_features_;
@@ -131,7 +133,8 @@ class ContactStore {
 };
 
 template <class DampingFn>
-void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads) {
+void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads,
+                         const std::vector<int>* wall_grains) {
   old_pairs_.swap(pairs);
   old_features_.swap(features);
   old_touch_.swap(feat_touch);
@@ -187,7 +190,7 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
   active.assign(pairs.size(), 0);
   slots = threads > 1 && !sphere;
   split = sphere ? std::max(threads, 1) : 1;
-  if (split > 1) splitBlocks(w.x);
+  if (split > 1) splitBlocks(w.x, wall_grains);
   if (!slots) {  // one thread, or spheres: 96 + 8 bytes a pair not held (docs/engine.md section 17)
     release(force);
     release(incidence_begin);
@@ -211,7 +214,7 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
   }
 }
 
-inline void ContactStore::splitBlocks(const std::vector<Vec3>& x) {
+inline void ContactStore::splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains) {
   const int n = static_cast<int>(x.size());
   const int S = split;
   const long np = static_cast<long>(pairs.size());
@@ -224,7 +227,11 @@ inline void ContactStore::splitBlocks(const std::vector<Vec3>& x) {
   // runout_bench --model sphere --grains 5000: 2.42e6 touching pairs at 514 in sphereTouching, 6.8e7 apart
   // ones), and the overlapping ones crowd the pile's bottom, the low indices. Equal pair counts gave the
   // first of two threads twice the second's work; weights of 4 still 1.7 times (2,398 against 1,432
-  // million instructions). A guess used only to place the boundaries: no bits depend on it.
+  // million instructions). A wall candidate adds 12 at its grain: ~430 instructions a step (the walls of
+  // the 179 floor candidates, all in the first block, were 0.30e9 in the same run, while the second thread
+  // had none). A guess used only to place the boundaries: no bits depend on it.
+  constexpr int kWallWeight = 12;
+  const std::size_t n_wall = wall_grains ? wall_grains->size() : 0;
   std::vector<std::uint8_t> weight(np);
   std::int64_t total = 0;
   for (long k = 0; k < np; ++k) {
@@ -232,10 +239,13 @@ inline void ContactStore::splitBlocks(const std::vector<Vec3>& x) {
     weight[k] = (x[p.b] - x[p.a]).squaredNorm() < p.rSum() * p.rSum() ? 14 : 1;
     total += weight[k];
   }
+  total += kWallWeight * static_cast<std::int64_t>(n_wall);
   std::int64_t cost = 0;
+  std::size_t h = 0;  // the next wall candidate not yet counted
   int u = 1;
   for (long k = 0; k < np && u < S; ++k) {
     if (k > 0 && pairs[k].a != pairs[k - 1].a) {  // k starts grain pairs[k].a's pairs
+      for (; h < n_wall && (*wall_grains)[h] < pairs[k].a; ++h) cost += kWallWeight;
       while (u < S && cost * S >= total * u) {
         split_grain[u] = pairs[k].a;
         split_pair[u] = static_cast<int>(k);

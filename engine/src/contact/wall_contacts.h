@@ -47,6 +47,8 @@ class WallContacts {
   /// grain).
   void listCandidates(const World& w, const std::vector<Vec3>& x_ref, double skin_m);
   bool candidatesStale() const { return stale_; }
+  /// Spheres: the candidates' grains, in increasing order (listCandidates).
+  const std::vector<int>& candidates() const { return cand_; }
 
   /// Add every wall force to w.force / w.torque (and to `energy`). `reach`: each grain's farthest core
   /// vertex [m]; `margin`: a polyhedral grain whose centre is farther than bound + margin from a wall is

@@ -183,14 +183,18 @@ void Solver::Impl::computeForces() {
         relisted = list.rebuildMoved(w, params.skin_m, threads);
       if (relisted < w.size()) ++stats.partial_rebuilds;
       stats.relisted_grains += relisted;
+      // The wall candidates first: the sphere split weighs them into its blocks (ContactStore::adopt).
+      walls.listCandidates(w, list.xRef(), params.skin_m);
       const ContactMaterial& m = params.grain_grain;
       store.adopt(
-          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads);
+          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads,
+          w.shape == GrainShape::kSphere ? &walls.candidates() : nullptr);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
-    // After the re-listing: the wall candidates are those near a wall at the new references.
-    if (rebuilt || walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
+    // The wall candidates are those near a wall at the references: listed above after a re-listing, and
+    // again here after a wall was set or removed.
+    if (!rebuilt && walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
   }
   const ContactContext ctx = context();
   if (ctx.patch) {
