@@ -170,7 +170,8 @@ void Solver::Impl::computeForces() {
     // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
     // moved past half the skin are re-listed (broad/verlet_list.h).
     const bool full = need_rebuild;
-    const bool rebuilt = full || list.needsRebuild(w, params.skin_m, threads);
+    const bool rebuilt = full || (drift_known ? drift_moved : list.needsRebuild(w, params.skin_m, threads));
+    drift_known = false;
     if (rebuilt) {
       StageTimer tr(stats.rebuild_s);
       ++stats.rebuilds;
@@ -182,15 +183,18 @@ void Solver::Impl::computeForces() {
         relisted = list.rebuildMoved(w, params.skin_m, threads);
       if (relisted < w.size()) ++stats.partial_rebuilds;
       stats.relisted_grains += relisted;
+      // The wall candidates first: the sphere split weighs them into its blocks (ContactStore::adopt).
+      walls.listCandidates(w, list.xRef(), params.skin_m);
       const ContactMaterial& m = params.grain_grain;
       store.adopt(
-          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); },
-          threads > 1);
+          w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads,
+          w.shape == GrainShape::kSphere ? &walls.candidates() : nullptr);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
-    // After the re-listing: the wall candidates are those near a wall at the new references.
-    if (rebuilt || walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
+    // The wall candidates are those near a wall at the references: listed above after a re-listing, and
+    // again here after a wall was set or removed.
+    if (!rebuilt && walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
   }
   const ContactContext ctx = context();
   if (ctx.patch) {
@@ -199,15 +203,26 @@ void Solver::Impl::computeForces() {
   }
   GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
   FailureNote pair_failure, wall_failure;
+  // Spheres on the split (GrainContacts::splits) without a rough floor: each thread adds the walls to its
+  // own grains in the contacts' region, once their pair forces are complete; a grain's walls still come
+  // after its pairs, floor then tube, so the same bits, and one parallel region fewer a step (the walls'
+  // time then counts in the contacts stage). Rejected with the rough floor: its lattice loop is its own.
+  const bool walls_in_pairs = !rough.present() && GrainContacts::splits(w, store, ctx);
+  if (walls_in_pairs) wall_notes.assign(threads, FailureNote{});
+  auto walls_fn = [&](int t, int lo, int hi) { walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]); };
+  const GrainBlockFn walls_of(walls_fn);
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure);
+    const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure,
+                                        walls_in_pairs ? &walls_of : nullptr);
     pairs.gather(w, store, params.grain_grain, ctx, parts);
     stats.active_contacts = c.active;
     stats.max_springs_per_pair = c.max_springs;
     stats.feature_evals += c.evals;
   }
-  {
+  if (walls_in_pairs) {
+    for (const FailureNote& n : wall_notes) wall_failure.merge(n);
+  } else {
     StageTimer t(stats.stage_s[SolverStats::kWalls]);
     // The rough floor first: it is the floor, and the serial order is floor, then tube.
     if (rough.present()) stats.floor_site_evals += rough.evaluate(w, ctx, parts, wall_failure);
@@ -260,8 +275,19 @@ bool Solver::step() {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
     // Spheres: the first half resets the forces in its pass (one pass over the grains fewer).
     const bool fold = s.w.shape == GrainShape::kSphere;
-    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr);
+    // Spheres on more than one thread: the list's rebuild test in the drift's pass too (DriftTest), when
+    // the list is current (need_rebuild rebuilds anyway; x_ref may not match a world edited by hand). On
+    // one thread the separate pass (VerletList::needsRebuild, which stops at the first grain past) costs
+    // fewer instructions than a test per grain in the drift, and there is no region to save.
+    const double half = 0.5 * s.params.skin_m;
+    DriftTest drift{s.list.xRef().data(), half * half};
+    const bool test = fold && s.threads > 1 && !s.need_rebuild &&
+                      s.list.xRef().size() == static_cast<std::size_t>(s.w.size());
+    integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr,
+                       test ? &drift : nullptr);
     s.forces_reset = fold;
+    s.drift_known = test;
+    s.drift_moved = drift.moved;
   }
   s.computeForces();
   {
