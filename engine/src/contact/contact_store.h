@@ -4,6 +4,7 @@
 // broad phase and moves the histories over by a sorted merge on (grain pair, feature key): no hashing.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -18,14 +19,15 @@ namespace runout::engine {
 
 /// A grain pair of the list with its sphere histories.
 struct GrainPair {
-  int a, b;        ///< a < b
-  int begin, end;  ///< FeaturePair range (polyhedra)
-  Vec3 xi;         ///< spheres: tangential history [m]
-  Vec3 roll;       ///< spheres: rolling history [rad]
-  bool touching;   ///< some feature touched at the last step (its histories may be non-zero)
-  double d0_min;   ///< polyhedra: smallest feature distance d0 at the last rebuild [m]; spheres: rSum()
-  double m_eff;    ///< m_a m_b / (m_a + m_b) [kg]
-  double g_n;      ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
+  int a, b;         ///< a < b
+  int begin, end;   ///< FeaturePair range (polyhedra)
+  Vec3 xi;          ///< spheres: tangential history [m]
+  Vec3 roll;        ///< spheres: rolling history [rad]
+  bool touching;    ///< some feature touched at the last step (its histories may be non-zero)
+  int block_begin;  ///< polyhedra: the pair's first feature block (ContactStore::block_d0)
+  double d0_min;    ///< polyhedra: smallest feature distance d0 at the last rebuild [m]; spheres: rSum()
+  double m_eff;     ///< m_a m_b / (m_a + m_b) [kg]
+  double g_n;       ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
   // The patch law has no rolling slot, so its twist spring (law::patchTwist) keeps its history in `roll`:
   // the angle [rad] and the stiffness it was stored with [N m/rad]. Two fields of their own would add 16
   // bytes to every sphere pair (0.91 -> 0.99 KiB a grain at 9e4 spheres, docs/engine.md 17).
@@ -86,6 +88,17 @@ class ContactStore {
   std::vector<std::uint8_t> feat_touch;      ///< bit 0: touched at the last evaluation (xi may be non-zero)
   std::vector<std::array<int, 2>> feat_ref;  ///< (fa, fb) of each feature pair
   std::vector<std::uint8_t> feat_type;       ///< FeaturePairType of each feature pair
+  // Feature blocks: each pair's range cut into runs of kFeatureBlock (the last one shorter), pair k's
+  // blocks from pairs[k].block_begin. The contact loop tests a block before its features: a block whose
+  // block_d0 (the float minimum of its feat_d0) is at least the pair's slack holds no feature the loop
+  // would evaluate, and when its block_touch (the OR of its feat_touch) is 0 none whose history it would
+  // reset, so skipping it whole takes the same decisions as the per-feature test, and the same bits.
+  // block_touch stays that OR because only adopt() and the contact loop write feat_touch, and both
+  // rewrite the block's byte with it. Packed example column: 3,520 pairs of ~99 feature pairs each, of
+  // which ~8 are evaluated per step (docs/patch-contacts.md 5).
+  static constexpr int kFeatureBlock = 8;
+  std::vector<float> block_d0;            ///< min of feat_d0 over each block [m]
+  std::vector<std::uint8_t> block_touch;  ///< OR of feat_touch over each block
 
   std::vector<PairForce> force;      ///< (npair) the last evaluation's forces
   std::vector<std::uint8_t> active;  ///< (npair) 1: the pair touched and its slot holds its force
@@ -113,7 +126,7 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     const ListedPair& p = lp[k];
     const double m_eff = w.mass[p.a] * w.mass[p.b] / (w.mass[p.a] + w.mass[p.b]);
     const double d0 = sphere ? w.radius[p.a] + w.radius[p.b] : p.d0_min;  // GrainPair::rSum
-    pairs[k] = {p.a, p.b, p.begin, p.end, Vec3::Zero(), Vec3::Zero(), false, d0, m_eff, g_n_of(m_eff)};
+    pairs[k] = {p.a, p.b, p.begin, p.end, Vec3::Zero(), Vec3::Zero(), false, 0, d0, m_eff, g_n_of(m_eff)};
   }
   features.resize(lf.size());
   for (std::size_t f = 0; f < lf.size(); ++f)
@@ -153,6 +166,22 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     float d = static_cast<float>(features[f].d0);
     if (static_cast<double>(d) > features[f].d0) d = std::nextafter(d, 0.0f);  // conservative: round down
     feat_d0[f] = d;
+  }
+  block_d0.clear();
+  block_touch.clear();
+  for (GrainPair& p : pairs) {
+    p.block_begin = static_cast<int>(block_d0.size());
+    for (int f0 = p.begin; f0 < p.end; f0 += kFeatureBlock) {
+      const int f1 = std::min(f0 + kFeatureBlock, p.end);
+      float lo = feat_d0[f0];
+      std::uint8_t any = 0;
+      for (int f = f0; f < f1; ++f) {
+        lo = std::min(lo, feat_d0[f]);
+        any |= feat_touch[f];
+      }
+      block_d0.push_back(lo);
+      block_touch.push_back(any);
+    }
   }
   active.assign(pairs.size(), 0);
   slots = with_slots;

@@ -240,35 +240,56 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
         continue;
       }
       // Pass 1: closest points of every listed feature pair that may touch; count the touching ones.
+      // By blocks of kFeatureBlock feature pairs (ContactStore::block_d0 has the argument): a block at
+      // least `slack` away whose features touched nothing at the last step is passed over whole; the
+      // others go feature by feature as before, in list order (the touch order, hence the sums, unchanged).
       touch.clear();
       const double r2 = r_sum * r_sum;
-      for (int f = p.begin; f < p.end; ++f) {
-        if (store.feat_d0[f] >= slack) {
-          if (store.feat_touch[f]) {
-            store.features[f].xi.setZero();
-            store.feat_touch[f] = 0;
+      int blk = p.block_begin;
+      for (int f0 = p.begin; f0 < p.end; f0 += ContactStore::kFeatureBlock, ++blk) {
+        const int f1 = std::min(f0 + ContactStore::kFeatureBlock, p.end);
+        if (store.block_d0[blk] >= slack) {
+          if (store.block_touch[blk]) {
+            for (int f = f0; f < f1; ++f)
+              if (store.feat_touch[f]) {
+                store.features[f].xi.setZero();
+                store.feat_touch[f] = 0;
+              }
+            store.block_touch[blk] = 0;
           }
           continue;
         }
-        const auto [fa, fb] = store.feat_ref[f];
-        ++evals;
-        Vec3 ca, cb;
-        const bool may_touch = featureClosestPoints(s, vw, nw, store.feat_type[f], fa, fb, r_sum, ca, cb);
-        if (!may_touch) {
-          if (store.feat_touch[f]) {
+        std::uint8_t any = 0;  // the block's new OR of feat_touch: only a touching feature sets its flag
+        for (int f = f0; f < f1; ++f) {
+          if (store.feat_d0[f] >= slack) {
+            if (store.feat_touch[f]) {
+              store.features[f].xi.setZero();
+              store.feat_touch[f] = 0;
+            }
+            continue;
+          }
+          const auto [fa, fb] = store.feat_ref[f];
+          ++evals;
+          Vec3 ca, cb;
+          const bool may_touch = featureClosestPoints(s, vw, nw, store.feat_type[f], fa, fb, r_sum, ca, cb);
+          if (!may_touch) {
+            if (store.feat_touch[f]) {
+              store.features[f].xi.setZero();
+              store.feat_touch[f] = 0;
+            }
+            continue;
+          }
+          const double d2 = (cb - ca).squaredNorm();
+          if (d2 < r2) {
+            touch.push_back({f, ca, cb, d2, store.feat_touch[f] == 0});
+            store.feat_touch[f] = 1;
+            any = 1;
+          } else if (store.feat_touch[f]) {
             store.features[f].xi.setZero();
             store.feat_touch[f] = 0;
           }
-          continue;
         }
-        const double d2 = (cb - ca).squaredNorm();
-        if (d2 < r2) {
-          touch.push_back({f, ca, cb, d2, store.feat_touch[f] == 0});
-          store.feat_touch[f] = 1;
-        } else if (store.feat_touch[f]) {
-          store.features[f].xi.setZero();
-          store.feat_touch[f] = 0;
-        }
+        store.block_touch[blk] = any;
       }
       const int springs = static_cast<int>(touch.size());
       p.touching = springs > 0;
