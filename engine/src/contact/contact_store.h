@@ -95,7 +95,9 @@ class ContactStore {
   // reset, so skipping it whole takes the same decisions as the per-feature test, and the same bits.
   // block_touch stays that OR because only adopt() and the contact loop write feat_touch, and both
   // rewrite the block's byte with it. Packed example column: 3,520 pairs of ~99 feature pairs each, of
-  // which ~8 are evaluated per step (docs/patch-contacts.md 5).
+  // which ~8 are evaluated per step; blocks of 8 take Solver::step from 31,937 to 26,867 Ir per
+  // particle-step (callgrind). Rejected: blocks of 4 (27,440) and of 16 (27,451); a cull of the list
+  // build, which lists only pairs within the reach by exact distance already (docs/patch-contacts.md 5a).
   static constexpr int kFeatureBlock = 8;
   std::vector<float> block_d0;            ///< min of feat_d0 over each block [m]
   std::vector<std::uint8_t> block_touch;  ///< OR of feat_touch over each block
