@@ -81,6 +81,15 @@ inline GoldenCase goldenVoronoi() {
   return c;
 }
 
+/// The Voronoi golden column under the patch law (docs/patch-contacts.md): the same scene and steps, so the
+/// tube settles it into a packing (the packed phase that the patch manifold's caches and clips serve) before
+/// the release. Pins the patch manifold's bits: a speed change in its geometry must keep this hash.
+inline GoldenCase goldenVoronoiPatch() {
+  GoldenCase c = goldenVoronoi();
+  c.scene.params.contact_model = ContactModel::kPatch;
+  return c;
+}
+
 inline GoldenCase goldenSpheres() {
   ColumnDef def;
   def.model = GrainShape::kSphere;

@@ -33,6 +33,11 @@ TEST(GoldenTrajectory, Voronoi) {
   expectHash(runGolden(goldenVoronoi()), kVoronoiHash, "Voronoi golden column");
 }
 
+TEST(GoldenTrajectory, VoronoiPatch) {
+  expectHash(runGolden(goldenVoronoiPatch()), kVoronoiPatchHash,
+             "Voronoi golden column, contact_model patch");
+}
+
 TEST(GoldenTrajectory, Spheres) {
   expectHash(runGolden(goldenSpheres()), kSphereHash, "sphere golden column");
 }

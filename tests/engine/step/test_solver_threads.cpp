@@ -35,6 +35,10 @@ TEST(Threads, VoronoiGoldenOnAnyThreadCount) {
   goldenOnThreads(goldenVoronoi, kVoronoiHash, "Voronoi golden column");
 }
 
+TEST(Threads, VoronoiPatchGoldenOnAnyThreadCount) {
+  goldenOnThreads(goldenVoronoiPatch, kVoronoiPatchHash, "Voronoi golden column, contact_model patch");
+}
+
 TEST(Threads, SpheresGoldenOnAnyThreadCount) {
   goldenOnThreads(goldenSpheres, kSphereHash, "sphere golden column");
 }
