@@ -36,10 +36,20 @@ struct Polygon2 {
 /// face inside the other's edges, the overlap positive everywhere).
 [[gnu::always_inline]] inline bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g,
                                                  Polygon2& out) {
+  // f for two vertices at a time, each lane the arithmetic of c0 + g.dot(p) (g.x p.x + g.y p.y, then c0),
+  // so the compiler can pair the lanes in one SSE register; the same bits as one vertex at a time.
   std::array<double, kPatchMaxPolygon> f;
+  const double gx = g.x(), gy = g.y();
   bool outside = false;
-  for (int k = 0; k < in.n; ++k) {
-    f[k] = c0 + g.dot(in.p[k]);
+  int k = 0;
+  for (; k + 1 < in.n; k += 2) {
+    const Eigen::Array2d x(in.p[k].x(), in.p[k + 1].x()), y(in.p[k].y(), in.p[k + 1].y());
+    const Eigen::Array2d fk = c0 + (gx * x + gy * y);
+    Eigen::Map<Eigen::Array2d>{&f[k]} = fk;
+    outside |= (fk < 0.0).any();
+  }
+  if (k < in.n) {
+    f[k] = c0 + (gx * in.p[k].x() + gy * in.p[k].y());
     outside |= f[k] < 0.0;
   }
   if (!outside) return false;
@@ -50,21 +60,29 @@ struct Polygon2 {
   double f_prev = f[in.n - 1];
   Vec2 prev = in.p[in.n - 1];
   if (2 * in.n <= kPatchMaxPolygon) {
-    for (int k = 0; k < in.n; ++k) {
+    // A crossing needs f_prev and f_cur of strictly opposite signs, so (f_prev < 0) != (f_cur < 0) is
+    // necessary; it gates the exact test, which most vertices then skip. Each vertex is stored at out.p[m]
+    // whether kept or not and m advances only when it is kept (below half the capacity the slot exists):
+    // the same output, with one comparison and no branch for the kept/dropped choice.
+    bool neg_prev = f_prev < 0.0;
+    for (k = 0; k < in.n; ++k) {
       const Vec2& cur = in.p[k];
       const double f_cur = f[k];
-      if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
+      const bool neg_cur = f_cur < 0.0;
+      if (neg_prev != neg_cur && ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0))) {
         const double t = f_prev / (f_prev - f_cur);
         out.p[m++] = prev + t * (cur - prev);
       }
-      if (f_cur >= 0.0) out.p[m++] = cur;
+      out.p[m] = cur;
+      m += f_cur >= 0.0;
       prev = cur;
       f_prev = f_cur;
+      neg_prev = neg_cur;
     }
     out.n = m;
     return true;
   }
-  for (int k = 0; k < in.n; ++k) {
+  for (k = 0; k < in.n; ++k) {
     const Vec2& cur = in.p[k];
     const double f_cur = f[k];
     if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
@@ -80,12 +98,18 @@ struct Polygon2 {
 }
 
 /// Ping-pong pair of polygon buffers: clip() leaves the result in cur() and swaps only when the clip wrote.
+/// The two as pointers (an index into buf made every clip multiply it by the buffer's size).
 struct ClipBuffers {
   Polygon2 buf[2];
-  int c = 0;
-  Polygon2& cur() { return buf[c]; }
+  Polygon2* in = &buf[0];
+  Polygon2* out = &buf[1];
+  ClipBuffers() = default;
+  ClipBuffers(const ClipBuffers&) = delete;
+  ClipBuffers& operator=(const ClipBuffers&) = delete;
+  void reset() { in = &buf[0], out = &buf[1]; }
+  Polygon2& cur() { return *in; }
   void clip(double c0, const Vec2& g) {
-    if (buf[c].n > 0 && clipHalfPlane(buf[c], c0, g, buf[1 - c])) c = 1 - c;
+    if (in->n > 0 && clipHalfPlane(*in, c0, g, *out)) std::swap(in, out);
   }
 };
 
@@ -229,18 +253,22 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   // A's ring is CCW about na ~ n; B's is CCW about nb ~ -n, so it is reversed to be CCW about n.
   const int a0 = sa.face_begin[fa], na_v = sa.face_begin[fa + 1] - a0;
   const int b0 = sb.face_begin[fb], nb_v = sb.face_begin[fb + 1] - b0;
+  // (d.u, d.w) of d = vertex - o as one pair: columns (u_i, w_i), each lane ((d_x u_x + d_y u_y) + d_z u_z),
+  // the order of Eigen's 3-vector dot in this build, so the same bits as d.dot(u), d.dot(w) one at a time
+  // (the Voronoi patch golden hash pins it) in half the multiplications' instructions.
+  const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
+  auto project = [&](const Vec3& v) {
+    const Vec3 d = v - fr.o;
+    return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z);
+  };
   std::array<Vec2, kPatchMaxFaceVerts> ring_a;
-  for (int k = 0; k < na_v; ++k) {
-    const Vec3 d = a.vert[sa.face_vert[a0 + k]] - fr.o;
-    ring_a[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
-  }
-  clip.c = 0;
-  Polygon2& ring_b = clip.buf[0];
+  for (int k = 0; k < na_v; ++k) ring_a[k] = project(a.vert[sa.face_vert[a0 + k]]);
+  clip.reset();
+  Polygon2& ring_b = clip.cur();
   ring_b.n = nb_v;
   double r2_b = 0.0;  // largest |p|^2 on B's ring: the clipped polygon lies in that disc about o
   for (int k = 0; k < nb_v; ++k) {
-    const Vec3 d = b.vert[sb.face_vert[b0 + nb_v - 1 - k]] - fr.o;
-    ring_b.p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+    ring_b.p[k] = project(b.vert[sb.face_vert[b0 + nb_v - 1 - k]]);
     r2_b = std::max(r2_b, ring_b.p[k].squaredNorm());
   }
   for (int k = 0; k < na_v; ++k) {
