@@ -241,8 +241,11 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   // Height along n of A's face plane at o + p: na.(c_a - o - p.x u - p.y w) / cna; B's likewise.
   const double ha0 = na.dot(a.face_center[fa] - fr.o) / cna;
   const double hb0 = nb.dot(b.face_center[fb] - fr.o) / cnb;
-  const Vec2 hag(-na.dot(fr.u) / cna, -na.dot(fr.w) / cna);
-  const Vec2 hbg(-nb.dot(fr.u) / cnb, -nb.dot(fr.w) / cnb);
+  // (n.u, n.w) as one lane pair, the projection's arithmetic below: the same bits as the two dots.
+  const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
+  auto dotUW = [&](const Vec3& d) { return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z); };
+  const Vec2 hag = -dotUW(na) / cna;
+  const Vec2 hbg = -dotUW(nb) / cnb;
   const double top0 = ha0 + ra / cna;  // A's dilated surface
   const double bot0 = hb0 + rb / cnb;  // B's dilated surface (cnb < 0: below B's face)
   fr.d0 = top0 - bot0;
@@ -256,11 +259,7 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   // (d.u, d.w) of d = vertex - o as one pair: columns (u_i, w_i), each lane ((d_x u_x + d_y u_y) + d_z u_z),
   // the order of Eigen's 3-vector dot in this build, so the same bits as d.dot(u), d.dot(w) one at a time
   // (the Voronoi patch golden hash pins it) in half the multiplications' instructions.
-  const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
-  auto project = [&](const Vec3& v) {
-    const Vec3 d = v - fr.o;
-    return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z);
-  };
+  auto project = [&](const Vec3& v) { return dotUW(v - fr.o); };
   std::array<Vec2, kPatchMaxFaceVerts> ring_a;
   for (int k = 0; k < na_v; ++k) ring_a[k] = project(a.vert[sa.face_vert[a0 + k]]);
   clip.reset();
