@@ -36,20 +36,14 @@ struct Polygon2 {
 /// face inside the other's edges, the overlap positive everywhere).
 [[gnu::always_inline]] inline bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g,
                                                  Polygon2& out) {
-  // f for two vertices at a time, each lane the arithmetic of c0 + g.dot(p) (g.x p.x + g.y p.y, then c0),
-  // so the compiler can pair the lanes in one SSE register; the same bits as one vertex at a time.
+  // Rejected (docs/patch-contacts.md 9, fourth sitting): f for two vertices per step in one register pair,
+  // and a second pass gated on (f_prev < 0) != (f_cur < 0) with a branch-free keep. Bitwise the same and
+  // 0.75 % fewer instructions in the packed column, but 2-3 % more CPU time in concurrent A/B runs
+  // (cachegrind's branch model: 11-31 % more mispredicts in clipFacePair); this loop's branches are cheaper.
   std::array<double, kPatchMaxPolygon> f;
-  const double gx = g.x(), gy = g.y();
   bool outside = false;
-  int k = 0;
-  for (; k + 1 < in.n; k += 2) {
-    const Eigen::Array2d x(in.p[k].x(), in.p[k + 1].x()), y(in.p[k].y(), in.p[k + 1].y());
-    const Eigen::Array2d fk = c0 + (gx * x + gy * y);
-    Eigen::Map<Eigen::Array2d>{&f[k]} = fk;
-    outside |= (fk < 0.0).any();
-  }
-  if (k < in.n) {
-    f[k] = c0 + (gx * in.p[k].x() + gy * in.p[k].y());
+  for (int k = 0; k < in.n; ++k) {
+    f[k] = c0 + g.dot(in.p[k]);
     outside |= f[k] < 0.0;
   }
   if (!outside) return false;
@@ -60,29 +54,21 @@ struct Polygon2 {
   double f_prev = f[in.n - 1];
   Vec2 prev = in.p[in.n - 1];
   if (2 * in.n <= kPatchMaxPolygon) {
-    // A crossing needs f_prev and f_cur of strictly opposite signs, so (f_prev < 0) != (f_cur < 0) is
-    // necessary; it gates the exact test, which most vertices then skip. Each vertex is stored at out.p[m]
-    // whether kept or not and m advances only when it is kept (below half the capacity the slot exists):
-    // the same output, with one comparison and no branch for the kept/dropped choice.
-    bool neg_prev = f_prev < 0.0;
-    for (k = 0; k < in.n; ++k) {
+    for (int k = 0; k < in.n; ++k) {
       const Vec2& cur = in.p[k];
       const double f_cur = f[k];
-      const bool neg_cur = f_cur < 0.0;
-      if (neg_prev != neg_cur && ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0))) {
+      if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
         const double t = f_prev / (f_prev - f_cur);
         out.p[m++] = prev + t * (cur - prev);
       }
-      out.p[m] = cur;
-      m += f_cur >= 0.0;
+      if (f_cur >= 0.0) out.p[m++] = cur;
       prev = cur;
       f_prev = f_cur;
-      neg_prev = neg_cur;
     }
     out.n = m;
     return true;
   }
-  for (k = 0; k < in.n; ++k) {
+  for (int k = 0; k < in.n; ++k) {
     const Vec2& cur = in.p[k];
     const double f_cur = f[k];
     if ((f_prev < 0.0 && f_cur > 0.0) || (f_prev > 0.0 && f_cur < 0.0)) {
