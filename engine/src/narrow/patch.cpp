@@ -36,6 +36,10 @@ struct Polygon2 {
 /// face inside the other's edges, the overlap positive everywhere).
 [[gnu::always_inline]] inline bool clipHalfPlane(const Polygon2& in, double c0, const Vec2& g,
                                                  Polygon2& out) {
+  // Rejected (docs/patch-contacts.md 9, fourth sitting): f for two vertices per step in one register pair,
+  // and a second pass gated on (f_prev < 0) != (f_cur < 0) with a branch-free keep. Bitwise the same and
+  // 0.75 % fewer instructions in the packed column, but 2-3 % more CPU time in concurrent A/B runs
+  // (cachegrind's branch model: 11-31 % more mispredicts in clipFacePair); this loop's branches are cheaper.
   std::array<double, kPatchMaxPolygon> f;
   bool outside = false;
   for (int k = 0; k < in.n; ++k) {
@@ -80,12 +84,18 @@ struct Polygon2 {
 }
 
 /// Ping-pong pair of polygon buffers: clip() leaves the result in cur() and swaps only when the clip wrote.
+/// The two as pointers (an index into buf made every clip multiply it by the buffer's size).
 struct ClipBuffers {
   Polygon2 buf[2];
-  int c = 0;
-  Polygon2& cur() { return buf[c]; }
+  Polygon2* in = &buf[0];
+  Polygon2* out = &buf[1];
+  ClipBuffers() = default;
+  ClipBuffers(const ClipBuffers&) = delete;
+  ClipBuffers& operator=(const ClipBuffers&) = delete;
+  void reset() { in = &buf[0], out = &buf[1]; }
+  Polygon2& cur() { return *in; }
   void clip(double c0, const Vec2& g) {
-    if (buf[c].n > 0 && clipHalfPlane(buf[c], c0, g, buf[1 - c])) c = 1 - c;
+    if (in->n > 0 && clipHalfPlane(*in, c0, g, *out)) std::swap(in, out);
   }
 };
 
@@ -217,8 +227,11 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   // Height along n of A's face plane at o + p: na.(c_a - o - p.x u - p.y w) / cna; B's likewise.
   const double ha0 = na.dot(a.face_center[fa] - fr.o) / cna;
   const double hb0 = nb.dot(b.face_center[fb] - fr.o) / cnb;
-  const Vec2 hag(-na.dot(fr.u) / cna, -na.dot(fr.w) / cna);
-  const Vec2 hbg(-nb.dot(fr.u) / cnb, -nb.dot(fr.w) / cnb);
+  // (n.u, n.w) as one lane pair, the projection's arithmetic below: the same bits as the two dots.
+  const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
+  auto dotUW = [&](const Vec3& d) { return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z); };
+  const Vec2 hag = -dotUW(na) / cna;
+  const Vec2 hbg = -dotUW(nb) / cnb;
   const double top0 = ha0 + ra / cna;  // A's dilated surface
   const double bot0 = hb0 + rb / cnb;  // B's dilated surface (cnb < 0: below B's face)
   fr.d0 = top0 - bot0;
@@ -229,18 +242,18 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   // A's ring is CCW about na ~ n; B's is CCW about nb ~ -n, so it is reversed to be CCW about n.
   const int a0 = sa.face_begin[fa], na_v = sa.face_begin[fa + 1] - a0;
   const int b0 = sb.face_begin[fb], nb_v = sb.face_begin[fb + 1] - b0;
+  // (d.u, d.w) of d = vertex - o as one pair: columns (u_i, w_i), each lane ((d_x u_x + d_y u_y) + d_z u_z),
+  // the order of Eigen's 3-vector dot in this build, so the same bits as d.dot(u), d.dot(w) one at a time
+  // (the Voronoi patch golden hash pins it) in half the multiplications' instructions.
+  auto project = [&](const Vec3& v) { return dotUW(v - fr.o); };
   std::array<Vec2, kPatchMaxFaceVerts> ring_a;
-  for (int k = 0; k < na_v; ++k) {
-    const Vec3 d = a.vert[sa.face_vert[a0 + k]] - fr.o;
-    ring_a[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
-  }
-  clip.c = 0;
-  Polygon2& ring_b = clip.buf[0];
+  for (int k = 0; k < na_v; ++k) ring_a[k] = project(a.vert[sa.face_vert[a0 + k]]);
+  clip.reset();
+  Polygon2& ring_b = clip.cur();
   ring_b.n = nb_v;
   double r2_b = 0.0;  // largest |p|^2 on B's ring: the clipped polygon lies in that disc about o
   for (int k = 0; k < nb_v; ++k) {
-    const Vec3 d = b.vert[sb.face_vert[b0 + nb_v - 1 - k]] - fr.o;
-    ring_b.p[k] = Vec2(d.dot(fr.u), d.dot(fr.w));
+    ring_b.p[k] = project(b.vert[sb.face_vert[b0 + nb_v - 1 - k]]);
     r2_b = std::max(r2_b, ring_b.p[k].squaredNorm());
   }
   for (int k = 0; k < na_v; ++k) {
