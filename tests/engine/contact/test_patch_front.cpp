@@ -54,24 +54,52 @@ World columnCells(std::uint64_t seed) {
   return scene.world;
 }
 
+/// A built column released at rest with the energy account on: the tube removed, every grain still, the
+/// account primed (the common start of the column diagnostics below).
+struct ReleasedColumn {
+  ColumnScene scene;
+  Solver solver;
+  explicit ReleasedColumn(const ColumnDef& def)
+      : scene(withEnergy(buildColumn(def))), solver(scene.world, scene.params) {
+    World& w = scene.world;
+    solver.removeTube();
+    for (int i = 0; i < w.size(); ++i) w.v[i].setZero(), w.L[i].setZero();
+    updateAngularVelocity(w);
+    solver.startEnergyAccount();
+  }
+  static ColumnScene withEnergy(ColumnScene s) {
+    s.params.track_energy = true;
+    return s;
+  }
+};
+
+/// The core of grain g of `cells` in its body frame (vertices and face rings).
+ConvexPolyhedron cellCore(const World& cells, int g) {
+  const ShapeTable& s = cells.shapes;
+  ConvexPolyhedron core;
+  for (int v = s.vert_begin[g]; v < s.vert_begin[g + 1]; ++v) core.vertices.push_back(s.vert_body[v]);
+  for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
+    std::vector<int> ring;
+    for (int k = s.face_vert_begin[f]; k < s.face_vert_begin[f + 1]; ++k)
+      ring.push_back(s.face_vert[k] - s.vert_begin[g]);
+    core.faces.push_back(ring);
+  }
+  return core;
+}
+
+/// Adds grain g of `cells` to w at x, turned by q.
+void addCell(World& w, const World& cells, int g, const Quat& q, const Vec3& x) {
+  addPolyGrain(w, cellCore(cells, g), cells.radius[g], cells.mass[g], cells.inertia[g], x, q,
+               cells.volume[g]);
+}
+
 /// Grain i of `cells` alone, turned by q, its lowest dilated point at height -1e-7 m (just touching).
 World lone(const World& cells, int i, const Quat& q) {
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
-  const ShapeTable& s = cells.shapes;
-  ConvexPolyhedron core;
-  const int sh = i;
-  for (int v = s.vert_begin[sh]; v < s.vert_begin[sh + 1]; ++v) core.vertices.push_back(s.vert_body[v]);
-  for (int f = s.face_begin[sh]; f < s.face_begin[sh + 1]; ++f) {
-    std::vector<int> ring;
-    for (int k = s.face_vert_begin[f]; k < s.face_vert_begin[f + 1]; ++k)
-      ring.push_back(s.face_vert[k] - s.vert_begin[sh]);
-    core.faces.push_back(ring);
-  }
   double zmin = 1e9;
-  for (const Vec3& v : core.vertices) zmin = std::min(zmin, (q * v).z());
-  addPolyGrain(w, core, cells.radius[i], cells.mass[i], cells.inertia[i], Vec3(0, 0, -zmin + cells.radius[i]),
-               q, cells.volume[i]);
+  for (const Vec3& v : cellCore(cells, i).vertices) zmin = std::min(zmin, (q * v).z());
+  addCell(w, cells, i, q, Vec3(0, 0, -zmin + cells.radius[i]));
   updateWorldGeometry(w);
   return w;
 }
@@ -172,14 +200,10 @@ void columnTracks(ContactModel model, std::uint64_t seed) {
   def.contact_model = model;
   def.seed = seed;
   def.t_max_s = 1.0;
-  ColumnScene scene = buildColumn(def);
-  World& w = scene.world;
-  scene.params.track_energy = true;
-  Solver solver(w, scene.params);
-  solver.removeTube();
-  for (int i = 0; i < w.size(); ++i) w.v[i].setZero(), w.L[i].setZero();
-  updateAngularVelocity(w);
-  solver.startEnergyAccount();
+  ReleasedColumn col(def);
+  const ColumnScene& scene = col.scene;
+  World& w = col.scene.world;
+  Solver& solver = col.solver;
   const double dt = scene.params.dt_s;
   const int every = static_cast<int>(std::lround(0.005 / dt));
   std::vector<std::vector<std::array<double, 4>>> track(w.size());
@@ -253,18 +277,7 @@ double pairImpact(const World& cells, int i, int j, const Quat& qa, const Quat& 
                   ContactModel model, double e, double mu, int* touched) {
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
-  auto add = [&](int g, const Quat& q, const Vec3& x) {
-    const ShapeTable& s = cells.shapes;
-    ConvexPolyhedron core;
-    for (int vv = s.vert_begin[g]; vv < s.vert_begin[g + 1]; ++vv) core.vertices.push_back(s.vert_body[vv]);
-    for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
-      std::vector<int> ring;
-      for (int k = s.face_vert_begin[f]; k < s.face_vert_begin[f + 1]; ++k)
-        ring.push_back(s.face_vert[k] - s.vert_begin[g]);
-      core.faces.push_back(ring);
-    }
-    addPolyGrain(w, core, cells.radius[g], cells.mass[g], cells.inertia[g], x, q, cells.volume[g]);
-  };
+  auto add = [&](int g, const Quat& q, const Vec3& x) { addCell(w, cells, g, q, x); };
   const Vec3 o(0.01, 0.01, 0.01);
   add(i, qa, o);
   updateWorldGeometry(w);
@@ -415,18 +428,7 @@ double neighbourImpact(const World& cells, int i, int j, double v, double vt, Co
   World w;
   w.shape = GrainShape::kSpheroPolyhedron;
   const Vec3 o(0.02, 0.02, 0.02);
-  auto add = [&](int g, const Vec3& x) {
-    const ShapeTable& s = cells.shapes;
-    ConvexPolyhedron core;
-    for (int vv = s.vert_begin[g]; vv < s.vert_begin[g + 1]; ++vv) core.vertices.push_back(s.vert_body[vv]);
-    for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
-      std::vector<int> ring;
-      for (int k = s.face_vert_begin[f]; k < s.face_vert_begin[f + 1]; ++k)
-        ring.push_back(s.face_vert[k] - s.vert_begin[g]);
-      core.faces.push_back(ring);
-    }
-    addPolyGrain(w, core, cells.radius[g], cells.mass[g], cells.inertia[g], x, cells.q[g], cells.volume[g]);
-  };
+  auto add = [&](int g, const Vec3& x) { addCell(w, cells, g, cells.q[g], x); };
   const Vec3 dx = cells.x[j] - cells.x[i];
   const Vec3 n = dx.normalized();
   Vec3 t = n.cross(Vec3::UnitZ());
@@ -563,14 +565,10 @@ TEST(PatchFront, RoughSmallColumn) {
   def.floor = FloorKind::kRough;
   def.contact_model = ContactModel::kPatch;
   def.seed = 3;
-  ColumnScene scene = buildColumn(def);
-  World& w = scene.world;
-  scene.params.track_energy = true;
-  Solver solver(w, scene.params);
-  solver.removeTube();
-  for (int i = 0; i < w.size(); ++i) w.v[i].setZero(), w.L[i].setZero();
-  updateAngularVelocity(w);
-  solver.startEnergyAccount();
+  ReleasedColumn col(def);
+  const ColumnScene& scene = col.scene;
+  World& w = col.scene.world;
+  Solver& solver = col.solver;
   const double total0 = solver.energyBudget().total();
   const double pe0 = potentialEnergy(w);
   const double dt = scene.params.dt_s;
