@@ -409,7 +409,9 @@ def main(argv=None):
     tot = [sum(g[i] for g in by.values()) for i in range(4)]
     lines += ["| total | %d | %d | %d | %.2f |" % (tot[0], tot[1], tot[2], tot[3] / 3600), "",
               "Continue the campaign (resumable: finished points are never rerun): "
-              "`bench/campaign.py start %s && bench/campaign.py collect %s --top-up --wait`." % (
+              "`bench/campaign.py start %s && bench/campaign.py collect %s --top-up --wait`; the `patch-*` "
+              "groups run on a server of their own (`--data-dir out/campaign/paper-voronoi-patch`, "
+              "`--group patch-2.5 ...`: docs/validation/README.md, \"Which contact law\")." % (
                   os.path.relpath(os.path.abspath(args.spec), ROOT), os.path.relpath(os.path.abspath(args.spec), ROOT)), ""]
     for study in spec.get("studies", [{"name": "all", "title": "All runs", "where": {}}]):
         section, _ = study_section(spec, study, rows, cli, out_dir, args)
