@@ -24,8 +24,12 @@ add_executable(test_engine
 # engine/src: the law tests call the law slots (private headers) directly.
 target_include_directories(test_engine PRIVATE ${CMAKE_SOURCE_DIR}/engine/src)
 target_link_libraries(test_engine PRIVATE runout_engine GTest::gtest_main)
-# The prefix lets `ctest -R test_engine` select this suite.
-gtest_discover_tests(test_engine TEST_PREFIX "test_engine." PROPERTIES TIMEOUT 600)
+# The prefix lets `ctest -R test_engine` select this suite. OMP_WAIT_POLICY=PASSIVE: the thread tests run
+# 2, 3 and 8 threads while ctest runs two tests at once on a 2-core machine, and libgomp's default spinning
+# at each barrier then costs a time slice per region (Threads.SpheresGoldenOnAnyThreadCount took 32.7 s in a
+# clean-clone .ci/run, 4.7 s alone at load 3, 1.6 s passive). The bits do not depend on the wait policy.
+gtest_discover_tests(test_engine TEST_PREFIX "test_engine." PROPERTIES TIMEOUT 600 ENVIRONMENT
+                     "OMP_WAIT_POLICY=PASSIVE")
 
 # test_patch: the contact geometry of the patch law (engine/src/narrow/patch.h, a private header), alone so it
 # builds and runs without the solver tests.
