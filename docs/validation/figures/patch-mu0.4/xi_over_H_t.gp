@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} - α_{c∞}'
 set ylabel 'ξ / H_t'
 set title 'Displacement correlation length'
-plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 0.148434 * x**(0.478115) title sprintf('fit: ζ = %.2f', -0.478115)
+plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 0.152041 * x**(0.531923) title sprintf('fit: ζ = %.2f', -0.531923)
