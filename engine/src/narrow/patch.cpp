@@ -301,14 +301,16 @@ void zeroLinePull(const Polygon2& poly, const AreaMoments& m, const PatchFrame& 
                   PatchManifold& out) {
   const double gn = fr.dg.norm();
   if (!(gn > 0.0) || !(m.area > 0.0) || poly.n < 3) return;
+  // Each vertex's overlap once (this runs for every face patch of every step).
+  std::array<double, kPatchMaxPolygon> ov;
   double dmax = 0.0;
-  for (int k = 0; k < poly.n; ++k) dmax = std::max(dmax, fr.overlap(poly.p[k]));
+  for (int k = 0; k < poly.n; ++k) dmax = std::max(dmax, ov[k] = fr.overlap(poly.p[k]));
   // A vertex made by the clip lies on the line to round-off of d0 + dg . p, far below 1e-9 of the deepest.
   const double tol = 1e-9 * dmax;
   int k0 = -1;
   for (int k = 0; k < poly.n; ++k) {
     const int k1 = k + 1 == poly.n ? 0 : k + 1;
-    if (fr.overlap(poly.p[k]) <= tol && fr.overlap(poly.p[k1]) <= tol) {
+    if (ov[k] <= tol && ov[k1] <= tol) {
       k0 = k;
       break;
     }

@@ -42,7 +42,6 @@ struct ForceNetworkResult {
   double h_s_over_H_t() const { return H_t_m > 0.0 ? network.h_s_m / H_t_m : 0.0; }
 };
 
-/// Everything computed for one job.
 /// The run-out rules every run also reports (docs/results-format.md, `runout_sensitivity`): a histogram
 /// bin of half, one and two grain diameters, and P_dm thresholds of 1, 5 and 10 % of the peak.
 inline constexpr double kSensitivityBinRel[3] = {0.5, 1.0, 2.0};
@@ -50,6 +49,7 @@ inline constexpr double kSensitivityThreshold[3] = {0.01, 0.05, 0.10};
 inline constexpr const char* kSensitivityBinName[3] = {"bin_half_d", "bin_1d", "bin_2d"};
 inline constexpr const char* kSensitivityThresholdName[3] = {"thr_1pct", "thr_5pct", "thr_10pct"};
 
+/// Everything computed for one job.
 struct JobAnalysis {
   analysis::RunoutSettings runout_settings;  ///< dr = runout_bin_rel d, the configured threshold
   analysis::RunoutHistogram runout;          ///< final state
