@@ -120,11 +120,18 @@ def repo_path(spec, rel):
     return rel if os.path.isabs(rel) else os.path.join(ROOT, rel)
 
 
-def points(spec, groups=None):
-    """Every point of the spec as dicts {key, group, seed, config}, seed-major (module doc)."""
+def points(spec, groups=None, server_dir=None):
+    """Every point of the spec as dicts {key, group, seed, config}, seed-major (module doc). `server_dir`
+    (the data dir in use; None: every group): only the groups that run on that server. A group with a
+    `data_dir` (relative to the repository root) runs on that server only; the others on any server whose
+    data dir no group claims (out/campaign/NAME by default, or a --data-dir of one's own)."""
+    claimed = {group_dir(spec, g) for g in spec["groups"] if g.get("data_dir")}
     out = []
     for gi, g in enumerate(spec["groups"]):
         if groups and g["name"] not in groups:
+            continue
+        if server_dir is not None and (group_dir(spec, g) != server_dir if g.get("data_dir")
+                                       else server_dir in claimed):
             continue
         axes = list(g.get("axes", {}).items())
         seeds = g.get("seeds", spec.get("seeds", [1]))
@@ -201,6 +208,14 @@ def row_of(point, job, summary):
 
 def data_dir(spec, args):
     return os.path.abspath(args.data_dir or os.path.join(ROOT, "out", "campaign", spec["name"]))
+
+
+def group_dir(spec, g):
+    """The data dir of the server a group is tied to (None: not tied, points). Submitting a group to another server would run its points
+    twice (the idempotency keys are per store): `collect --top-up` on the default server once queued the
+    84 patch points that their own server was already running."""
+    d = g.get("data_dir")
+    return os.path.abspath(repo_path(spec, d)) if d else None
 
 
 def endpoint_file(spec, args):
@@ -323,7 +338,7 @@ def submit_one(c, spec, p):
 
 def cmd_submit(spec, args):
     done = done_keys(spec) | failed_keys(spec)
-    todo = [p for p in points(spec, args.group) if p["key"] not in done]
+    todo = [p for p in points(spec, args.group, data_dir(spec, args)) if p["key"] not in done]
     jobs = load_jobs(spec, args)
     n = 0
     with client_for(spec, args) as c:
@@ -346,7 +361,7 @@ def collect_once(c, spec, args):
     jobs = load_jobs(spec, args)
     recorded = nfailed = active = unknown = 0
     budget = args.limit or None
-    for p in points(spec, args.group):
+    for p in points(spec, args.group, data_dir(spec, args)):
         if p["key"] in done or p["key"] in failed:
             continue
         job = None

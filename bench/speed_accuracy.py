@@ -58,6 +58,9 @@ KNOBS = [
     # The patch law's stiffest pair is k_n however many features touch (docs/patch-contacts.md 8), where the
     # feature sum's reaches s k_n with s up to 83: the same dt_safety is a far smaller step for it.
     ("patch_dt0.15", {"contact_model": "patch", "dt_safety": 0.15}, "patch law at 3x the time step"),
+    ("patch_dt0.25", {"contact_model": "patch", "dt_safety": 0.25}, "patch law at 5x the time step"),
+    ("patch_dt0.15_sleep", {"contact_model": "patch", "dt_safety": 0.15, "sleep_speed_rel": 1e-3},
+     "patch law at 3x the time step, grain sleeping as `sleep`"),
 ]
 PRESETS = ["reference", "standard", "draft"]
 QUANTITIES = [("runout", "R"), ("R95", "R95"), ("H_inf_m", "H_inf"), ("halt_time_s", "halt"), ("xi_m", "xi")]

@@ -105,6 +105,15 @@ def main():
         st = json.loads(out)
         check(st["a"]["done"] == 4 and st["b"]["done"] == 2, "status counts per group")
 
+        # A group that runs on another server (its data_dir) is never queued on this one: its points would
+        # run twice, once per store.
+        elsewhere = dict(spec, groups=spec["groups"] + [
+            {"name": "c", "data_dir": os.path.join(tmp, "camp2"), "set": {"R_i_over_d": 3.5}, "seeds": [1]}])
+        with open(os.path.join(tmp, "elsewhere.json"), "w") as f:
+            json.dump(elsewhere, f)
+        rc, out = run(["submit", os.path.join(tmp, "elsewhere.json")] + common[1:])
+        check(rc == 0 and "submitted 0 of 0" in out, "another server's group is not submitted here (%s)" % out.strip())
+
         # A refused point names the field.
         bad = dict(spec, groups=[{"name": "bad", "axes": {"mu_p": [-1.0]}}], table=os.path.join(tmp, "bad.csv"))
         with open(os.path.join(tmp, "bad.json"), "w") as f:
