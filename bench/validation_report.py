@@ -374,6 +374,57 @@ def rule_sensitivity(sel, cli, args):
     return lines
 
 
+def sensitivity_table(spec, analyses):
+    """What one changed field moves the transition by: each study with a `baseline` (another study's name)
+    against that study, per size both fitted, with the two bootstrap errors added in quadrature. A difference
+    larger than its error is a measured sensitivity; the campaign's sensitivity groups change one field each."""
+    rows = []
+    for study in spec.get("studies", []):
+        base = study.get("baseline")
+        a, b = analyses.get(study["name"]), analyses.get(base)
+        if not base:
+            continue
+        pending = "| %s | %s | – | – | – | – | – | not fitted yet |" % (study["name"], study.get("change", ""))
+        if not a or not b:
+            rows.append(pending)
+            continue
+        n_rows = len(rows)
+        bsizes = {s.get("R_i_over_d"): s for s in b.get("sizes", []) if s.get("ok", True)}
+        for s in a.get("sizes", []):
+            size = s.get("R_i_over_d")
+            t = bsizes.get(size)
+            if not s.get("ok", True) or t is None:
+                continue
+            cells, notes = [], []
+            for name in ("alpha_c", "R_c"):
+                v, v0 = s.get(name), t.get(name)
+                e, e0 = real_error(v, rb_std(s, name)), real_error(v0, rb_std(t, name))
+                cells.append(fmt(v, e))
+                if v is None or v0 is None:
+                    cells.append("–")
+                    continue
+                d = v - v0
+                de = math.hypot(e, e0) if e is not None and e0 is not None else None
+                cells.append(fmt(d, de))
+                if de is None:
+                    notes.append("%s: no error bar on one side" % name)
+                elif abs(d) > 2.0 * de:
+                    notes.append("**moves %s (%.1f σ)**" % (name, abs(d) / de))
+            rows.append("| %s | %s | %g | %s | %s | %s | %s | %s |" % (
+                study["name"], study.get("change", ""), size, cells[0], cells[1], cells[2], cells[3],
+                "; ".join(notes) or "within the errors"))
+        if len(rows) == n_rows:
+            rows.append(pending)
+    if not rows:
+        return []
+    return ["## Sensitivity of the transition (generated)", "",
+            "Each row: a study that changes one field against its baseline study, at the sizes both fit "
+            "(differences with the bootstrap errors of both added in quadrature; a difference larger than "
+            "twice its error is marked).", "",
+            "| study | change | R_i/d | alpha_c | alpha_c - baseline | R_c | R_c - baseline | |",
+            "|---|---|---|---|---|---|---|---|"] + rows + [""]
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("spec")
@@ -409,13 +460,16 @@ def main(argv=None):
     tot = [sum(g[i] for g in by.values()) for i in range(4)]
     lines += ["| total | %d | %d | %d | %.2f |" % (tot[0], tot[1], tot[2], tot[3] / 3600), "",
               "Continue the campaign (resumable: finished points are never rerun): "
-              "`bench/campaign.py start %s && bench/campaign.py collect %s --top-up --wait`; the `patch-*` "
-              "groups run on a server of their own (`--data-dir out/campaign/paper-voronoi-patch`, "
-              "`--group patch-2.5 ...`: docs/validation/README.md, \"Which contact law\")." % (
-                  os.path.relpath(os.path.abspath(args.spec), ROOT), os.path.relpath(os.path.abspath(args.spec), ROOT)), ""]
+              "`bench/campaign.py start %s && bench/campaign.py collect %s --top-up --wait`; the groups "
+              "that name a `data_dir` in the spec (%s) run on servers of their own: the same two commands with "
+              "`--data-dir DIR` (docs/validation/README.md, \"Which contact law\")." % (
+                  os.path.relpath(os.path.abspath(args.spec), ROOT), os.path.relpath(os.path.abspath(args.spec), ROOT),
+                  ", ".join(sorted({g["data_dir"] for g in spec["groups"] if g.get("data_dir")})) or "none"), ""]
+    analyses = {}
     for study in spec.get("studies", [{"name": "all", "title": "All runs", "where": {}}]):
-        section, _ = study_section(spec, study, rows, cli, out_dir, args)
+        section, analyses[study["name"]] = study_section(spec, study, rows, cli, out_dir, args)
         lines += section
+    lines += sensitivity_table(spec, analyses)
     discussion = os.path.join(ROOT, "docs", "validation", "discussion.md")
     if os.path.exists(discussion):
         with open(discussion) as f:

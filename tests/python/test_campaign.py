@@ -54,7 +54,9 @@ def main():
         "base": harness.sphere_config(R_i_over_d=2.5, alpha=1, preset="draft", t_max_s=1.0),
         "groups": [{"name": "a", "axes": {"alpha": [0.8, 2.0]}, "seeds": [1, 2]},
                    {"name": "b", "set": {"R_i_over_d": 3}, "axes": {"alpha": [2.0]}, "seeds": [1, 2]}],
-        "studies": [{"name": "mu04", "title": "mu_p = 0.4", "where": {"mu_p": 0.4}}],
+        "studies": [{"name": "mu04", "title": "mu_p = 0.4", "where": {"mu_p": 0.4}},
+                    {"name": "b-only", "title": "group b", "where": {"group": "b"}, "baseline": "mu04",
+                     "change": "R_i/d 3"}],
     }
     with open(spec_path, "w") as f:
         json.dump(spec, f)
@@ -130,6 +132,8 @@ def main():
         text = open(report).read() if os.path.exists(report) else ""
         check("| total | 6 | 6 | 0 |" in text, "the report's coverage table counts the campaign")
         check("| alpha_c at R_i/d = 2.5 |" in text and "| nu |" in text, "the report has the number table")
+        check("## Sensitivity of the transition" in text and "| b-only | R_i/d 3 |" in text,
+              "a study with a baseline gets a row in the sensitivity table")
         check(os.path.exists(os.path.join(tmp, "fig", "mu04", "analysis.json")), "the study's analysis is saved")
     finally:
         server.stop()
