@@ -7,6 +7,7 @@ add_executable(test_engine
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_damping.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_mechsys.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/law/test_tangential.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/contact/test_grain_contacts.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_patch_contacts.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_rough_floor.cpp
   ${CMAKE_CURRENT_LIST_DIR}/contact/test_rough_floor_voronoi.cpp

@@ -8,6 +8,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "base/release.h"
@@ -131,6 +132,34 @@ class ContactStore {
   std::vector<float> block_d0;            ///< min of feat_d0 over each block [m]
   std::vector<std::uint8_t> block_touch;  ///< OR of feat_touch over each block
 
+  // Clear bounds (feature_sum, polyhedra; docs/patch-contacts.md 5b): the d0 skip measures the motion since
+  // the listing, which grows over the list's life (the packed example column evaluated 29,378 feature pairs
+  // a step over its first 300 steps and 89,403 over 2,000, without a rebuild); these measure it since each
+  // pair's last exact evaluation. pair_path[k] is a monotone bound of the relative motion of pair k's two
+  // cores since adopt(): every contact loop adds |dx_a - dx_b| + rot_a + rot_b of the step (translation
+  // since the last loop exactly, rotation by the chord 2 reach |q - q_prev|, rounded up;
+  // GrainContacts::evaluate), so no core point of either grain has moved by more, relative to the other,
+  // than pair_path(now) - pair_path(then) between two loops. A feature evaluated apart with a lower bound
+  // `lb` of its core distance gets feat_clear = lb - r_a - r_b + pair_path - margin (rounded down to float):
+  // while pair_path stays below it the distance is above r_a + r_b by more than round-off, so the
+  // evaluation would find the pair apart again, and it is skipped (its flag and history are already zero:
+  // a touching evaluation sets feat_clear to -inf). block_clear and pair_clear hold the minimum over the
+  // block's features and the pair's blocks (a member skipped by d0 enters with its d0 bound moved into
+  // the path frame, d0 - slack + pair_path). Reset by adopt() (-inf: no skip until evaluated) and by
+  // forgetClear(). The same pairs are evaluated apart or skipped, touching pairs are evaluated as before:
+  // the same touch lists and bits.
+  std::vector<double> pair_path;   ///< (npair) relative motion bound since adopt() [m]
+  std::vector<float> pair_clear;   ///< (npair) min of block_clear over the pair [m, path frame]
+  std::vector<float> block_clear;  ///< min of feat_clear over each block [m, path frame]
+  std::vector<float> feat_clear;   ///< pair_path below which the feature pair is apart [m]
+  /// Every clear bound to -inf (nothing skipped by them until evaluated again); pair_path kept.
+  void forgetClear() {
+    constexpr float kNone = -std::numeric_limits<float>::infinity();
+    std::fill(pair_clear.begin(), pair_clear.end(), kNone);
+    std::fill(block_clear.begin(), block_clear.end(), kNone);
+    std::fill(feat_clear.begin(), feat_clear.end(), kNone);
+  }
+
   std::vector<PairForce> force;      ///< (npair) the last evaluation's forces
   std::vector<std::uint8_t> active;  ///< (npair) 1: the pair touched and its slot holds its force
   std::vector<PairEnergy> energy;    ///< (npair) track_energy only
@@ -216,6 +245,18 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
       block_d0.push_back(lo);
       block_touch.push_back(any);
     }
+  }
+  if (sphere) {
+    release(pair_path);
+    release(pair_clear);
+    release(block_clear);
+    release(feat_clear);
+  } else {
+    pair_path.assign(pairs.size(), 0.0);
+    pair_clear.resize(pairs.size());
+    block_clear.resize(block_d0.size());
+    feat_clear.resize(features.size());
+    forgetClear();
   }
   active.assign(pairs.size(), 0);
   slots = threads > 1 && !sphere;

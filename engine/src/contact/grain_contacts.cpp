@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "base/parallel.h"
 #include "contact/kernel.h"
@@ -17,6 +18,16 @@ namespace runout::engine {
 namespace {
 
 using Law = law::ContactLaw;
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// v rounded down to float (a clear bound, ContactStore::feat_clear, may only shrink): less 2^-22 of itself,
+// which is more than the rounding to float can add back (2^-24), and 1e-30 for the subnormals; +inf (a pair
+// without features) is held at 1e30.
+inline float floatBelow(double v) {
+  const double c = std::min(v, 1e30);
+  return static_cast<float>(c - (std::abs(c) * 0x1p-22 + 1e-30));
+}
 
 // A pair whose grains both sleep is frozen together: not evaluated, its springs keep their state (unless a
 // capture wants every contact).
@@ -261,6 +272,25 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     ctx.patch->face_cache.resize(np);        // entries are checked against their pair before use
   }
   counts_.assign(nt, PairCounts{});
+  // The clear bounds (ContactStore::pair_path) need each feature_sum loop's motion since the previous one:
+  // a loop of another kind in between, or no previous loop, and the bounds are forgotten (and this loop's
+  // motion is zero: nothing is skipped by a bound set before it).
+  const bool track = !sphere && !ctx.patch;
+  const int n = w.size();
+  bool moved = false;  // step_dx_, step_rot_ to be computed in the region (else zero)
+  if (!track) {
+    tracking_ = false;
+  } else if (!tracking_ || static_cast<int>(prev_x_.size()) != n ||
+             static_cast<int>(list.reach().size()) != n || store.pair_path.size() != store.pairs.size()) {
+    prev_x_ = w.x;
+    prev_q_ = w.q;
+    step_dx_.assign(n, Vec3::Zero());
+    step_rot_.assign(n, 0.0);
+    store.forgetClear();
+    tracking_ = true;
+  } else {
+    moved = true;
+  }
   parallelRun(nt, [&](int t, int T) {
     std::vector<Touch>& touch = touch_[t];
     FailureNote& note = notes_[t];
@@ -269,6 +299,22 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     const Vec3* vw = w.vert_world.data();
     const Vec3* nw = w.normal_world.data();
     const auto [k_lo, k_hi] = blockOf(np, t, T);
+    if (moved) {  // each grain's motion since the last loop, in this region (a barrier, not a second one)
+      const double* reach = list.reach().data();
+      const auto [g_lo, g_hi] = blockOf(n, t, T);
+      for (long i = g_lo; i < g_hi; ++i) {
+        step_dx_[i] = w.x[i] - prev_x_[i];
+        const Quat& q = w.q[i];
+        const Quat& q0 = prev_q_[i];
+        const double sign = q.dot(q0) < 0.0 ? -1.0 : 1.0;  // the chord bound of VerletList::needsRebuild
+        step_rot_[i] = 2.0 * reach[i] * std::sqrt((q.coeffs() - sign * q0.coeffs()).squaredNorm());
+        prev_x_[i] = w.x[i];
+        prev_q_[i] = q;
+      }
+      threadBarrier();
+    }
+    const Vec3* step_dx = step_dx_.data();
+    const double* step_rot = step_rot_.data();
     if (sphere) {
       counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note, after)
                           : sphereBlock<false>(w, store, m, ctx, energy, rolling, 0, np, 0, note),
@@ -279,6 +325,16 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       GrainPair& p = store.pairs[k];
       const int a = p.a, b = p.b;
       store.active[k] = 0;
+      // The pair's motion bound, before any skip: every loop must add its step (ContactStore::pair_path).
+      // Rounded up: each step's bound by 1e-12 of itself (the norms' few ulps) and the sum by 2^-49 of it
+      // (at least 4 ulps, more than its rounding can lose), about 1e-9 of the path over 10^6 steps.
+      double path = 0.0;
+      if (track) {
+        const double step = (step_dx[a] - step_dx[b]).norm() + step_rot[a] + step_rot[b];
+        path = store.pair_path[k];
+        path += step * (1.0 + 1e-12) + path * 0x1p-49;
+        store.pair_path[k] = path;
+      }
       if (bothAsleep(ctx, a, b)) continue;
       const double r_sum = w.radius[a] + w.radius[b];
       const Body A{w.x[a], w.v[a], w.omega[a]};
@@ -311,6 +367,7 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       const double slack =
           reach + (list.dx()[a] - list.dx()[b] - list.pairDx0()[k]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
+      if (track && !p.touching && static_cast<double>(store.pair_clear[k]) > path) continue;
       if (ctx.patch) {  // the patch law: one manifold per grain pair (contact/patch_contacts.h)
         const double limit = ctx.max_overlap_rel * r_sum;
         const PatchContacts::PairResult r =
@@ -330,13 +387,23 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       // By blocks of kFeatureBlock feature pairs (ContactStore::block_d0 has the argument): a block at
       // least `slack` away whose features touched nothing at the last step is passed over whole; the
       // others go feature by feature as before, in list order (the touch order, hence the sums, unchanged).
+      // Then the clear bounds (ContactStore::pair_path): a block or feature whose bound is above the path is
+      // apart, as its evaluation would find. `margin` covers the round-off of the distances, of the world
+      // vertices (1e-16 of the coordinates) and of the sums here, with a factor 1e3 or more to spare.
       touch.clear();
       const double r2 = r_sum * r_sum;
+      const double margin = 1e-9 * r_sum + 1e-12 * (path + slack) +
+                            1e-13 * (w.x[a].cwiseAbs().maxCoeff() + w.x[b].cwiseAbs().maxCoeff());
+      const double shift = path - slack - margin;  // a d0 bound moved into the path frame: d0 + shift
+      const double apart = path - r_sum - margin;  // a distance bound lb measured now: lb (1 - 1e-12) + apart
+      double pair_lo = kInf;
       int blk = p.block_begin;
       for (int f0 = p.begin; f0 < p.end; f0 += ContactStore::kFeatureBlock, ++blk) {
         const int f1 = std::min(f0 + ContactStore::kFeatureBlock, p.end);
-        if (store.block_d0[blk] >= slack) {
-          if (store.block_touch[blk]) {
+        const bool by_d0 = store.block_d0[blk] >= slack;
+        const double blk_clear = static_cast<double>(store.block_clear[blk]);
+        if (by_d0 || blk_clear > path) {
+          if (store.block_touch[blk]) {  // by d0 only: a block clear by its bound touched nothing
             for (int f = f0; f < f1; ++f)
               if (store.feat_touch[f]) {
                 store.features[f].xi.setZero();
@@ -344,26 +411,42 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
               }
             store.block_touch[blk] = 0;
           }
+          pair_lo = std::min(pair_lo, by_d0 ? std::max(store.block_d0[blk] + shift, blk_clear) : blk_clear);
           continue;
         }
         std::uint8_t any = 0;  // the block's new OR of feat_touch: only a touching feature sets its flag
+        double blk_lo = kInf;  // the block's new clear bound
         for (int f = f0; f < f1; ++f) {
           if (store.feat_d0[f] >= slack) {
             if (store.feat_touch[f]) {
               store.features[f].xi.setZero();
               store.feat_touch[f] = 0;
             }
+            blk_lo = std::min(blk_lo, store.feat_d0[f] + shift);
+            continue;
+          }
+          // Clear by its bound: evaluated apart since, so its flag and history are zero already (a touching
+          // evaluation leaves a bound at or below the path of then, which never exceeds the path again).
+          const double clear = static_cast<double>(store.feat_clear[f]);
+          if (clear > path) {
+            blk_lo = std::min(blk_lo, clear);
             continue;
           }
           const auto [fa, fb] = store.feat_ref[f];
           ++evals;
           Vec3 ca, cb;
-          const bool may_touch = featureClosestPoints(s, vw, nw, store.feat_type[f], fa, fb, r_sum, ca, cb);
+          double lower;
+          bool parallel = false;
+          const bool may_touch =
+              featureClosestPoints(s, vw, nw, store.feat_type[f], fa, fb, r_sum, ca, cb, lower, parallel);
           if (!may_touch) {
             if (store.feat_touch[f]) {
               store.features[f].xi.setZero();
               store.feat_touch[f] = 0;
             }
+            const double c = lower * (1.0 - 1e-12) + apart;
+            store.feat_clear[f] = floatBelow(c);
+            blk_lo = std::min(blk_lo, c);
             continue;
           }
           const double d2 = (cb - ca).squaredNorm();
@@ -371,13 +454,32 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
             touch.push_back({f, ca, cb, d2, store.feat_touch[f] == 0});
             store.feat_touch[f] = 1;
             any = 1;
-          } else if (store.feat_touch[f]) {
-            store.features[f].xi.setZero();
-            store.feat_touch[f] = 0;
+            blk_lo = -kInf;  // its feat_clear is at most the path of its last evaluation: left as it is
+          } else {
+            if (store.feat_touch[f]) {
+              store.features[f].xi.setZero();
+              store.feat_touch[f] = 0;
+            }
+            // Near-parallel edges took the middle of their overlap, which may be farther than the edges
+            // are: their bound is segmentDistanceLowerBound's (the lists' d0, docs/engine.md 3).
+            double lb;
+            if (parallel) {
+              const auto& e1 = s.edge[fa];
+              const auto& e2 = s.edge[fb];
+              lb = segmentDistanceLowerBound(vw[e1[0]], vw[e1[1]], vw[e2[0]], vw[e2[1]], ca, cb);
+            } else {
+              lb = std::sqrt(d2);
+            }
+            const double c = lb * (1.0 - 1e-12) + apart;
+            store.feat_clear[f] = floatBelow(c);
+            blk_lo = std::min(blk_lo, c);
           }
         }
         store.block_touch[blk] = any;
+        store.block_clear[blk] = floatBelow(blk_lo);
+        pair_lo = std::min(pair_lo, blk_lo);
       }
+      store.pair_clear[k] = floatBelow(pair_lo);
       const int springs = static_cast<int>(touch.size());
       p.touching = springs > 0;
       if (springs == 0) continue;

@@ -66,6 +66,13 @@ class GrainContacts {
   std::vector<std::vector<Touch>> touch_;  ///< per thread
   std::vector<FailureNote> notes_;         ///< per thread
   std::vector<PairCounts> counts_;         ///< per thread
+  // The clear bounds' motion per loop (ContactStore::pair_path): each grain's configuration at the last
+  // feature_sum loop, and its translation and rotation bound (2 reach |q - q_prev|) since then. tracking_:
+  // the last loop was a feature_sum one over polyhedra (else the store's clear bounds are forgotten first).
+  std::vector<Vec3> prev_x_, step_dx_;
+  std::vector<Quat> prev_q_;
+  std::vector<double> step_rot_;
+  bool tracking_ = false;
 };
 
 }  // namespace runout::engine

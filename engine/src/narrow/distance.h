@@ -25,9 +25,11 @@ inline constexpr double kParallelSin2 = 1e-10;
 
 /// Closest points ca on segment [p0,p1] and cb on [q0,q1]. Parallel (and near-parallel) segments
 /// get the middle of their overlap, so aligned edges push through the centre of the shared part
-/// instead of an arbitrary end. Zero-length segments are handled as points.
+/// instead of an arbitrary end. Zero-length segments are handled as points. `parallel` is set when the
+/// near-parallel branch was taken (then |cb - ca| may exceed the segments' distance:
+/// segmentDistanceLowerBound), else left as it was.
 [[gnu::always_inline]] inline void closestSegmentSegment(const Vec3& p0, const Vec3& p1, const Vec3& q0,
-                                                         const Vec3& q1, Vec3& ca, Vec3& cb) {
+                                                         const Vec3& q1, Vec3& ca, Vec3& cb, bool& parallel) {
   const Vec3 u = p1 - p0;
   const Vec3 v = q1 - q0;
   const Vec3 r = p0 - q0;
@@ -55,6 +57,7 @@ inline constexpr double kParallelSin2 = 1e-10;
         s = std::clamp((b * f - c * e) / denom, 0.0, 1.0);
       } else {
         // Parallel: middle of the overlap of q's projection onto p's parameter range.
+        parallel = true;
         const double sq0 = -c / a;       // (q0 - p0).u / a
         const double sq1 = sq0 + b / a;  // (q1 - p0).u / a
         const double lo = std::max(0.0, std::min(sq0, sq1));
@@ -77,6 +80,13 @@ inline constexpr double kParallelSin2 = 1e-10;
   }
   ca = p0 + s * u;
   cb = q0 + t * v;
+}
+
+/// closestSegmentSegment without the branch flag (the same operations: the same bits).
+[[gnu::always_inline]] inline void closestSegmentSegment(const Vec3& p0, const Vec3& p1, const Vec3& q0,
+                                                         const Vec3& q1, Vec3& ca, Vec3& cb) {
+  bool parallel = false;
+  closestSegmentSegment(p0, p1, q0, q1, ca, cb, parallel);
 }
 
 /// A lower bound of the distance between segments [p0,p1] and [q0,q1] (the smallest |x - y| over x on one and
