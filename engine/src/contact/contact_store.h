@@ -106,6 +106,24 @@ class ContactStore {
   /// Block u's cross pairs as b's block, in list order: slots cross_in[cross_in_begin[u] .. [u + 1]).
   std::vector<int> cross_in_begin, cross_in;
   std::vector<SideForce> cross_force;  ///< (cross) a's side of each cross pair
+  /// (split) each block's busy time in the step in progress [s], added by its owner thread (the
+  /// integration's passes, GrainContacts' split); noteSplitStep files it and zeroes it.
+  std::vector<double> split_busy_s;
+
+  /// At the end of a step whose passes all ran on the split (every block timed in split_busy_s): keep
+  /// each block's time among its last kSplitSamples, which the next splitBlocks weighs the blocks by.
+  /// Else (a step partly on other blocks: a re-listing, a capture) only zero split_busy_s. Returns true
+  /// when the blocks' times over the last kSplitSamples steps differ by more than kRebalance: then the
+  /// caller re-cuts the blocks now (rebalance), not at the next re-listing, which may be hundreds of
+  /// steps away (5 re-listings in 4,000 steps of the 4,042-sphere bench).
+  bool noteSplitStep(bool timed);
+  /// Cut the blocks again from the measured times, the list unchanged (spheres on the split only; between
+  /// steps). `x`, `wall_grains` as for adopt.
+  void rebalance(const std::vector<Vec3>& x, const std::vector<int>* wall_grains) {
+    if (split > 1) splitBlocks(x, wall_grains);
+  }
+  static constexpr int kSplitSamples = 128;
+  static constexpr double kRebalance = 1.05;
 
   std::vector<GrainPair> pairs;
   std::vector<FeaturePair> features;
@@ -140,10 +158,23 @@ class ContactStore {
 
  private:
   void splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains);
+  /// Each block's step time over the samples filled: their lower octile (the 16th of 128), not the
+  /// mean or the median: a step in which the owner thread was descheduled (the machine shared) only adds
+  /// time, and at load 5 on two cores the median of one block rose from 51 to 100 us between two windows
+  /// of the same pile while the low octile stayed near the unloaded time.
+  std::vector<double> blockTimes() const;
 
   std::vector<GrainPair> old_pairs_;
   std::vector<FeaturePair> old_features_;
   std::vector<std::uint8_t> old_touch_;
+  // The measured balance (splitBlocks): each block's last kSplitSamples step times, ring-buffered
+  // (samples_[u * kSplitSamples + j]; sample_count_ of them filled), and the seconds per unit of guessed
+  // weight measured on the grain ranges rate_grain_ (the blocks they were timed on; empty: none yet).
+  std::vector<float> samples_;
+  int sample_count_ = 0;
+  int sample_next_ = 0;
+  std::vector<int> rate_grain_;
+  std::vector<double> rate_;
 };
 
 template <class DampingFn>
@@ -244,45 +275,133 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
   }
 }
 
+inline std::vector<double> ContactStore::blockTimes() const {
+  const int S = split;
+  std::vector<double> out(S, 0.0);
+  std::vector<float> s(sample_count_);
+  const int q = sample_count_ / 8;
+  for (int u = 0; u < S && sample_count_ > 0; ++u) {
+    std::copy_n(samples_.begin() + static_cast<long>(u) * kSplitSamples, sample_count_, s.begin());
+    std::nth_element(s.begin(), s.begin() + q, s.end());
+    out[u] = s[q];
+  }
+  return out;
+}
+
+inline bool ContactStore::noteSplitStep(bool timed) {
+  const int S = split;
+  if (S <= 1 || static_cast<int>(split_busy_s.size()) != S) return false;
+  bool unbalanced = false;
+  if (timed) {
+    samples_.resize(static_cast<std::size_t>(S) * kSplitSamples);
+    for (int u = 0; u < S; ++u)
+      samples_[static_cast<std::size_t>(u) * kSplitSamples + sample_next_] =
+          static_cast<float>(split_busy_s[u]);
+    sample_next_ = (sample_next_ + 1) % kSplitSamples;
+    sample_count_ = std::min(sample_count_ + 1, kSplitSamples);
+    if (sample_next_ == 0 &&
+        sample_count_ == kSplitSamples) {  // a full window: every kSplitSamples timed steps
+      const std::vector<double> t = blockTimes();
+      const double lo = *std::min_element(t.begin(), t.end());
+      unbalanced = *std::max_element(t.begin(), t.end()) > kRebalance * lo;
+    }
+  }
+  std::fill(split_busy_s.begin(), split_busy_s.end(), 0.0);
+  return unbalanced;
+}
+
 inline void ContactStore::splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains) {
   const int n = static_cast<int>(x.size());
   const int S = split;
   const long np = static_cast<long>(pairs.size());
-  split_grain.assign(S + 1, n);
-  split_pair.assign(S + 1, static_cast<int>(np));
-  split_grain[0] = 0;
-  split_pair[0] = 0;
-  // Block u starts at the first pair of the grain a where the pairs' cost passes u / S of the total, a pair
-  // costing 14 if its spheres overlap now and 1 if not: about 550 and 37 instructions a step (callgrind,
-  // runout_bench --model sphere --grains 5000: 2.42e6 touching pairs at 514 in sphereTouching, 6.8e7 apart
-  // ones), and the overlapping ones crowd the pile's bottom, the low indices. Equal pair counts gave the
-  // first of two threads twice the second's work; weights of 4 still 1.7 times (2,398 against 1,432
-  // million instructions). A wall candidate adds 12 at its grain: ~430 instructions a step (the walls of
-  // the 179 floor candidates, all in the first block, were 0.30e9 in the same run, while the second thread
-  // had none). A guess used only to place the boundaries: no bits depend on it.
+  // Block u starts at the first pair of the grain a where the pairs' cost passes u / S of the total. The
+  // guessed cost, in instructions: a pair costing 14 if its spheres overlap now and 1 if not: about 550 and
+  // 37 instructions a step (callgrind, runout_bench --model sphere --grains 5000: 2.42e6 touching pairs at
+  // 514 in sphereTouching, 6.8e7 apart ones), and the overlapping ones crowd the pile's bottom, the low
+  // indices. Equal pair counts gave the first of two threads twice the second's work; weights of 4 still
+  // 1.7 times (2,398 against 1,432 million instructions). A wall candidate adds 12 at its grain: ~430
+  // instructions a step (the walls of the 179 floor candidates, all in the first block, were 0.30e9 in the
+  // same run, while the second thread had none). Each grain adds kGrainWeight for its two half steps, which
+  // run on the same blocks (GrainBlocks).
   constexpr int kWallWeight = 12;
+  constexpr int kGrainWeight = 2;
+  // Then the measured correction. Equal instructions are not equal time: with the weights above the two
+  // threads of the 4,042-sphere bench did 3.055e9 and 3.088e9 instructions, yet the first block took ~1.45x
+  // the second's time (perf, the pile's bottom: touching pairs, whose divisions and square roots and
+  // branches cost more time per instruction than the apart pairs' gap test). So each block's owner times
+  // its work (split_busy_s, steady_clock: the passes of the first half, the pairs, the walls and the second
+  // half), and here each block's step time over its last kSplitSamples steps (blockTimes), divided by its
+  // guessed cost on the list being adopted, gives the seconds per unit of weight on its grains; the grains'
+  // weights are scaled by the rate of the block they were timed in, and the new blocks cut the scaled total
+  // in equal parts. A fixed point is a split whose blocks take equal time (the rates are then each block's
+  // own). A low octile, so a step in which a thread was descheduled does not move the boundary; rates kept
+  // across re-listings, so a re-listing after fewer than kMinSamples timed steps reuses the last ones.
+  // The boundaries decide only which thread adds what, never the order of any grain's additions: a
+  // measured, load-dependent split changes no bits (docs/engine.md section 15).
+  constexpr int kMinSamples = 8;
   const std::size_t n_wall = wall_grains ? wall_grains->size() : 0;
   std::vector<std::uint8_t> weight(np);
-  std::int64_t total = 0;
   for (long k = 0; k < np; ++k) {
     const GrainPair& p = pairs[k];
     weight[k] = (x[p.b] - x[p.a]).squaredNorm() < p.rSum() * p.rSum() ? 14 : 1;
-    total += weight[k];
   }
-  total += kWallWeight * static_cast<std::int64_t>(n_wall);
-  std::int64_t cost = 0;
-  std::size_t h = 0;  // the next wall candidate not yet counted
-  int u = 1;
-  for (long k = 0; k < np && u < S; ++k) {
-    if (k > 0 && pairs[k].a != pairs[k - 1].a) {  // k starts grain pairs[k].a's pairs
-      for (; h < n_wall && (*wall_grains)[h] < pairs[k].a; ++h) cost += kWallWeight;
-      while (u < S && cost * S >= total * u) {
-        split_grain[u] = pairs[k].a;
-        split_pair[u] = static_cast<int>(k);
-        ++u;
-      }
+  // The guessed cost of each grain: its pairs as a, its walls, its integration.
+  std::vector<double> grain_cost(n, kGrainWeight);
+  for (long k = 0; k < np; ++k) grain_cost[pairs[k].a] += weight[k];
+  for (std::size_t h = 0; h < n_wall; ++h) grain_cost[(*wall_grains)[h]] += kWallWeight;
+  const bool timed = sample_count_ >= kMinSamples && static_cast<int>(split_grain.size()) == S + 1 &&
+                     split_grain[S] == n && static_cast<int>(samples_.size()) == S * kSplitSamples;
+  if (timed) {
+    const std::vector<double> t = blockTimes();
+    std::vector<double> rate(S, 0.0);
+    bool ok = true;
+    for (int u = 0; u < S && ok; ++u) {
+      double c = 0.0;
+      for (int i = split_grain[u]; i < split_grain[u + 1]; ++i) c += grain_cost[i];
+      rate[u] = t[u] / c;
+      ok = c > 0.0 && rate[u] > 0.0 && std::isfinite(rate[u]);
     }
-    cost += weight[k];
+    if (ok) {
+      // A block at more than 4 times another's rate is a measurement gone wrong (a thread descheduled for
+      // most of the steps): clamped, so the split moves at most that far.
+      const double lo = *std::max_element(rate.begin(), rate.end()) / 4.0;
+      for (double& r : rate) r = std::max(r, lo);
+      rate_grain_ = split_grain;
+      rate_ = rate;
+    }
+  }
+  sample_count_ = 0;
+  sample_next_ = 0;
+  if (static_cast<int>(rate_grain_.size()) == S + 1 && rate_grain_[S] == n) {
+    const double r0 = rate_[0];
+    for (int u = 0; u < S; ++u)
+      for (int i = rate_grain_[u]; i < rate_grain_[u + 1]; ++i) grain_cost[i] *= rate_[u] / r0;
+  }
+  double total = 0.0;
+  for (int i = 0; i < n; ++i) total += grain_cost[i];
+  // The grain where the scaled cost passes u / S of the total starts block u. With freshly measured rates,
+  // the boundary moves half way there from where it was: the rates are each block's average, so a step
+  // part of the way converges to the equal-time split without overshooting on a cost that varies along
+  // the block, and the noise of one window moves it half as far.
+  std::vector<int> cut(S + 1, n);
+  cut[0] = 0;
+  double cost = 0.0;
+  int u = 1;
+  for (int i = 0; i < n && u < S; ++i) {
+    while (u < S && cost * S >= total * u) cut[u++] = i;
+    cost += grain_cost[i];
+  }
+  if (timed)
+    for (int v = 1; v < S; ++v) cut[v] = (cut[v] + split_grain[v]) / 2;  // both increasing: so is cut
+  split_grain = cut;
+  split_pair.assign(S + 1, static_cast<int>(np));
+  split_pair[0] = 0;
+  split_busy_s.assign(S, 0.0);
+  // Block u's pairs: those whose a lies in it, a range of the list (sorted by a).
+  long k = 0;
+  for (int v = 1; v < S; ++v) {
+    while (k < np && pairs[k].a < split_grain[v]) ++k;
+    split_pair[v] = static_cast<int>(k);
   }
   // The block of each pair's b, walking the blocks in order (a < b, so b's block is a's or later).
   cross.clear();

@@ -4,6 +4,7 @@
 #include "contact/grain_contacts.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "base/parallel.h"
@@ -216,7 +217,10 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
   SideForce* slot = store.cross_force.data();
   const int* cross = store.cross.data();
   const std::uint8_t* const asleep = ctx.capture ? nullptr : ctx.asleep;
+  double* const busy = store.split_busy_s.data();  // each block's time, for the next split's balance
+  using Clock = std::chrono::steady_clock;
   for (int u = t; u < S; u += T) {
+    const Clock::time_point t0 = Clock::now();
     for (int e = store.cross_in_begin[u]; e < store.cross_in_begin[u + 1]; ++e) {
       const int j = store.cross_in[e];
       if (spherePair(w, store, m, ctx, energy, slot + j, rolling, x, pairs, act, asleep, cross[j], note))
@@ -224,9 +228,11 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
     }
     active += sphereBlock<true>(w, store, m, ctx, energy, rolling, store.split_pair[u],
                                 store.split_pair[u + 1], store.split_grain[u + 1], note);
+    busy[u] += std::chrono::duration<double>(Clock::now() - t0).count();
   }
   threadBarrier();
   for (int u = t; u < S; u += T) {
+    const Clock::time_point t0 = Clock::now();
     for (int j = store.cross_out[u]; j < store.cross_out[u + 1]; ++j) {
       const int k = cross[j];
       if (!act[k]) continue;
@@ -235,6 +241,7 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
                  ctx.energy ? &store.energy[k] : nullptr, rolling, ctx, energy);
     }
     if (after) (*after)(t, store.split_grain[u], store.split_grain[u + 1]);  // block u's forces are complete
+    busy[u] += std::chrono::duration<double>(Clock::now() - t0).count();
   }
   return active;
 }

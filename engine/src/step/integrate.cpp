@@ -1,6 +1,7 @@
 #include "step/integrate.h"
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 
 #include "base/parallel.h"
@@ -91,7 +92,7 @@ void refreshDerived(World& w, int threads) {
 }
 
 void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int threads, const Vec3* gravity,
-                        DriftTest* drift) {
+                        DriftTest* drift, const GrainBlocks* blocks) {
   const int n = w.size();
   const double h = 0.5 * dt;
   const bool poly = w.shape == GrainShape::kSpheroPolyhedron;
@@ -107,15 +108,27 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
     // The drift test's flag: set (never cleared) by any thread whose block has a grain past, so the
     // answer is the OR over blocks whatever the split; relaxed, it is read after the region's barrier.
     std::atomic<bool> moved{false};
-    parallelRun(loopThreads(threads, n), [&](int t, int T) {
-      const auto [lo, hi] = blockOf(n, t, T);
-      const SphereArrays a{w.x.data(),       w.v.data(),      w.L.data(),        w.omega.data(),
-                           w.force.data(),   w.torque.data(), w.inv_mass.data(), w.mass.data(),
-                           w.inertia.data(), asleep};
+    const SphereArrays a{w.x.data(),      w.v.data(),        w.L.data(),    w.omega.data(),   w.force.data(),
+                         w.torque.data(), w.inv_mass.data(), w.mass.data(), w.inertia.data(), asleep};
+    auto run = [&](long lo, long hi) {
       const bool past = drift ? sphereFirstHalf<true>(a, lo, hi, h, dt, reset, g, drift->x_ref, drift->half2)
                               : sphereFirstHalf<false>(a, lo, hi, h, dt, reset, g, nullptr, 0.0);
       if (past) moved.store(true, std::memory_order_relaxed);
-    });
+    };
+    if (blocks)  // the split's blocks, u = t, t + T, .. for a team smaller than asked (sphereSplit's rule)
+      parallelRun(blocks->count, [&](int t, int T) {
+        for (int u = t; u < blocks->count; u += T) {
+          const auto t0 = std::chrono::steady_clock::now();
+          run(blocks->grain[u], blocks->grain[u + 1]);
+          if (blocks->busy_s)
+            blocks->busy_s[u] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        }
+      });
+    else
+      parallelRun(loopThreads(threads, n), [&](int t, int T) {
+        const auto [lo, hi] = blockOf(n, t, T);
+        run(lo, hi);
+      });
     if (drift) drift->moved = moved.load(std::memory_order_relaxed);
     return;
   }
@@ -138,30 +151,45 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
   refreshDerived(w, threads);
 }
 
-void integrateSecondHalf(World& w, double dt, const std::uint8_t* asleep, int threads) {
+void sphereSecondHalf(World& w, double dt, const std::uint8_t* asleep, long lo, long hi) {
+  // omega in the same pass, the arrays in locals, as in integrateFirstHalf
+  Vec3* const v = w.v.data();
+  Vec3* const L = w.L.data();
+  Vec3* const omega = w.omega.data();
+  const Vec3* const force = w.force.data();
+  const Vec3* const torque = w.torque.data();
+  const double* const inv_mass = w.inv_mass.data();
+  const Vec3* const inertia = w.inertia.data();
+  const std::uint8_t* const frozen = asleep;
+  const double hh = 0.5 * dt;
+  for (long i = lo; i < hi; ++i) {
+    if (!(frozen && frozen[i])) {
+      v[i] += hh * inv_mass[i] * force[i];
+      L[i] += hh * torque[i];
+    }
+    omega[i] = L[i] / inertia[i].x();
+  }
+}
+
+void integrateSecondHalf(World& w, double dt, const std::uint8_t* asleep, int threads,
+                         const GrainBlocks* blocks) {
   const int n = w.size();
   const double h = 0.5 * dt;
-  if (w.shape ==
-      GrainShape::kSphere) {  // omega in the same pass, the arrays in locals, as in integrateFirstHalf
-    parallelRun(loopThreads(threads, n), [&](int t, int T) {
-      const auto [lo, hi] = blockOf(n, t, T);
-      Vec3* const v = w.v.data();
-      Vec3* const L = w.L.data();
-      Vec3* const omega = w.omega.data();
-      const Vec3* const force = w.force.data();
-      const Vec3* const torque = w.torque.data();
-      const double* const inv_mass = w.inv_mass.data();
-      const Vec3* const inertia = w.inertia.data();
-      const std::uint8_t* const frozen = asleep;
-      const double hh = h;
-      for (long i = lo; i < hi; ++i) {
-        if (!(frozen && frozen[i])) {
-          v[i] += hh * inv_mass[i] * force[i];
-          L[i] += hh * torque[i];
+  if (w.shape == GrainShape::kSphere) {
+    if (blocks)
+      parallelRun(blocks->count, [&](int t, int T) {
+        for (int u = t; u < blocks->count; u += T) {
+          const auto t0 = std::chrono::steady_clock::now();
+          sphereSecondHalf(w, dt, asleep, blocks->grain[u], blocks->grain[u + 1]);
+          if (blocks->busy_s)
+            blocks->busy_s[u] += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         }
-        omega[i] = L[i] / inertia[i].x();
-      }
-    });
+      });
+    else
+      parallelRun(loopThreads(threads, n), [&](int t, int T) {
+        const auto [lo, hi] = blockOf(n, t, T);
+        sphereSecondHalf(w, dt, asleep, lo, hi);
+      });
     return;
   }
   parallelFor(threads, n, [&](long i) {

@@ -16,9 +16,12 @@ namespace runout::engine {
 /// its force and torque, set them to m g and zero, the start of the next force evaluation, for every grain
 /// (asleep ones included, as Solver::Impl::computeForces would). `drift` (spheres only; null: none): the
 /// Verlet list's rebuild test in the same pass (DriftTest).
+/// `blocks` (spheres only; null: equal grain counts): the grain blocks to run on, one owner thread each.
 struct DriftTest;
+struct GrainBlocks;
 void integrateFirstHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads,
-                        const Vec3* gravity = nullptr, DriftTest* drift = nullptr);
+                        const Vec3* gravity = nullptr, DriftTest* drift = nullptr,
+                        const GrainBlocks* blocks = nullptr);
 
 /// The sphere Verlet list's rebuild test (VerletList::needsRebuild) made in the drift's pass: `moved` is set
 /// when some grain, asleep ones included, lies more than sqrt(half2) from its reference x_ref[i] after the
@@ -30,8 +33,27 @@ struct DriftTest {
   bool moved = false;
 };
 
-/// Second half kick; then omega.
-void integrateSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads);
+/// The grains of the sphere split (ContactStore::split_grain) for the integration: block u is grains
+/// [grain[u], grain[u + 1]), and its thread is the one that owns it in the contacts' region, so a grain's
+/// state stays on one core through the step (with equal grain counts the grains between the two
+/// boundaries changed core between stages: on two threads the integration took 0.180 s for 4,000 steps of
+/// the 4,042-sphere bench against 0.095 s on one, 0.128 s on the contact blocks). Each block's time in the
+/// pass is added to busy_s[u] (null: not timed), which balances the blocks at the next re-listing
+/// (ContactStore::noteSplitStep). Which thread integrates a grain changes no bits: a grain's update reads
+/// and writes only its own state.
+struct GrainBlocks {
+  const int* grain = nullptr;
+  int count = 0;  ///< blocks
+  double* busy_s = nullptr;
+};
+
+/// Second half kick; then omega. `blocks` as for integrateFirstHalf.
+void integrateSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, int threads,
+                         const GrainBlocks* blocks = nullptr);
+
+/// The sphere second half (kick, then omega) of grains [lo, hi) alone, for the thread that owns them once
+/// their forces are complete (the contacts' region, GrainBlockFn): the loop integrateSecondHalf runs.
+void sphereSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, long lo, long hi);
 
 /// World geometry (polyhedra) and omega of every grain from x, q, L, in parallel.
 void refreshDerived(World& w, int threads);

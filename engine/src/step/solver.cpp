@@ -151,8 +151,20 @@ void Solver::Impl::fail(const FailureNote& note, bool during_step) {
   failure.message = os.str();
 }
 
-void Solver::Impl::computeForces() {
+bool Solver::Impl::integrationBlocks(GrainBlocks& b) {
+  const int S = store.split;
+  if (w.shape != GrainShape::kSphere || S <= 1 || w.size() < kMinParallelItems) return false;
+  if (static_cast<int>(store.split_grain.size()) != S + 1 || store.split_grain[S] != w.size()) return false;
+  if (static_cast<int>(store.split_busy_s.size()) != S) return false;
+  b.grain = store.split_grain.data();
+  b.count = S;
+  b.busy_s = store.split_busy_s.data();
+  return true;
+}
+
+bool Solver::Impl::computeForces(double half_dt) {
   const int n = w.size();
+  split_timed = false;
   {
     StageTimer t(stats.stage_s[SolverStats::kExternal]);
     const Vec3 g = params.gravity;
@@ -165,12 +177,13 @@ void Solver::Impl::computeForces() {
     if (params.track_energy) energy.clearParts();
     if (capture) capture->clear();
   }
+  bool rebuilt = false;
   {
     StageTimer t(stats.stage_s[SolverStats::kBroad]);
     // A full rebuild when asked for (first step, a world edited by hand), else only the grains that
     // moved past half the skin are re-listed (broad/verlet_list.h).
     const bool full = need_rebuild;
-    const bool rebuilt = full || (drift_known ? drift_moved : list.needsRebuild(w, params.skin_m, threads));
+    rebuilt = full || (drift_known ? drift_moved : list.needsRebuild(w, params.skin_m, threads));
     drift_known = false;
     if (rebuilt) {
       StageTimer tr(stats.rebuild_s);
@@ -207,9 +220,26 @@ void Solver::Impl::computeForces() {
   // own grains in the contacts' region, once their pair forces are complete; a grain's walls still come
   // after its pairs, floor then tube, so the same bits, and one parallel region fewer a step (the walls'
   // time then counts in the contacts stage). Rejected with the rough floor: its lattice loop is its own.
-  const bool walls_in_pairs = !rough.present() && GrainContacts::splits(w, store, ctx);
+  const bool split = GrainContacts::splits(w, store, ctx);
+  const bool walls_in_pairs = !rough.present() && split;
   if (walls_in_pairs) wall_notes.assign(threads, FailureNote{});
-  auto walls_fn = [&](int t, int lo, int hi) { walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]); };
+  // And the second half step of the block's grains after their walls (Solver::step asks with half_dt):
+  // their forces are then final, nothing is added to them before the kick (the sleep update, which may
+  // zero a woken grain's force, and the energy account's power sum come after the second half either
+  // way), and no thread reads another block's velocities after the region's barrier (the cross pairs are
+  // evaluated before it; after it a thread adds stored sides, its walls and its kicks, its own grains
+  // only), so the same operations on the same values: the same bits, one parallel region fewer a step.
+  // Thread 0's time in it counts in the integrate stage, not in contacts.
+  const bool half_in_pairs = walls_in_pairs && half_dt > 0.0;
+  const std::uint8_t* asleep = sleep.asleepFlags();
+  double half_s = 0.0;  // thread 0's time in the second half
+  auto walls_fn = [&](int t, int lo, int hi) {
+    walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]);
+    if (!half_in_pairs) return;
+    const Clock::time_point t0 = Clock::now();
+    sphereSecondHalf(w, half_dt, asleep, lo, hi);
+    if (t == 0) half_s += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
   const GrainBlockFn walls_of(walls_fn);
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
@@ -220,6 +250,9 @@ void Solver::Impl::computeForces() {
     stats.max_springs_per_pair = c.max_springs;
     stats.feature_evals += c.evals;
   }
+  stats.stage_s[SolverStats::kContacts] -= half_s;
+  stats.stage_s[SolverStats::kIntegrate] += half_s;
+  split_timed = split && !rebuilt;
   if (walls_in_pairs) {
     for (const FailureNote& n : wall_notes) wall_failure.merge(n);
   } else {
@@ -232,6 +265,7 @@ void Solver::Impl::computeForces() {
   fail(pair_failure.any() ? pair_failure : wall_failure, true);
   capture = nullptr;
   primed = true;
+  return half_in_pairs;
 }
 
 Solver::Solver(World& world, const SolverParams& params) : impl_(std::make_unique<Impl>(world, params)) {}
@@ -271,6 +305,10 @@ bool Solver::step() {
   if (s.failure.failed) return false;
   if (!s.primed) s.computeForces();
   const double dt = s.params.dt_s;
+  // Spheres on the split: both half steps on the contact blocks (GrainBlocks), the second one inside the
+  // contacts' region where it may be (computeForces), each block timed for the split's balance.
+  GrainBlocks blocks;
+  const bool first_on_split = s.integrationBlocks(blocks);
   {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
     // Spheres: the first half resets the forces in its pass (one pass over the grains fewer).
@@ -284,15 +322,21 @@ bool Solver::step() {
     const bool test = fold && s.threads > 1 && !s.need_rebuild &&
                       s.list.xRef().size() == static_cast<std::size_t>(s.w.size());
     integrateFirstHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, fold ? &s.params.gravity : nullptr,
-                       test ? &drift : nullptr);
+                       test ? &drift : nullptr, first_on_split ? &blocks : nullptr);
     s.forces_reset = fold;
     s.drift_known = test;
     s.drift_moved = drift.moved;
   }
-  s.computeForces();
+  const bool second_done = s.computeForces(dt);
   {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
-    integrateSecondHalf(s.w, dt, s.sleep.asleepFlags(), s.threads);
+    bool second_on_split = second_done;
+    if (!second_done) {
+      second_on_split = s.integrationBlocks(blocks);  // a re-listing may have moved the blocks
+      integrateSecondHalf(s.w, dt, s.sleep.asleepFlags(), s.threads, second_on_split ? &blocks : nullptr);
+    }
+    if (s.store.noteSplitStep(first_on_split && second_on_split && s.split_timed))
+      s.store.rebalance(s.w.x, &s.walls.candidates());
     if (s.sleep.on()) {
       s.stats.asleep = s.sleep.update(s.w, dt, s.energy.started ? &s.energy.work[0] : nullptr, s.stats.wakes);
       s.stats.sleeping_grain_steps += s.stats.asleep;

@@ -14,6 +14,7 @@
 #include "contact/wall_contacts.h"
 #include "diagnostics/energy_account.h"
 #include "engine/world/solver.h"
+#include "step/integrate.h"
 #include "step/sleep.h"
 
 namespace runout::engine {
@@ -44,7 +45,14 @@ struct Solver::Impl {
   EnergyAccount energy;                           ///< diagnostics/
   std::vector<ContactRecord>* capture = nullptr;  ///< pending contact capture
 
-  void computeForces();
+  /// Forces of the current configuration. `half_dt` > 0 (Solver::step): the sphere split runs the second
+  /// half step's kick (half_dt = the step dt) of each block in the contacts' region too, where nothing
+  /// adds to a grain's force after its walls (the split without a rough floor or capture); returns whether
+  /// it did (else the caller runs integrateSecondHalf).
+  bool computeForces(double half_dt = 0.0);
+  /// The split's grain blocks for the integration (spheres on more than one thread); false: none.
+  bool integrationBlocks(GrainBlocks& b);
+  bool split_timed = false;  ///< the last computeForces ran every block timed on the split, no re-listing
   const PatchContacts* patchState() const { return patch.ready() ? &patch : nullptr; }
   ContactContext context();
   /// Elastic energy of every spring now (pairs, walls, rough floor): normal, tangential, rolling [J].
