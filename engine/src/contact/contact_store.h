@@ -122,8 +122,12 @@ class ContactStore {
   void rebalance(const std::vector<Vec3>& x, const std::vector<int>* wall_grains) {
     if (split > 1) splitBlocks(x, wall_grains);
   }
-  static constexpr int kSplitSamples = 128;
-  static constexpr double kRebalance = 1.05;
+  // A cut costs ~100 us on the master (~570,000 instructions, callgrind; the 4,042-sphere bench, perf: 0.5 %
+  // of a loaded 2-thread run's samples, which re-cut at almost every window of 128 steps under a load average
+  // of 9), so a window of 256 steps and a 10 % threshold: at most ~0.4 us a step, and none once the blocks
+  // stay balanced.
+  static constexpr int kSplitSamples = 256;
+  static constexpr double kRebalance = 1.10;
 
   std::vector<GrainPair> pairs;
   std::vector<FeaturePair> features;
@@ -158,7 +162,7 @@ class ContactStore {
 
  private:
   void splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains);
-  /// Each block's step time over the samples filled: their lower octile (the 16th of 128), not the
+  /// Each block's step time over the samples filled: their lower octile (the 32nd of 256), not the
   /// mean or the median: a step in which the owner thread was descheduled (the machine shared) only adds
   /// time, and at load 5 on two cores the median of one block rose from 51 to 100 us between two windows
   /// of the same pile while the low octile stayed near the unloaded time.
