@@ -126,6 +126,7 @@ struct RepeatResult {
   double final_kinetic_J = 0.0;
   Rss before, after_build, after_run;
   std::size_t world_bytes = 0;
+  std::vector<runout::engine::MemoryItem> components;  ///< Solver::memoryUse after the run
   int threads = 1;
 };
 
@@ -161,7 +162,8 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool
     r.failed = solver.failure().failed;
     r.failure = solver.failure().message;
     r.final_kinetic_J = runout::engine::kineticEnergy(scene.world).total();
-    r.after_run = readRss();                  // solver lists still alive
+    r.after_run = readRss();  // solver lists still alive
+    r.components = solver.memoryUse();
     r.world_bytes = worldBytes(scene.world);  // after the solver sized the derived arrays (rot, ...)
   }
   r.particle_steps_per_s = r.wall_s > 0.0 ? static_cast<double>(r.n_grains) * r.steps / r.wall_s : 0.0;
@@ -203,7 +205,19 @@ nlohmann::json repeatJson(const RepeatResult& r) {
 /// Memory per grain from the first repeat (later repeats reuse freed heap and see ~0).
 nlohmann::json memoryJson(const RepeatResult& r) {
   const double n = std::max(1, r.n_grains);
+  nlohmann::json bytes = nlohmann::json::object(), blocks = nlohmann::json::object();
+  double total = 0.0, total_blocks = 0.0;
+  for (const runout::engine::MemoryItem& c : r.components) {
+    bytes[c.name] = static_cast<double>(c.bytes) / n;
+    blocks[c.name] = static_cast<double>(c.blocks) / n;
+    total += static_cast<double>(c.bytes);
+    total_blocks += static_cast<double>(c.blocks);
+  }
   return {
+      {"components_bytes_per_grain", bytes},
+      {"components_blocks_per_grain", blocks},
+      {"engine_bytes_per_grain", total / n},
+      {"engine_blocks_per_grain", total_blocks / n},
       {"world_arrays_bytes_per_grain", static_cast<double>(r.world_bytes) / n},
       {"rss_after_build_bytes_per_grain",
        static_cast<double>(r.after_build.rss_bytes - r.before.rss_bytes) / n},
@@ -211,6 +225,9 @@ nlohmann::json memoryJson(const RepeatResult& r) {
       {"rss_after_run_bytes_per_grain", static_cast<double>(r.after_run.rss_bytes - r.before.rss_bytes) / n},
       {"hwm_run_bytes_per_grain", static_cast<double>(r.after_run.hwm_bytes - r.before.hwm_bytes) / n},
       {"note",
+       "components: Solver::memoryUse after the run, capacity x element size of the world's and the solver's "
+       "containers by part, and their heap blocks (each costs the allocator ~16-31 B more); engine: their "
+       "sum; "
        "world_arrays: capacity x element size of every World / ShapeTable vector after the run (exact state "
        "footprint, solver lists excluded); "
        "rss_after_build: VmRSS after buildColumn minus before (the built world as resident, with allocator "
@@ -269,6 +286,11 @@ void printHuman(const ModelResult& m) {
       mem["world_arrays_bytes_per_grain"].get<double>(), mem["rss_after_build_bytes_per_grain"].get<double>(),
       mem["hwm_build_bytes_per_grain"].get<double>(), mem["rss_after_run_bytes_per_grain"].get<double>(),
       mem["hwm_run_bytes_per_grain"].get<double>());
+  std::printf("  engine containers per grain: %.0f B in %.2f heap blocks:",
+              mem["engine_bytes_per_grain"].get<double>(), mem["engine_blocks_per_grain"].get<double>());
+  for (const auto& [name, b] : mem["components_bytes_per_grain"].items())
+    if (b.get<double>() > 0.0) std::printf(" %s %.0f", name.c_str(), b.get<double>());
+  std::printf("\n");
 }
 
 nlohmann::json modelJson(const ModelResult& m) {

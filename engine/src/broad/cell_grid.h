@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "engine/world/world.h"
 
 namespace runout::engine {
@@ -29,6 +30,9 @@ class CellGrid {
 
   /// The hook for pairs that never need a contact: every pair is kept today. Fixed grains (a rough
   /// floor) will return false here for a fixed-fixed pair, and both searches above go through it.
+  /// Adds its bins and per-thread buffers to `h` (Solver::memoryUse).
+  void heap(HeapBytes& h) const { h.add(cell_start_, cell_grain_, grain_cell_, fill_, per_thread_); }
+
   static bool wanted(const World& /*w*/, int /*i*/, int /*j*/) { return true; }
 
  private:

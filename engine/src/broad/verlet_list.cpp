@@ -361,4 +361,21 @@ int VerletList::rebuildMoved(const World& w, double skin, int threads) {
   return static_cast<int>(relist_.size());
 }
 
+void VerletList::memory(std::vector<MemoryItem>& out) const {
+  addItem(out, "list.pairs", HeapBytes{}.add(pairs_, pair_dx0_));
+  addItem(out, "list.features", HeapBytes{}.add(features_));
+  addItem(out, "list.per_grain",
+          HeapBytes{}.add(x_ref_, q_ref_, reach_, dx_, rot_, relist_, relist_flag_, flags_));
+  addItem(out, "list.face_planes", HeapBytes{}.add(face_c_));
+  HeapBytes s;
+  s.add(new_pairs_, new_features_, new_pair_dx0_, scratch_pairs_, scratch_features_, scratch_dx0_, cand_);
+  s.add(scratch_);  // the vector of Scratch itself
+  for (const Scratch& t : scratch_)
+    s.add(t.proj_a, t.proj_b, t.keep_a, t.keep_b, t.edges_a, t.edges_b, t.pairs, t.features, t.pair_dx0);
+  addItem(out, "list.scratch", s);
+  HeapBytes g;
+  grid_.heap(g);
+  addItem(out, "list.cell_grid", g);
+}
+
 }  // namespace runout::engine

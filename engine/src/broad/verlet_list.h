@@ -75,6 +75,9 @@ class VerletList {
   /// a sphere stays within half the skin of it (needsRebuild), which the wall candidates rely on.
   const std::vector<Vec3>& xRef() const { return x_ref_; }
 
+  /// Its heap by part (list.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const;
+
  private:
   struct Scratch {  // per thread, grown once
     std::vector<double> proj_a, proj_b;

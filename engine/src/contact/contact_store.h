@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "base/release.h"
 #include "broad/verlet_list.h"
 #include "engine/world/world.h"
@@ -137,6 +138,18 @@ class ContactStore {
   /// Grain -> its pairs in list order: entries incidence[incidence_begin[i] .. incidence_begin[i+1]),
   /// each 2 * pair + (1 if the grain is b). List order is what makes the gather's sum order fixed.
   std::vector<int> incidence_begin, incidence;
+
+  /// Its heap by part (store.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const {
+    addItem(out, "store.pairs", HeapBytes{}.add(pairs, active));
+    addItem(out, "store.features", HeapBytes{}.add(features, feat_d0, feat_touch, feat_ref, feat_type));
+    addItem(out, "store.feature_blocks", HeapBytes{}.add(block_d0, block_touch));
+    addItem(out, "store.slots", HeapBytes{}.add(force, energy, incidence_begin, incidence));
+    addItem(
+        out, "store.split",
+        HeapBytes{}.add(split_grain, split_pair, cross, cross_out, cross_in_begin, cross_in, cross_force));
+    addItem(out, "store.old_lists", HeapBytes{}.add(old_pairs_, old_features_, old_touch_));
+  }
 
  private:
   void splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains);

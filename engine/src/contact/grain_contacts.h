@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "broad/verlet_list.h"
 #include "contact/contact_context.h"
 #include "contact/contact_store.h"
@@ -55,6 +56,11 @@ class GrainContacts {
   /// grains pushed by a moving neighbour in ctx.wake. Nothing to do without slots.
   void gather(World& w, const ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
               GrainEnergy* energy) const;
+
+  /// Its per-thread scratch (pairs.scratch), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const {
+    addItem(out, "pairs.scratch", HeapBytes{}.add(touch_, notes_, counts_));
+  }
 
  private:
   struct Touch {

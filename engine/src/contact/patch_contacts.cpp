@@ -2,8 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "engine/shape/polyhedron.h"
 
 namespace runout::engine {
@@ -119,23 +121,65 @@ std::string PatchContacts::init(const World& w) {
   if (w.shape != GrainShape::kSpheroPolyhedron) return "";
   const ShapeTable& t = w.shapes;
   const int n = w.size();
-  shapes_.reserve(n);
+  // The flat arrays first, sized once (the views below point into them); then each grain's shape from
+  // makePatchShape, which checks the bounds and gives the face centres and radii, and whose vertices,
+  // normals, edges and half lengths must be those of the table, bit for bit (the same core, the same
+  // formulas in the same order: world_builder.cpp), since the views read the table's.
+  face_vert_.resize(t.face_vert.size());
+  face_center_.resize(t.faceCount());
+  face_radius_.resize(t.faceCount());
+  edge_.resize(t.edgeCount());
+  shapes_.resize(n);
+  auto same = [](std::span<const double> a, const double* b) {
+    return std::memcmp(a.data(), b, a.size_bytes()) == 0;
+  };
   for (int i = 0; i < n; ++i) {
     ConvexPolyhedron core;
-    const int v0 = t.vert_begin[i];
-    core.vertices.assign(t.vert_body.begin() + v0, t.vert_body.begin() + t.vert_begin[i + 1]);
-    for (int f = t.face_begin[i]; f < t.face_begin[i + 1]; ++f) {
+    const int v0 = t.vert_begin[i], f0 = t.face_begin[i], e0 = t.edge_begin[i];
+    const int nv = t.vert_begin[i + 1] - v0, nf = t.face_begin[i + 1] - f0, ne = t.edge_begin[i + 1] - e0;
+    core.vertices.assign(t.vert_body.begin() + v0, t.vert_body.begin() + v0 + nv);
+    for (int f = f0; f < f0 + nf; ++f) {
       std::vector<int> ring;
       for (int k = t.face_vert_begin[f]; k < t.face_vert_begin[f + 1]; ++k)
         ring.push_back(t.face_vert[k] - v0);
       core.faces.push_back(std::move(ring));
     }
-    PatchShapeResult r = makePatchShape(core);
-    if (!r.shape) {
-      shapes_.clear();
-      return "grain " + std::to_string(i) + ": " + r.error + " (contact_model \"patch\")";
+    const PatchShapeResult r = makePatchShape(core);
+    std::string err = r.error;
+    if (r.shape) {
+      const PatchShapeData& d = *r.shape;
+      bool ok =
+          static_cast<int>(d.edge.size()) == ne &&
+          same({d.face_normal.front().data(), 3 * d.face_normal.size()}, t.face_normal_body[f0].data()) &&
+          same(d.edge_radius, t.edge_half_len.data() + e0);
+      for (int e = 0; ok && e < ne; ++e)
+        ok = d.edge[e][0] + v0 == t.edge[e0 + e][0] && d.edge[e][1] + v0 == t.edge[e0 + e][1];
+      const int k0 = t.face_vert_begin[f0];
+      for (int f = 0; ok && f <= nf; ++f) ok = d.face_begin[f] + k0 == t.face_vert_begin[f0 + f];
+      for (std::size_t k = 0; ok && k < d.face_vert.size(); ++k)
+        ok = d.face_vert[k] + v0 == t.face_vert[k0 + k];
+      if (!ok) err = "its patch shape differs from the world's shape table";
     }
-    shapes_.push_back(std::move(*r.shape));
+    if (!err.empty()) {
+      release(shapes_);
+      return "grain " + std::to_string(i) + ": " + err + " (contact_model \"patch\")";
+    }
+    const PatchShapeData& d = *r.shape;
+    const int k0 = t.face_vert_begin[f0];
+    std::copy(d.face_vert.begin(), d.face_vert.end(), face_vert_.begin() + k0);
+    std::copy(d.face_center.begin(), d.face_center.end(), face_center_.begin() + f0);
+    std::copy(d.face_radius.begin(), d.face_radius.end(), face_radius_.begin() + f0);
+    std::copy(d.edge.begin(), d.edge.end(), edge_.begin() + e0);
+    PatchShape& s = shapes_[i];
+    s.vert = {t.vert_body.data() + v0, static_cast<std::size_t>(nv)};
+    s.face_begin = {t.face_vert_begin.data() + f0, static_cast<std::size_t>(nf + 1)};
+    s.face_vert = face_vert_;  // whole: face_begin holds the table's offsets
+    s.face_normal = {t.face_normal_body.data() + f0, static_cast<std::size_t>(nf)};
+    s.face_center = {face_center_.data() + f0, static_cast<std::size_t>(nf)};
+    s.face_radius = {face_radius_.data() + f0, static_cast<std::size_t>(nf)};
+    s.edge = {edge_.data() + e0, static_cast<std::size_t>(ne)};
+    s.edge_radius = {t.edge_half_len.data() + e0, static_cast<std::size_t>(ne)};
+    s.reach = d.reach;
   }
   face_center_world_.assign(t.faceCount(), Vec3::Zero());
   return "";
@@ -241,6 +285,13 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   pf.t_a = ta_sum;
   pf.t_b = tb_sum;
   return res;
+}
+
+void PatchContacts::memory(std::vector<MemoryItem>& out) const {
+  addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_center_, face_radius_, edge_));
+  addItem(out, "patch.face_centers_world", HeapBytes{}.add(face_center_world_));
+  addItem(out, "patch.pair_caches", HeapBytes{}.add(face_cache, pair_energy));
+  addItem(out, "patch.wall_energy", HeapBytes{}.add(wall_energy));
 }
 
 }  // namespace runout::engine

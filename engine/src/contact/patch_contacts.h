@@ -126,13 +126,25 @@ class PatchContacts {
     Vec3 twist = Vec3::Zero();  ///< the twist spring's torque on the wall (the grain takes its negative)
   };
 
+  /// Its heap by part (patch.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const;
+
   std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
   std::vector<FaceCache> face_cache;               ///< (npair) pair k's last face pair
   std::array<std::vector<double>, 2> wall_energy;  ///< (ngrain) per wall, the same [J]
 
  private:
+  // The shapes are views (narrow/patch.h): vertices, face rings' offsets, normals and edge half lengths are
+  // the world's ShapeTable arrays (the same values, checked at init), so the table must not change while
+  // the solver lives; the rest is here, one flat array per field across grains, indexed like the table's.
+  // Rejected: a PatchShapeData (eight vectors) per grain, which repeated the table's ~2 KB a Voronoi grain
+  // and added 8 heap blocks and 192 bytes of vector headers to each (docs/engine.md 17).
   std::vector<PatchShape> shapes_;
-  std::vector<Vec3> face_center_world_;  ///< (nface) indexed like w.normal_world
+  std::vector<PatchVertIndex> face_vert_;            ///< like ShapeTable::face_vert, local indices
+  std::vector<Vec3> face_center_;                    ///< (nface) body frame [m]
+  std::vector<double> face_radius_;                  ///< (nface) [m]
+  std::vector<std::array<PatchVertIndex, 2>> edge_;  ///< (nedge) like ShapeTable::edge, local
+  std::vector<Vec3> face_center_world_;              ///< (nface) indexed like w.normal_world
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the

@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "contact/contact_context.h"
 #include "contact/kernel.h"
 #include "engine/world/rough_floor.h"
@@ -62,6 +63,14 @@ class RoughFloorContacts {
   /// The first grain (index order) that reached the layer's edge (RoughFloorLattice::covers with the
   /// grain's bounding radius: a polyhedron's corners reach past its sphero-radius); empty when none.
   FailureNote checkExtent(const World& w) const;
+
+  /// Its lattice and histories (rough_floor), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const {
+    HeapBytes h;
+    h.add(site_, used_, xi_, roll_, notes_, evals_, captured_);
+    lattice_.heap(h.bytes, h.blocks);
+    addItem(out, "rough_floor", h);
+  }
 
  private:
   bool siteGap(const World& w, int i, const Vec3& c, double r_sum, ContactGap& gap, bool& inside) const;

@@ -25,11 +25,17 @@ void WallHistory::reset() {
   for (auto& x : grain_touch) x = 0;
 }
 
-void WallContacts::init(const World& w) {
+void WallContacts::init(const World& w, bool patch) {
   stale_ = true;
   poly_ = w.shape == GrainShape::kSpheroPolyhedron;
-  slots_ = poly_ ? static_cast<std::size_t>(w.shapes.vertCount()) : static_cast<std::size_t>(w.size());
-  grain_slots_ = poly_ ? static_cast<std::size_t>(w.size()) : 0;  // the patch law's per-grain wall springs
+  // A law's histories only: the feature sum's per core vertex (25 B each, ~680 B a Voronoi grain a wall)
+  // or the patch law's per grain (41 B); both were held for polyhedra, one of them unused.
+  const bool per_grain = poly_ && patch;
+  slots_ = per_grain ? 0
+           : poly_   ? static_cast<std::size_t>(w.shapes.vertCount())
+                     : static_cast<std::size_t>(w.size());
+  grain_slots_ =
+      per_grain ? static_cast<std::size_t>(w.size()) : 0;  // the patch law's per-grain wall springs
 }
 
 // A wall's history exists while the wall does: the tube's (49 bytes a sphere, 25 a core vertex) is freed
@@ -39,7 +45,8 @@ void WallContacts::set(int k, const Wall& wall) {
   stale_ = true;
   present_[k] = true;
   WallHistory& h = hist_[k];
-  if (h.xi.size() == slots_) return;  // replaced: the histories stay
+  if (h.sized) return;  // replaced: the histories stay
+  h.sized = true;
   h.xi.assign(slots_, Vec3::Zero());
   h.roll.assign(poly_ ? 0 : slots_, Vec3::Zero());
   h.touch.assign(slots_, 0);
@@ -52,6 +59,7 @@ void WallContacts::remove(int k) {
   present_[k] = false;
   stale_ = true;
   WallHistory& h = hist_[k];
+  h.sized = false;
   release(h.xi);
   release(h.roll);
   release(h.touch);

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "contact/contact_context.h"
 #include "contact/law/patch_law.h"
 #include "contact/wall.h"
@@ -23,6 +24,7 @@ struct WallHistory {
   std::vector<Vec3> grain_xi;
   std::vector<law::TwistHistory> grain_twist;  ///< the patch law's twist spring per grain
   std::vector<std::uint8_t> grain_touch;
+  bool sized = false;  ///< WallContacts::set allocated them (remove() frees them)
   void reset();
 };
 
@@ -30,8 +32,9 @@ class WallContacts {
  public:
   static constexpr int kFloor = 0, kTube = 1;
 
-  /// Note the history size for `w` (per core vertex or per sphere); a wall is absent until set().
-  void init(const World& w);
+  /// Note the history size for `w` (per core vertex or per sphere; per grain for polyhedra under the patch
+  /// law, `patch`); a wall is absent until set().
+  void init(const World& w, bool patch);
   /// Put wall k in place with zero histories (or replace it, keeping them).
   void set(int k, const Wall& wall);
   /// Remove wall k; its histories go with it.
@@ -61,6 +64,14 @@ class WallContacts {
   /// (GrainContacts' sphere split, which calls it inside its parallel region: one region a step fewer).
   void evaluateGrains(World& w, const ContactContext& ctx, GrainEnergy* energy, int grain_lo, int grain_hi,
                       FailureNote& note);
+
+  /// Its histories and candidates (walls.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const {
+    HeapBytes h;
+    for (const WallHistory& w : hist_) h.add(w.xi, w.roll, w.touch, w.grain_xi, w.grain_twist, w.grain_touch);
+    addItem(out, "walls.histories", h);
+    addItem(out, "walls.candidates", HeapBytes{}.add(cand_, cand_walls_, cand_gn_, notes_, captured_));
+  }
 
  private:
   /// evaluate()'s loop over the candidates (spheres) or grains (polyhedra) j_lo .. j_hi - 1.

@@ -131,7 +131,9 @@ inline constexpr double kParallelSin2 = 1e-10;
 /// Closest point to p on a closed convex planar polygon given by a ring of global vertex indices into
 /// `verts` and its unit normal. Inside the polygon this is the projection; outside, the nearest point
 /// on the edges whose inside test failed (for a convex polygon the nearest point lies on one of them).
-[[gnu::always_inline]] inline Vec3 closestPointPolygon(const Vec3& p, const Vec3* verts, const int* ring,
+/// `Index`: int (the ShapeTable's global rings) or PatchVertIndex (the patch law's local ones).
+template <class Index>
+[[gnu::always_inline]] inline Vec3 closestPointPolygon(const Vec3& p, const Vec3* verts, const Index* ring,
                                                        int n, const Vec3& normal) {
   const Vec3 v0 = verts[ring[0]];
   const Vec3 proj = p - (p - v0).dot(normal) * normal;

@@ -671,7 +671,7 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
               " faces, more than kPatchMaxFaces = " + std::to_string(kPatchMaxFaces);
     return r;
   }
-  PatchShape s;
+  PatchShapeData s;
   s.vert = core.vertices;
   s.face_begin.push_back(0);
   std::map<std::pair<int, int>, int> edge_index;  // build time only
@@ -690,7 +690,7 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
       newell += Vec3((p.y() - q.y()) * (p.z() + q.z()), (p.z() - q.z()) * (p.x() + q.x()),
                      (p.x() - q.x()) * (p.y() + q.y()));
       mean += p;
-      s.face_vert.push_back(ring[k]);
+      s.face_vert.push_back(static_cast<PatchVertIndex>(ring[k]));
       const std::pair<int, int> key(std::min(ring[k], ring[(k + 1) % n]),
                                     std::max(ring[k], ring[(k + 1) % n]));
       edge_index.emplace(key, 0);
@@ -705,7 +705,7 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
   }
   for (const auto& [key, unused] : edge_index) {
     (void)unused;
-    s.edge.push_back({key.first, key.second});
+    s.edge.push_back({static_cast<PatchVertIndex>(key.first), static_cast<PatchVertIndex>(key.second)});
     s.edge_radius.push_back(0.5 * (core.vertices[key.first] - core.vertices[key.second]).norm());
   }
   if (static_cast<int>(s.edge.size()) > 3 * kPatchMaxVerts) {
@@ -713,8 +713,51 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
     return r;
   }
   for (const Vec3& v : s.vert) s.reach = std::max(s.reach, v.norm());
+  s.bind();
   r.shape = std::move(s);
   return r;
+}
+
+PatchShapeData& PatchShapeData::operator=(const PatchShapeData& o) {
+  if (this == &o) return *this;
+  vert = o.vert;
+  face_begin = o.face_begin;
+  face_vert = o.face_vert;
+  face_normal = o.face_normal;
+  face_center = o.face_center;
+  face_radius = o.face_radius;
+  edge = o.edge;
+  edge_radius = o.edge_radius;
+  reach = o.reach;
+  bind();
+  return *this;
+}
+
+PatchShapeData& PatchShapeData::operator=(PatchShapeData&& o) noexcept {
+  vert = std::move(o.vert);
+  face_begin = std::move(o.face_begin);
+  face_vert = std::move(o.face_vert);
+  face_normal = std::move(o.face_normal);
+  face_center = std::move(o.face_center);
+  face_radius = std::move(o.face_radius);
+  edge = std::move(o.edge);
+  edge_radius = std::move(o.edge_radius);
+  reach = o.reach;
+  bind();
+  o.bind();
+  return *this;
+}
+
+void PatchShapeData::bind() {
+  view_.vert = vert;
+  view_.face_begin = face_begin;
+  view_.face_vert = face_vert;
+  view_.face_normal = face_normal;
+  view_.face_center = face_center;
+  view_.face_radius = face_radius;
+  view_.edge = edge;
+  view_.edge_radius = edge_radius;
+  view_.reach = reach;
 }
 
 PosedCore PosedGrain::view() const {

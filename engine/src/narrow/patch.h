@@ -12,6 +12,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -62,25 +63,63 @@ inline double patchBlendWeight(double face_angle_rad) {
   return (kPatchAngleTol - face_angle_rad) / (kPatchAngleTol - lo);
 }
 
-/// A core in its body frame, flattened for the patch routines. Built once per shape; read only afterwards.
+/// A local vertex index of a core: kPatchMaxVerts = 128 fits a byte (a quarter of an int's bytes in the
+/// face rings and edges, ~480 B a Voronoi grain, docs/engine.md 17).
+using PatchVertIndex = std::uint8_t;
+static_assert(kPatchMaxVerts <= 256, "PatchVertIndex must hold every local vertex index");
+
+/// A core in its body frame, flattened for the patch routines: views of arrays owned elsewhere (a
+/// PatchShapeData, or the engine's flat arrays shared with its ShapeTable, contact/patch_contacts.h).
+/// Read only.
 struct PatchShape {
-  std::vector<Vec3> vert;                ///< (nvert) body frame [m]; origin = the grain centre
-  std::vector<int> face_begin;           ///< (nface + 1) offsets into face_vert
-  std::vector<int> face_vert;            ///< CCW rings seen from outside, local vertex indices
-  std::vector<Vec3> face_normal;         ///< (nface) unit outward normals (Newell), body frame
-  std::vector<Vec3> face_center;         ///< (nface) mean of the face's vertices, body frame [m]
-  std::vector<double> face_radius;       ///< (nface) largest |vertex - face_center| of the face [m]
-  std::vector<std::array<int, 2>> edge;  ///< (nedge) local vertex pairs, each edge once
-  std::vector<double> edge_radius;       ///< (nedge) half length [m]
+  std::span<const Vec3> vert;       ///< (nvert) body frame [m]; origin = the grain centre
+  std::span<const int> face_begin;  ///< (nface + 1) offsets into face_vert (need not start at 0)
+  /// CCW rings seen from outside, local vertex indices; indexed by face_begin, so it may be a view of a
+  /// larger array holding the rings of other cores around this one's.
+  std::span<const PatchVertIndex> face_vert;
+  std::span<const Vec3> face_normal;    ///< (nface) unit outward normals (Newell), body frame
+  std::span<const Vec3> face_center;    ///< (nface) mean of the face's vertices, body frame [m]
+  std::span<const double> face_radius;  ///< (nface) largest |vertex - face_center| of the face [m]
+  std::span<const std::array<PatchVertIndex, 2>> edge;  ///< (nedge) local vertex pairs, each edge once
+  std::span<const double> edge_radius;                  ///< (nedge) half length [m]
   double reach = 0.0;  ///< largest |vertex| [m]: a ball about the centre that holds the core
 };
 
-/// PatchShape of a core given in its body frame, or an error naming the bound it breaks (more than
+/// The arrays of one PatchShape, owning (makePatchShape; tests and benchmarks). Converts to the view,
+/// which stays valid while this object lives (copies and moves re-point theirs).
+class PatchShapeData {
+ public:
+  std::vector<Vec3> vert;
+  std::vector<int> face_begin;  ///< from 0
+  std::vector<PatchVertIndex> face_vert;
+  std::vector<Vec3> face_normal;
+  std::vector<Vec3> face_center;
+  std::vector<double> face_radius;
+  std::vector<std::array<PatchVertIndex, 2>> edge;
+  std::vector<double> edge_radius;
+  double reach = 0.0;
+
+  PatchShapeData() = default;
+  PatchShapeData(const PatchShapeData& o) { *this = o; }
+  PatchShapeData(PatchShapeData&& o) noexcept { *this = std::move(o); }
+  PatchShapeData& operator=(const PatchShapeData& o);
+  PatchShapeData& operator=(PatchShapeData&& o) noexcept;
+
+  /// The view of the arrays above (bind() after editing them by hand).
+  const PatchShape& view() const { return view_; }
+  operator const PatchShape&() const { return view_; }  // NOLINT: a shape is used where its view is
+  void bind();
+
+ private:
+  PatchShape view_;
+};
+
+/// PatchShapeData of a core given in its body frame, or an error naming the bound it breaks (more than
 /// kPatchMaxVerts vertices, kPatchMaxFaces faces or kPatchMaxFaceVerts vertices on a face, or a face with
 /// fewer than 3).
 struct PatchShapeResult {
-  std::optional<PatchShape> shape;  ///< set on success
-  std::string error;                ///< empty on success
+  std::optional<PatchShapeData> shape;  ///< set on success
+  std::string error;                    ///< empty on success
 };
 /// Flattens `core_body` (vertex and face order kept, so world arrays of the engine's ShapeTable built from
 /// the same core index alike); edges in increasing (low, high) vertex order.

@@ -241,6 +241,7 @@ ColumnScene buildColumn(const ColumnDef& def) {
   else
     buildSpheres(def, scene);
   World& w = scene.world;
+  fitWorld(w);
   ColumnBuildInfo& info = scene.info;
   info.n_grains = w.size();
   info.m_min_kg = w.size() > 0 ? *std::min_element(w.mass.begin(), w.mass.end()) : 0.0;

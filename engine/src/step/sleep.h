@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/heap_bytes.h"
 #include "engine/world/world.h"
 
 namespace runout::engine {
@@ -28,6 +29,11 @@ class Sleep {
   /// sleep the ones slow for sleep_time_s. The kinetic energy a grain has when it falls asleep is
   /// subtracted from *damping_work (null: no account). Returns the number asleep; counts wakes.
   std::int64_t update(World& w, double dt_s, double* damping_work, std::int64_t& wakes);
+
+  /// Its per-grain arrays (sleep), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const {
+    addItem(out, "sleep", HeapBytes{}.add(asleep_, wake_, still_s_, speed_, lever_));
+  }
 
  private:
   bool on_ = false;

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <sstream>
 
+#include "base/heap_bytes.h"
 #include "base/parallel.h"
 #include "contact/law/law.h"
 #include "contact/overlap_message.h"
@@ -86,8 +87,17 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
     w.vert_world.resize(w.shapes.vertCount());
     w.normal_world.resize(w.shapes.faceCount());
   }
+  // The patch law's shapes first: the walls keep the histories of the law that runs.
+  if (params.contact_model == ContactModel::kPatch && w.shape == GrainShape::kSpheroPolyhedron) {
+    const std::string err = patch.init(w);
+    if (!err.empty()) {
+      failure.failed = true;
+      failure.kind = FailureKind::kShapeTooLarge;
+      failure.message = err;
+    }
+  }
   list.init(w);
-  walls.init(w);
+  walls.init(w, patch.ready());
   // The rough floor replaces the plane (the layer's tops are at z = 0): a grain between two fixed
   // spheres sits lower than on the plane, and the plane would hold it up.
   const bool rough_floor = params.floor && params.rough_floor.sphere_radius_m > 0.0;
@@ -101,15 +111,7 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   sleep.init(w, params.sleep_speed_m_s, params.sleep_time_s, list.reach());
   updateWorldGeometry(w);
   updateAngularVelocity(w);
-  if (params.contact_model == ContactModel::kPatch && w.shape == GrainShape::kSpheroPolyhedron) {
-    const std::string err = patch.init(w);
-    if (!err.empty()) {
-      failure.failed = true;
-      failure.kind = FailureKind::kShapeTooLarge;
-      failure.message = err;
-    }
-    list.setPairsOnly(patch.ready(), kPatchReachFactor);  // the patch law reads no feature pairs
-  }
+  if (patch.ready()) list.setPairsOnly(true, kPatchReachFactor);  // the patch law reads no feature pairs
 }
 
 std::array<double, 3> Solver::Impl::elastic() const {
@@ -355,6 +357,31 @@ EnergyBudget Solver::energyBudget() const {
   b.dissipated_friction = d[1];
   b.dissipated_rolling = d[2];
   return b;
+}
+
+std::vector<MemoryItem> Solver::memoryUse() const {
+  const Impl& m = *impl_;
+  const World& w = m.w;
+  const ShapeTable& s = w.shapes;
+  std::vector<MemoryItem> out;
+  addItem(out, "world.grains",
+          HeapBytes{}.add(w.mass, w.inv_mass, w.inertia, w.radius, w.bound_radius, w.volume, w.x, w.v, w.q,
+                          w.L, w.omega, w.rot, w.force, w.torque));
+  addItem(out, "world.shapes",
+          HeapBytes{}.add(s.vert_begin, s.edge_begin, s.face_begin, s.vert_body, s.edge, s.edge_half_len,
+                          s.face_vert_begin, s.face_vert, s.face_normal_body));
+  addItem(out, "world.geometry", HeapBytes{}.add(w.vert_world, w.normal_world));
+  m.list.memory(out);
+  m.store.memory(out);
+  m.patch.memory(out);
+  m.pairs.memory(out);
+  m.walls.memory(out);
+  m.rough.memory(out);
+  m.sleep.memory(out);
+  const GrainEnergy& e = m.energy.parts;
+  addItem(out, "energy", HeapBytes{}.add(e.fd, e.td, e.ft, e.tt, e.tr));
+  addItem(out, "solver.notes", HeapBytes{}.add(m.wall_notes));
+  return out;
 }
 
 }  // namespace runout::engine

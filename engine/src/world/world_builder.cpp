@@ -1,6 +1,7 @@
 #include "engine/world/world_builder.h"
 
 #include <algorithm>
+#include <initializer_list>
 #include <set>
 #include <utility>
 
@@ -70,6 +71,30 @@ int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass
   w.vert_world.resize(s.vertCount());
   w.normal_world.resize(s.faceCount());
   return w.size() - 1;
+}
+
+namespace {
+/// A copy of exactly v.size() elements replaces v (rejected: shrink_to_fit, which the standard lets an
+/// implementation ignore, base/release.h).
+template <class T>
+void fit(std::vector<T>& v) {
+  if (v.capacity() > v.size()) std::vector<T>(v.begin(), v.end()).swap(v);
+}
+}  // namespace
+
+void fitWorld(World& w) {
+  for (auto* v : {&w.mass, &w.inv_mass, &w.radius, &w.bound_radius, &w.volume}) fit(*v);
+  for (auto* v :
+       {&w.inertia, &w.x, &w.v, &w.L, &w.omega, &w.force, &w.torque, &w.vert_world, &w.normal_world})
+    fit(*v);
+  fit(w.q);
+  fit(w.rot);
+  ShapeTable& s = w.shapes;
+  for (auto* v : {&s.vert_begin, &s.edge_begin, &s.face_begin, &s.face_vert_begin, &s.face_vert}) fit(*v);
+  fit(s.vert_body);
+  fit(s.face_normal_body);
+  fit(s.edge);
+  fit(s.edge_half_len);
 }
 
 int addSphereGrain(World& w, double radius, double rho, const Vec3& x) {

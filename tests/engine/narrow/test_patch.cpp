@@ -26,7 +26,7 @@ constexpr double kH = 0.5;   // cube half size [m] (unit cubes)
 constexpr double kR = 0.05;  // sphero-radius [m]
 constexpr double kKn = 1e4;  // a normal stiffness [N/m], for forces and moments from the manifold
 
-PatchShape cubeShape(double h = kH) {
+PatchShapeData cubeShape(double h = kH) {
   PatchShapeResult r = makePatchShape(makeBox(Vec3::Constant(-h), Vec3::Constant(h)));
   EXPECT_TRUE(r.shape.has_value()) << r.error;
   return *r.shape;
@@ -67,7 +67,7 @@ bool samePoints(const PatchManifold& m, const PatchManifold& ref, double tol) {
 }
 
 TEST(Patch, AlignedCubesFaceToFace) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const double delta = 0.01;
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const PosedGrain b = poseGrain(cube, Vec3(0, 0, 2 * kH + 2 * kR - delta), Quat::Identity(), kR);
@@ -97,7 +97,7 @@ TEST(Patch, AlignedCubesFaceToFace) {
 }
 
 TEST(Patch, OffsetCubesPartialOverlap) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const double delta = 0.004;
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const PosedGrain b = poseGrain(cube, Vec3(0.3, 0.2, 2 * kH + 2 * kR - delta), Quat::Identity(), kR);
@@ -127,7 +127,7 @@ PosedGrain tiltedCube(const PatchShape& cube, double theta, double delta_c,
 }
 
 TEST(Patch, TiltedFaceGivesRestoringMoment) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const double delta_c = 0.01;
   for (const double theta : {0.005, -0.005, 0.002}) {
@@ -199,8 +199,8 @@ void expectExactQuadrature(const PatchManifold& m, const PatchPolygon& poly) {
 }
 
 TEST(Patch, FourPointsAreExactForTheOverlapField) {
-  const PatchShape cube = cubeShape();
-  const PatchShape small = cubeShape(0.3);
+  const PatchShapeData cube = cubeShape();
+  const PatchShapeData small = cubeShape(0.3);
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   // A small cube turned about z (an octagonal patch), tilted about a skew axis, half off A's edge.
   const Quat q = Quat(Eigen::AngleAxisd(0.02, Vec3(1, 0.4, 0).normalized())) *
@@ -222,7 +222,7 @@ TEST(Patch, FourPointsAreExactForTheOverlapField) {
 }
 
 TEST(Patch, TiltPastTheOverlapClipsThePatch) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   // Overlap delta_c - theta y reaches zero at y0 = delta_c / theta = 0.25: the patch is y in [-0.5, 0.25].
   const double theta = 0.04, delta_c = 0.01;
@@ -262,7 +262,7 @@ double normalForce(const PatchManifold& m) {
 // the features see the edge's ends at delta. So the unblended law jumps by 2x (pinned here, so the number in
 // docs/patch-contacts.md 4 is checked), and the blend of patchBlendWeight is continuous.
 TEST(Patch, HandOverToFeaturesAtTheAngleTolerance) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const double delta = 0.01;
   const PosedGrain below = edgeLedCube(cube, kPatchAngleTol * (1 - 1e-6), delta);
@@ -293,7 +293,7 @@ TEST(Patch, HandOverToFeaturesAtTheAngleTolerance) {
 // with the same bits, over a sweep of tilts through the full-weight limit kPatchAngleTol / 2 (its angle
 // test skips atan2 outside a band about the limit, and the clip for pairs past it).
 TEST(Patch, FullWeightPatchOfIsThePatchAtFullWeight) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const PatchManifold ref = computePatchManifold(a.view(), tiltedCube(cube, 0.0, 0.01).view());
   ASSERT_EQ(ref.kind, ManifoldKind::kFaceFace);
@@ -331,7 +331,7 @@ TEST(Patch, FullWeightPatchOfIsThePatchAtFullWeight) {
 }
 
 TEST(Patch, CubeEdgeOnFaceUsesTheFallback) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const double delta = 0.01;
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   // Rotated 45 degrees about x, B's lowest edge runs along x at height h sqrt(2) below its centre.
@@ -355,7 +355,7 @@ TEST(Patch, CubeEdgeOnFaceUsesTheFallback) {
 }
 
 TEST(Patch, CubeCornerOnFaceIsOnePoint) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const double delta = 0.003;
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   // The rotation taking the body diagonal (1, 1, 1) to -z puts a corner at the bottom, sqrt(3) h below.
@@ -370,7 +370,7 @@ TEST(Patch, CubeCornerOnFaceIsOnePoint) {
 }
 
 TEST(Patch, ApartIsNone) {
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const PosedGrain b = poseGrain(cube, Vec3(0, 0, 2 * kH + 2 * kR + 1e-9), Quat::Identity(), kR);
   EXPECT_EQ(computePatchManifold(a.view(), b.view()).kind, ManifoldKind::kNone);
@@ -400,8 +400,8 @@ void expectSwapSymmetric(const PosedGrain& a, const PosedGrain& b, ManifoldKind 
 }
 
 TEST(Patch, SwapGivesTheSamePatchWithOppositeNormal) {
-  const PatchShape cube = cubeShape();
-  const PatchShape small = cubeShape(0.3);
+  const PatchShapeData cube = cubeShape();
+  const PatchShapeData small = cubeShape(0.3);
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const Quat tilt(Eigen::AngleAxisd(0.01, Vec3(1, 0.4, 0).normalized()));
   const PosedGrain b = poseGrain(small, Vec3(0.25, -0.1, kH + 0.3 + 2 * kR - 0.006), tilt, kR);
@@ -417,8 +417,8 @@ TEST(Patch, SwapGivesTheSamePatchWithOppositeNormal) {
 }
 
 TEST(Patch, InvariantUnderARigidMotionOfBoth) {
-  const PatchShape cube = cubeShape();
-  const PatchShape small = cubeShape(0.3);
+  const PatchShapeData cube = cubeShape();
+  const PatchShapeData small = cubeShape(0.3);
   const Quat tilt(Eigen::AngleAxisd(0.01, Vec3(1, 0.4, 0).normalized()));
   const Vec3 xb(0.25, -0.1, kH + 0.3 + 2 * kR - 0.006);
   const Quat cross_q =
@@ -427,7 +427,7 @@ TEST(Patch, InvariantUnderARigidMotionOfBoth) {
   const Quat g(Eigen::AngleAxisd(1.1, Vec3(-0.3, 0.8, 0.5).normalized()));
   const Vec3 t(3.0, -7.0, 1.5);
   struct Case {
-    const PatchShape* shape_b;
+    const PatchShapeData* shape_b;
     Vec3 x;
     Quat q;
   };
@@ -452,7 +452,7 @@ TEST(Patch, InvariantUnderARigidMotionOfBoth) {
 // ---- Voronoi neighbours ------------------------------------------------------------------------------
 
 struct VoronoiGrains {
-  std::vector<PatchShape> shapes;
+  std::vector<PatchShapeData> shapes;
   std::vector<PosedGrain> posed;
   std::vector<double> face_area_max;  // per grain, the largest core face [m^2]
   double d = 0.0, r_s = 0.0;
@@ -493,7 +493,8 @@ VoronoiGrains voronoiGrains(double excess, double regularity = 0.0) {
     g.posed.push_back(
         poseGrain(g.shapes.back(), bf.position, bf.orientation, def.sphero_radius * (1 + excess)));
   }
-  for (std::size_t i = 0; i < g.posed.size(); ++i) g.posed[i].shape = &g.shapes[i];  // reserve kept them put
+  for (std::size_t i = 0; i < g.posed.size(); ++i)
+    g.posed[i].shape = &g.shapes[i].view();  // reserve kept them put
   return g;
 }
 
@@ -557,7 +558,7 @@ INSTANTIATE_TEST_SUITE_P(Regularity, PatchVoronoiByRegularity, ::testing::Values
 // The hot path allocates nothing: every buffer is a fixed-size stack array (patch.h bounds).
 TEST(PatchVoronoi, ManifoldMakesNoHeapAllocation) {
   const VoronoiGrains g = voronoiGrains(0.01);
-  const PatchShape cube = cubeShape();
+  const PatchShapeData cube = cubeShape();
   const PosedGrain a = poseGrain(cube, Vec3::Zero(), Quat::Identity(), kR);
   const Quat q(Eigen::AngleAxisd(kPi / 4, Vec3::UnitX()));
   const PosedGrain b = poseGrain(cube, Vec3(0, 0, kH + 2 * kR - 0.01 + kH * std::sqrt(2.0)), q, kR);

@@ -7,7 +7,9 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 #include <vector>
 
 #include "engine/base/math.h"
@@ -70,6 +72,16 @@ class RoughFloorLattice {
         if (s >= 0) f(s);
       }
     }
+  }
+
+  /// Adds the heap its rows and sites hold to `bytes` and their heap blocks to `blocks`.
+  void heap(std::size_t& bytes, std::size_t& blocks) const {
+    for (const std::vector<int>* v : {&i_lo_, &i_hi_, &row_begin_}) {
+      bytes += v->capacity() * sizeof(int);
+      blocks += v->capacity() > 0 ? 1 : 0;
+    }
+    bytes += sites_.capacity() * sizeof(Vec3);
+    blocks += sites_.capacity() > 0 ? 1 : 0;
   }
 
  private:

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -101,6 +102,15 @@ struct SolverStats {
   double rebuild_s = 0.0;  ///< of kBroad, the list rebuilds and the history merge (the rest: the trigger) [s]
 };
 
+/// One component of the heap a solver and its world hold (Solver::memoryUse): the capacity x element size
+/// of its containers and the number of heap blocks they take (each costs the allocator a header and
+/// rounding on top, which the process RSS sees and `bytes` does not).
+struct MemoryItem {
+  std::string name;
+  std::size_t bytes = 0;
+  std::size_t blocks = 0;
+};
+
 /// Advances a World in time. Owns the contact lists and their histories.
 class Solver {
  public:
@@ -153,6 +163,11 @@ class Solver {
 
   /// Force list rebuild on the next step (after the world was edited by hand).
   void invalidateLists();
+
+  /// The heap held now, by component: the world's arrays (per grain, shape table, world geometry) and each
+  /// part of the solver (Verlet list, contact store, patch law, walls, scratch). docs/engine.md 17 tabulates
+  /// them per grain. Walks the containers; not for the hot path.
+  std::vector<MemoryItem> memoryUse() const;
 
   /// Grain sleeping (SolverParams::sleep_speed_m_s): whether grain i is asleep now.
   bool asleep(int i) const;

@@ -12,6 +12,11 @@ namespace runout::engine {
 int addPolyGrain(World& world, const ConvexPolyhedron& core_body, double sphero_radius_m, double mass_kg,
                  const Vec3& inertia, const Vec3& x, const Quat& q, double volume_m3);
 
+/// Give back the growth slack of the world's arrays (the add* functions grow them one grain at a time, so a
+/// built world holds up to twice its size: 4,428 against ~3,300 B a Voronoi grain, docs/engine.md 17).
+/// Values are copied, not changed; for a world that is complete, before a Solver takes it.
+void fitWorld(World& world);
+
 /// Append a solid sphere of the given radius and density at x. The world must be of shape kSphere.
 int addSphereGrain(World& world, double radius_m, double density_kg_m3, const Vec3& x);
 
