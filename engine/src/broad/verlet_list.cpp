@@ -250,6 +250,7 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
     release(sc.features);
     release(sc.pair_dx0);
   }
+  release(face_c_);  // read only by the culls above (8 B a face, ~110 B a Voronoi grain)
 }
 
 void VerletList::rebuild(const World& w, double skin, int threads) {

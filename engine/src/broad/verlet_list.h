@@ -118,7 +118,7 @@ class VerletList {
   std::vector<double> reach_;
   std::vector<Vec3> dx_;
   std::vector<double> rot_;
-  std::vector<double> face_c_;  ///< (nface) plane offsets n.x at the rebuild [m]
+  std::vector<double> face_c_;  ///< (nface) plane offsets n.x, during a rebuild only [m]
   std::vector<Scratch> scratch_;
   std::vector<char> flags_;  ///< needsRebuild: one flag per thread block
   bool pairs_only_ = false;  ///< setPairsOnly

@@ -50,15 +50,15 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
 }
 
 void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, FaceCache* cache) {
-  if (cache && cache->sep.side >= 0) {
+  if (cache && cache->sep_side >= 0) {
     // Most listed pairs of a packing do not touch and stay apart along the plane that separated them last
     // step: one dot product per vertex of the other core instead of the outcodes of both.
-    if (separatedByPlane(a, b, cache->sep)) {
+    if (separatedByPlane(a, b, cache->sep())) {
       out.count = 0;
       out.kind = ManifoldKind::kNone;
       return;
     }
-    cache->sep = SeparatingPlane{};
+    cache->setSep(SeparatingPlane{});
   }
   if (cache && cache->fa >= 0) {
     PatchManifold m;
@@ -70,9 +70,9 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
   SeparatingPlane sep;
   const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep);
   if (cache) {
-    cache->fa = m.kind == ManifoldKind::kFaceFace ? m.face_a : -1;
-    cache->fb = m.kind == ManifoldKind::kFaceFace ? m.face_b : -1;
-    cache->sep = sep;
+    cache->fa = static_cast<std::int8_t>(m.kind == ManifoldKind::kFaceFace ? m.face_a : -1);
+    cache->fb = static_cast<std::int8_t>(m.kind == ManifoldKind::kFaceFace ? m.face_b : -1);
+    cache->setSep(sep);
   }
   if (m.kind == ManifoldKind::kFaceFace && patchBlendWeight(m.face_angle_rad) < 1.0) {
     blendManifolds(m, featureManifold(a, b), out);
@@ -215,7 +215,11 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const int a = p.a, b = p.b;
   BlendedManifold man;
   FaceCache& fc = face_cache[k];
-  if (fc.a != a || fc.b != b) fc = FaceCache{a, b, -1, -1, {}};  // the list was rebuilt: pair k is another
+  if (fc.a != a || fc.b != b) {  // the list was rebuilt: pair k is another
+    fc = FaceCache{};
+    fc.a = a;
+    fc.b = b;
+  }
   pairManifold(core(w, a), core(w, b), man, &fc);
   double& e_normal = pair_energy[k];
   e_normal = 0.0;

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -49,11 +50,22 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
 /// What a grain pair's last evaluation found, for temporal coherence (docs/patch-contacts.md 4): the face
 /// pair of its patch (fa < 0: none) or the face plane that separated it. Only hints: each is confirmed on
 /// the current pose before use, so a stale one costs a test, never a wrong contact.
+/// 40 bytes: the faces and the plane's side and face are below kPatchMaxFaces = 64, so a byte each, and the
+/// plane is held flat (a SeparatingPlane member, two ints and an axis, made it 48 bytes a listed pair).
 struct FaceCache {
   int a = -1, b = -1;  ///< the grain pair it belongs to (the pair index changes at list rebuilds)
-  int fa = -1, fb = -1;
-  SeparatingPlane sep;  ///< set when the last manifold was empty because this plane separated the cores
+  std::int8_t fa = -1, fb = -1;
+  std::int8_t sep_side = -1, sep_face = -1;  ///< SeparatingPlane::side, face
+  Vec3 sep_axis = Vec3::Zero();              ///< SeparatingPlane::axis
+  /// Set when the last manifold was empty because this plane separated the cores (side >= 0).
+  SeparatingPlane sep() const { return {sep_side, sep_face, sep_axis}; }
+  void setSep(const SeparatingPlane& s) {
+    sep_side = static_cast<std::int8_t>(s.side);
+    sep_face = static_cast<std::int8_t>(s.face);
+    sep_axis = s.axis;
+  }
 };
+static_assert(kPatchMaxFaces <= 127, "FaceCache holds face indices in a signed byte");
 
 /// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
 /// face angle is in the blend zone). `cache`: when its separating plane still separates the cores, the

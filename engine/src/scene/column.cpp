@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <numeric>
 #include <random>
 #include <utility>
@@ -242,6 +245,12 @@ ColumnScene buildColumn(const ColumnDef& def) {
     buildSpheres(def, scene);
   World& w = scene.world;
   fitWorld(w);
+#if defined(__GLIBC__)
+  // The Voronoi build (CGAL's triangulation, the clipped cells, the generator's grains) frees several KB a
+  // grain that glibc keeps resident in the arena; give the free pages back, so the process holds what the
+  // world and the solver use (docs/engine.md 17). Values are untouched.
+  malloc_trim(0);
+#endif
   ColumnBuildInfo& info = scene.info;
   info.n_grains = w.size();
   info.m_min_kg = w.size() > 0 ? *std::min_element(w.mass.begin(), w.mass.end()) : 0.0;
