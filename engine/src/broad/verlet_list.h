@@ -75,6 +75,9 @@ class VerletList {
   /// a sphere stays within half the skin of it (needsRebuild), which the wall candidates rely on.
   const std::vector<Vec3>& xRef() const { return x_ref_; }
 
+  /// Its heap by part (list.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const;
+
  private:
   struct Scratch {  // per thread, grown once
     std::vector<double> proj_a, proj_b;
@@ -115,7 +118,7 @@ class VerletList {
   std::vector<double> reach_;
   std::vector<Vec3> dx_;
   std::vector<double> rot_;
-  std::vector<double> face_c_;  ///< (nface) plane offsets n.x at the rebuild [m]
+  std::vector<double> face_c_;  ///< (nface) plane offsets n.x, during a rebuild only [m]
   std::vector<Scratch> scratch_;
   std::vector<char> flags_;  ///< needsRebuild: one flag per thread block
   bool pairs_only_ = false;  ///< setPairsOnly

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -49,11 +50,22 @@ void blendManifolds(const PatchManifold& patch, const PatchManifold& features, B
 /// What a grain pair's last evaluation found, for temporal coherence (docs/patch-contacts.md 4): the face
 /// pair of its patch (fa < 0: none) or the face plane that separated it. Only hints: each is confirmed on
 /// the current pose before use, so a stale one costs a test, never a wrong contact.
+/// 40 bytes: the faces and the plane's side and face are below kPatchMaxFaces = 64, so a byte each, and the
+/// plane is held flat (a SeparatingPlane member, two ints and an axis, made it 48 bytes a listed pair).
 struct FaceCache {
   int a = -1, b = -1;  ///< the grain pair it belongs to (the pair index changes at list rebuilds)
-  int fa = -1, fb = -1;
-  SeparatingPlane sep;  ///< set when the last manifold was empty because this plane separated the cores
+  std::int8_t fa = -1, fb = -1;
+  std::int8_t sep_side = -1, sep_face = -1;  ///< SeparatingPlane::side, face
+  Vec3 sep_axis = Vec3::Zero();              ///< SeparatingPlane::axis
+  /// Set when the last manifold was empty because this plane separated the cores (side >= 0).
+  SeparatingPlane sep() const { return {sep_side, sep_face, sep_axis}; }
+  void setSep(const SeparatingPlane& s) {
+    sep_side = static_cast<std::int8_t>(s.side);
+    sep_face = static_cast<std::int8_t>(s.face);
+    sep_axis = s.axis;
+  }
 };
+static_assert(kPatchMaxFaces <= 127, "FaceCache holds face indices in a signed byte");
 
 /// The manifold of grain pair (a, b), blended (computePatchManifold, and featureManifold where the patch's
 /// face angle is in the blend zone). `cache`: when its separating plane still separates the cores, the
@@ -126,13 +138,25 @@ class PatchContacts {
     Vec3 twist = Vec3::Zero();  ///< the twist spring's torque on the wall (the grain takes its negative)
   };
 
+  /// Its heap by part (patch.*), for Solver::memoryUse.
+  void memory(std::vector<MemoryItem>& out) const;
+
   std::vector<double> pair_energy;                 ///< (npair) k_n sum_i w_i delta_i^2 / 2 [J]
   std::vector<FaceCache> face_cache;               ///< (npair) pair k's last face pair
   std::array<std::vector<double>, 2> wall_energy;  ///< (ngrain) per wall, the same [J]
 
  private:
+  // The shapes are views (narrow/patch.h): vertices, face rings' offsets, normals and edge half lengths are
+  // the world's ShapeTable arrays (the same values, checked at init), so the table must not change while
+  // the solver lives; the rest is here, one flat array per field across grains, indexed like the table's.
+  // Rejected: a PatchShapeData (eight vectors) per grain, which repeated the table's ~2 KB a Voronoi grain
+  // and added 8 heap blocks and 192 bytes of vector headers to each (docs/engine.md 17).
   std::vector<PatchShape> shapes_;
-  std::vector<Vec3> face_center_world_;  ///< (nface) indexed like w.normal_world
+  std::vector<PatchVertIndex> face_vert_;            ///< like ShapeTable::face_vert, local indices
+  std::vector<Vec3> face_center_;                    ///< (nface) body frame [m]
+  std::vector<double> face_radius_;                  ///< (nface) [m]
+  std::vector<std::array<PatchVertIndex, 2>> edge_;  ///< (nedge) like ShapeTable::edge, local
+  std::vector<Vec3> face_center_world_;              ///< (nface) indexed like w.normal_world
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the
