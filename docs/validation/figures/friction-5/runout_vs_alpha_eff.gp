@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} = α (μ_w + 2 μ_p)^{-1/2}'
 set ylabel 'R = (R_∞ - R_i) / R_i'
 set title 'Run-out against effective aspect ratio'
-plot 'runout_vs_alpha_eff.dat' index 0 using 1:2 with points pt 5 lc 1 title 'R_i/d = 5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 2.31207, 1.89679)
+plot 'runout_vs_alpha_eff.dat' index 0 using 1:2 with points pt 5 lc 1 title 'R_i/d = 5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 2.36265, 1.97935)

@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} - α_{c∞}'
 set ylabel 'ξ / H_t'
 set title 'Displacement correlation length'
-plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 0.192431 * x**(0.536882) title sprintf('fit: ζ = %.2f', -0.536882)
+plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 0.161345 * x**(0.647316) title sprintf('fit: ζ = %.2f', -0.647316)

@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α = H_i / R_i'
 set ylabel 'R'
 set title 'Run-out against aspect ratio'
-plot 'runout_vs_alpha.dat' index 0 using 1:2 with linespoints pt 5 lc 1 title 'R_i/d = 2.5, μ_p = 0.4', 'runout_vs_alpha.dat' index 1 using 1:2 with linespoints pt 7 lc 2 title 'R_i/d = 5, μ_p = 0.4'
+plot 'runout_vs_alpha.dat' index 0 using 1:2 with linespoints pt 5 lc 1 title 'R_i/d = 2.5, μ_p = 0.4', 'runout_vs_alpha.dat' index 0 using 1:2:3 with yerrorbars pt 5 lc 1 notitle, 'runout_vs_alpha.dat' index 1 using 1:2 with linespoints pt 7 lc 2 title 'R_i/d = 5, μ_p = 0.4', 'runout_vs_alpha.dat' index 1 using 1:2:3 with yerrorbars pt 7 lc 2 notitle, 'runout_vs_alpha.dat' index 2 using 1:2 with linespoints pt 9 lc 3 title 'R_i/d = 7.5, μ_p = 0.4', 'runout_vs_alpha.dat' index 2 using 1:2:3 with yerrorbars pt 9 lc 3 notitle

@@ -7,5 +7,5 @@ set grid
 set logscale xy
 set xlabel 'α_{eff} = α (μ_w + 2 μ_p)^{-1/2}'
 set ylabel 'R = (R_∞ - R_i) / R_i'
-set title 'Run-out against effective aspect ratio'
-plot 'runout_vs_alpha_eff.dat' index 0 using 1:2 with points pt 5 lc 1 title 'R_i/d = 2.5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 5.47723, 4.20117), 'runout_vs_alpha_eff.dat' index 2 using 1:2 with points pt 7 lc 2 title 'R_i/d = 5', 'runout_vs_alpha_eff.dat' index 3 using 1:2 with lines lc 2 title sprintf('fit: α_c = %.2f, R_c = %.2f', 3.95214, 3.03027)
+set title 'Run-out against effective aspect ratio (mean ± standard error of the replicates)'
+plot 'runout_vs_alpha_eff.dat' index 0 using 1:2:3 with yerrorbars pt 5 lc 1 title 'R_i/d = 2.5', 'runout_vs_alpha_eff.dat' index 1 using 1:2 with points pt 5 lc 1 notitle, 'runout_vs_alpha_eff.dat' index 2 using 1:2 with lines lc 1 title sprintf('fit: α_c = %.2f, R_c = %.2f', 4.91069, 3.70458), 'runout_vs_alpha_eff.dat' index 3 using 1:2 with points pt 7 lc 2 title 'R_i/d = 5', 'runout_vs_alpha_eff.dat' index 4 using 1:2 with lines lc 2 title sprintf('fit: α_c = %.2f, R_c = %.2f', 3.95214, 3.03027), 'runout_vs_alpha_eff.dat' index 5 using 1:2 with points pt 9 lc 3 title 'R_i/d = 7.5', 'runout_vs_alpha_eff.dat' index 6 using 1:2 with lines lc 3 title sprintf('fit: α_c = %.2f, R_c = %.2f', 1.36931, 0.824655)

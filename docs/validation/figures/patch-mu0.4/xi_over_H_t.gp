@@ -8,4 +8,4 @@ set logscale xy
 set xlabel 'α_{eff} - α_{c∞}'
 set ylabel 'ξ / H_t'
 set title 'Displacement correlation length'
-plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 0.152041 * x**(0.531923) title sprintf('fit: ζ = %.2f', -0.531923)
+plot 'xi_over_H_t.dat' index 0 using 1:2 with points pt 7 title 'points', 'xi_over_H_t.dat' index 0 using 1:2:4 with yerrorbars pt 7 lc 1 notitle, 0.160555 * x**(0.499827) title sprintf('fit: ζ = %.2f', -0.499827)
