@@ -257,6 +257,16 @@ def cmd_start(spec, args):
     log = open(os.path.join(d, "runoutd.log"), "ab")
     # Its own session: the server outlives this script and the shell that ran it (module doc).
     proc = subprocess.Popen(cmd, stdout=log, stderr=log, stdin=subprocess.DEVNULL, start_new_session=True)
+    # A new session is a new scheduler autogroup on Linux (kernel.sched_autogroup_enabled, on in Debian's
+    # kernels), and CPU time is shared between autogroups before nice counts: `nice -n 19 campaign.py start`
+    # alone left the server's jobs an equal share beside an interactive build (measured 2026-12-22: three
+    # campaign workers at nice 19 took 33-39 % of a core each while the compiler at nice 0 got 22 %). So the
+    # session's group gets this process's niceness too. Best effort: without the file nothing changes.
+    try:
+        with open("/proc/%d/autogroup" % proc.pid, "w") as f:
+            f.write("%d" % os.nice(0))
+    except OSError:
+        pass
     with open(os.path.join(d, "server.pid"), "w") as f:
         f.write("%d\n" % proc.pid)
     for _ in range(200):
