@@ -5,8 +5,8 @@
 #include <utility>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "engine/world/world.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

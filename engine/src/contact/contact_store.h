@@ -11,11 +11,11 @@
 #include <limits>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "base/release.h"
 #include "broad/verlet_list.h"
 #include "engine/world/world.h"
 #include "narrow/feature_key.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

@@ -8,11 +8,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "broad/verlet_list.h"
 #include "contact/contact_context.h"
 #include "contact/contact_store.h"
 #include "engine/world/world.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

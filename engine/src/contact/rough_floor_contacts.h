@@ -22,11 +22,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "contact/contact_context.h"
 #include "contact/kernel.h"
 #include "engine/world/rough_floor.h"
 #include "engine/world/world.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

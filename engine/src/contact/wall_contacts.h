@@ -7,11 +7,11 @@
 #include <cstdint>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "contact/contact_context.h"
 #include "contact/law/patch_law.h"
 #include "contact/wall.h"
 #include "engine/world/world.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

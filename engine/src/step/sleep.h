@@ -6,8 +6,8 @@
 #include <cstdint>
 #include <vector>
 
-#include "base/heap_bytes.h"
 #include "engine/world/world.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 

@@ -4,7 +4,6 @@
 #include <chrono>
 #include <sstream>
 
-#include "base/heap_bytes.h"
 #include "base/parallel.h"
 #include "contact/law/law.h"
 #include "contact/overlap_message.h"
@@ -12,6 +11,7 @@
 #include "step/checks.h"
 #include "step/integrate.h"
 #include "step/solver_impl.h"
+#include "world/heap_bytes.h"
 
 namespace runout::engine {
 namespace {

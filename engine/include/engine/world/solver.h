@@ -15,6 +15,7 @@
 #include "engine/contact/contact_law.h"
 #include "engine/world/contact_record.h"
 #include "engine/world/failure.h"
+#include "engine/world/memory.h"
 #include "engine/world/rough_floor.h"
 #include "engine/world/world.h"
 
@@ -100,15 +101,6 @@ struct SolverStats {
   enum Stage { kExternal, kBroad, kContacts, kWalls, kIntegrate, kChecks, kStageCount };
   std::array<double, kStageCount> stage_s{};  ///< wall time spent in each stage [s]
   double rebuild_s = 0.0;  ///< of kBroad, the list rebuilds and the history merge (the rest: the trigger) [s]
-};
-
-/// One component of the heap a solver and its world hold (Solver::memoryUse): the capacity x element size
-/// of its containers and the number of heap blocks they take (each costs the allocator a header and
-/// rounding on top, which the process RSS sees and `bytes` does not).
-struct MemoryItem {
-  std::string name;
-  std::size_t bytes = 0;
-  std::size_t blocks = 0;
 };
 
 /// Advances a World in time. Owns the contact lists and their histories.

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/world/solver.h"
+#include "engine/world/memory.h"
 
 namespace runout::engine {
 
