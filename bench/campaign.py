@@ -211,7 +211,7 @@ def data_dir(spec, args):
 
 
 def group_dir(spec, g):
-    """The data dir of the server a group is tied to (None: not tied, points). Submitting a group to another server would run its points
+    """The data dir of the server a group is tied to (None: the group names none). Submitting a group to another server would run its points
     twice (the idempotency keys are per store): `collect --top-up` on the default server once queued the
     84 patch points that their own server was already running."""
     d = g.get("data_dir")
