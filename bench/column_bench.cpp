@@ -11,11 +11,15 @@
 // (CGAL) costs more than a short window of steps.
 //
 // The first force evaluation (the first list build) happens before the timed window, so the window
-// measures the steady stepping; list rebuilds inside it are timed as the "broad" stage.
+// measures the steady stepping; list rebuilds inside it are timed as the "broad" stage. The first force
+// evaluation is timed on its own (prime_s, of it the list build first_build_s), and `--warmup W` steps
+// after it run outside the window too (warmup_s): the first steps after the build still run on a cold
+// cache and, under feature_sum, on clear bounds that restart at the build (docs/patch-contacts.md 5b).
+// The window's two halves are timed apart (window_halves_s): when they agree the window is steady.
 //
 // Usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] [--json]
 //                     [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]
-//                     [--contact-model feature_sum|patch]
+//                     [--contact-model feature_sum|patch] [--warmup W]
 //   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains; with --grains or
 //             --sweep: a budget of 2e7 sphere / 2e6 Voronoi particle-steps per repeat, at least 20 steps)
 //   --repeat  repeats per model (default 3)
@@ -26,6 +30,7 @@
 //   --grains  the example column (alpha = 2) scaled to about N grains
 //   --sweep   a size sweep: N = 1e3, 1e4, 1e5 (and 1e6 for spheres), or the --sizes list
 //   --packed  keep the tube (the packed column at rest inside it) instead of releasing it
+//   --warmup  steps after the first force evaluation and before the timed window (default 0)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -117,8 +122,13 @@ struct RepeatResult {
   int n_grains = 0;
   std::int64_t steps = 0;
   double dt_s = 0.0;
-  double build_s = 0.0;  ///< building the column (not in wall_s)
-  double wall_s = 0.0;   ///< the stepping loop
+  double build_s = 0.0;        ///< building the column (not in wall_s)
+  double prime_s = 0.0;        ///< the first force evaluation, with the first list build (not in wall_s)
+  double first_build_s = 0.0;  ///< of prime_s, the list build (SolverStats::rebuild_s)
+  std::int64_t warmup_steps = 0;
+  double warmup_s = 0.0;               ///< the warm-up steps (not in wall_s)
+  double half_wall_s[2] = {0.0, 0.0};  ///< the window's first and second half (steps / 2 each)
+  double wall_s = 0.0;                 ///< the stepping loop
   double particle_steps_per_s = 0.0;
   SolverStats stats;
   bool failed = false;
@@ -130,7 +140,8 @@ struct RepeatResult {
   int threads = 1;
 };
 
-RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool packed) {
+RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warmup, int threads,
+                     bool packed) {
   RepeatResult r;
   r.before = readRss();
   const auto b0 = Clock::now();
@@ -143,14 +154,28 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool
   {
     runout::engine::Solver solver(scene.world, scene.params);
     if (!packed) solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
-    solver.primeForces();              // the first list build, outside the window
+    const auto p0 = Clock::now();
+    solver.primeForces();  // the first list build, outside the window
+    const auto w0 = Clock::now();
+    r.prime_s = std::chrono::duration<double>(w0 - p0).count();
+    r.first_build_s = solver.stats().rebuild_s;
+    std::int64_t k = 0;
+    while (k < warmup && solver.step()) ++k;
+    r.warmup_steps = k;
+    const bool ok = !solver.failure().failed;
     const SolverStats primed = solver.stats();
     const auto t0 = Clock::now();
-    std::int64_t k = 0;
-    for (; k < steps; ++k) {
+    r.warmup_s = std::chrono::duration<double>(t0 - w0).count();
+    auto th = t0;
+    k = 0;
+    for (; ok && k < steps; ++k) {
+      if (k == steps / 2) th = Clock::now();
       if (!solver.step()) break;
     }
-    r.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
+    const auto t1 = Clock::now();
+    r.wall_s = std::chrono::duration<double>(t1 - t0).count();
+    r.half_wall_s[0] = std::chrono::duration<double>(th - t0).count();
+    r.half_wall_s[1] = std::chrono::duration<double>(t1 - th).count();
     r.steps = k;
     r.stats = solver.stats();
     for (int s = 0; s < SolverStats::kStageCount; ++s) r.stats.stage_s[s] -= primed.stage_s[s];
@@ -184,6 +209,11 @@ nlohmann::json repeatJson(const RepeatResult& r) {
           {"threads", r.threads},
           {"wall_s", r.wall_s},
           {"build_s", r.build_s},
+          {"prime_s", r.prime_s},
+          {"first_build_s", r.first_build_s},
+          {"warmup_steps", r.warmup_steps},
+          {"warmup_s", r.warmup_s},
+          {"window_halves_s", {r.half_wall_s[0], r.half_wall_s[1]}},
           {"steps", r.steps},
           {"n_grains", r.n_grains},
           {"stage_s", stages},
@@ -263,9 +293,12 @@ void printHuman(const ModelResult& m) {
     const RepeatResult& r = m.repeats[i];
     pss.push_back(r.particle_steps_per_s);
     std::printf(
-        "  repeat %zu: %.4g particle-steps/s, wall %.3f s (build %.3f s), %lld steps, rebuilds %lld, "
+        "  repeat %zu: %.4g particle-steps/s, wall %.3f s (halves %.3f, %.3f s; build %.3f s, first force "
+        "evaluation %.3f s of which list build %.3f s, %lld warm-up steps %.3f s), %lld steps, rebuilds "
+        "%lld, "
         "grain pairs %lld, feature pairs %lld (%.0f evaluated per step), active contacts %lld%s\n",
-        i + 1, r.particle_steps_per_s, r.wall_s, r.build_s, static_cast<long long>(r.steps),
+        i + 1, r.particle_steps_per_s, r.wall_s, r.half_wall_s[0], r.half_wall_s[1], r.build_s, r.prime_s,
+        r.first_build_s, static_cast<long long>(r.warmup_steps), r.warmup_s, static_cast<long long>(r.steps),
         static_cast<long long>(r.stats.rebuilds), static_cast<long long>(r.stats.grain_pairs),
         static_cast<long long>(r.stats.feature_pairs),
         r.steps > 0 ? static_cast<double>(r.stats.feature_evals) / static_cast<double>(r.steps) : 0.0,
@@ -305,6 +338,7 @@ nlohmann::json modelJson(const ModelResult& m) {
   return {{"n_grains", r0.n_grains},
           {"threads", r0.threads},
           {"steps", r0.steps},
+          {"warmup_steps", r0.warmup_steps},
           {"dt_s", r0.dt_s},
           {"simulated_s", r0.dt_s * static_cast<double>(r0.steps)},
           {"median_particle_steps_per_s", median(pss)},
@@ -317,7 +351,7 @@ int usage(const char* msg) {
   std::cerr << "runout_bench: " << msg
             << "\nusage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
                "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
-               "[--contact-model feature_sum|patch]\n";
+               "[--contact-model feature_sum|patch] [--warmup W]\n";
   return 2;
 }
 
@@ -326,6 +360,7 @@ int usage(const char* msg) {
 int main(int argc, char** argv) {
   std::string model = "both";
   std::int64_t steps = -1;
+  std::int64_t warmup = 0;
   int repeat = 3;
   bool json = false;
   std::string config_path;
@@ -348,6 +383,9 @@ int main(int argc, char** argv) {
     } else if (a == "--steps") {
       steps = std::atoll(value("--steps"));
       if (steps <= 0) return usage("--steps must be a positive integer");
+    } else if (a == "--warmup") {
+      warmup = std::atoll(value("--warmup"));
+      if (warmup < 0) return usage("--warmup must be a non-negative integer");
     } else if (a == "--repeat") {
       repeat = std::atoi(value("--repeat"));
       if (repeat <= 0) return usage("--repeat must be a positive integer");
@@ -380,7 +418,7 @@ int main(int argc, char** argv) {
       std::cout
           << "usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
              "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
-             "[--contact-model feature_sum|patch]\n"
+             "[--contact-model feature_sum|patch] [--warmup W]\n"
              "  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3; default threads: 1\n";
       return 0;
     } else {
@@ -443,7 +481,7 @@ int main(int argc, char** argv) {
     ModelResult m;
     m.model = name;
     for (int r = 0; r < repeat; ++r) {
-      m.repeats.push_back(runOnce(def, n_steps, threads, packed));
+      m.repeats.push_back(runOnce(def, n_steps, warmup, threads, packed));
       any_failed |= m.repeats.back().failed;
     }
     if (!json) printHuman(m);
@@ -458,6 +496,7 @@ int main(int argc, char** argv) {
     out["repeat"] = repeat;
     out["threads"] = threads;
     out["packed"] = packed;
+    out["warmup_steps"] = warmup;
     out["contact_model"] = contact_model.empty() ? "each case's own" : contact_model;
     for (const ModelResult& m : results) out["models"][m.model] = modelJson(m);
     std::cout << out.dump() << "\n";

@@ -1,18 +1,37 @@
 #!/usr/bin/env bash
-# Cost per particle-step against the grain count, as the markdown table of docs/engine.md ("Size sweep"):
-# `runout_bench --sweep` for spheres (N = 1e3 .. 1e6) and Voronoi grains (N = 1e3 .. 1e5), the example
-# column (alpha = 2) scaled to each N, a fixed particle-step budget per size; per row the grains, steps,
-# particle-steps/s, ns per particle-step, the ratio to the smallest size (target: within 1.5x), the list
-# rebuild share, and the memory per grain (VmRSS increase over build and run, with the solver's lists;
-# targets: <= 1 KiB per sphere, <= 4 KiB per polyhedron). One repeat per size (the largest sizes take
-# minutes; the Voronoi build at 1e5 grains alone takes a while).
+# Cost per particle-step against the grain count, as the markdown table of docs/engine.md 17 ("Size sweep"):
+# `runout_bench --grains N` for spheres (N = 1e3 .. 1e6) and Voronoi grains (N = 1e3 .. 1e5), the example
+# column (alpha = 2) scaled to each N and released from rest, each size in its own process (so that the
+# memory of one size is not the heap another freed).
+#
+# What is timed: every size runs the same steps from the release, so every row measures the same state of
+# the column (the same simulated time after the release; dt differs by < 2 % between sizes):
+#   1. the build of the column (not timed here; CGAL for Voronoi grains);
+#   2. the first force evaluation with the first full list build, timed on its own: the "first list build"
+#      column (SolverStats::rebuild_s of it, in s and in us a grain);
+#   3. W warm-up steps (--warmup-sphere / --warmup-voronoi, default 10), not timed: the first steps after
+#      the build run on a cold cache, and feature_sum's clear bounds restart at the build;
+#   4. the timed window of S steps (--steps-sphere, default 200; --steps-voronoi, default 100): the
+#      particle-steps/s and ns per particle-step columns (grains x S / wall), the ratio to the smallest
+#      size (target: within 1.5x), the second half of the window against its first (about 1: steady), and
+#      the list rebuilds inside the window (their share of the window's wall).
+# Small sizes are repeated (the median is shown) so that each row has about the same particle-steps:
+# repeats = clamp(budget / (N S), 1, 9), budget 6e7 sphere / 5e5 Voronoi particle-steps. A fixed
+# particle-step budget per size (the sweep of 2026-12-17) was rejected: it timed 2,000 steps at 1e3 and 20
+# at 1e5, different states of the collapse (the first steps after the release carry twice the contacts a
+# step of the later 2,000 does), so the rows did not compare one cost.
+# Memory per grain: VmRSS increase over build and run (first repeat, the solver's lists alive), and the
+# engine's containers (Solver::memoryUse); targets <= 1 KiB per sphere, <= 4 KiB per polyhedron.
+# The default run takes about 5 minutes of one core (most of it the 1e5 Voronoi rows under feature_sum).
 #
 # Usage: bench/size_sweep.sh [BUILD_DIR] [--threads T] [--out FILE] [--sizes-sphere LIST] [--sizes-voronoi LIST]
-#                            [--contact-model feature_sum|patch]
+#                            [--contact-model feature_sum|patch] [--steps-sphere S] [--steps-voronoi S]
+#                            [--warmup-sphere W] [--warmup-voronoi W] [--json-dir DIR]
 #   --out FILE   also write the table to FILE (default: stdout only)
 #   LIST         comma-separated grain counts (defaults 1000,10000,100000,1000000 and 1000,10000,100000);
 #                an empty LIST skips that model
 #   --contact-model  the law of the Voronoi rows (default feature_sum; docs/patch-contacts.md)
+#   --json-dir DIR   keep each size's runout_bench JSON in DIR
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -22,6 +41,11 @@ out=""
 sizes_sphere="1000,10000,100000,1000000"
 sizes_voronoi="1000,10000,100000"
 contact_model="feature_sum"
+steps_sphere=200
+steps_voronoi=100
+warmup_sphere=10
+warmup_voronoi=10
+json_dir=""
 while (($#)); do
   case "$1" in
     --threads) threads="${2:?}"; shift 2 ;;
@@ -29,7 +53,12 @@ while (($#)); do
     --sizes-sphere) sizes_sphere="${2?}"; shift 2 ;;
     --sizes-voronoi) sizes_voronoi="${2?}"; shift 2 ;;
     --contact-model) contact_model="${2:?}"; shift 2 ;;
-    -h|--help) sed -n '2,15p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    --steps-sphere) steps_sphere="${2:?}"; shift 2 ;;
+    --steps-voronoi) steps_voronoi="${2:?}"; shift 2 ;;
+    --warmup-sphere) warmup_sphere="${2:?}"; shift 2 ;;
+    --warmup-voronoi) warmup_voronoi="${2:?}"; shift 2 ;;
+    --json-dir) json_dir="${2:?}"; shift 2 ;;
+    -h|--help) sed -n '2,35p' "${BASH_SOURCE[0]}"; exit 0 ;;
     -*) echo "size_sweep.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
     *) build="$1"; shift ;;
   esac
@@ -42,38 +71,62 @@ py=/usr/bin/python3
 work="$(mktemp -d)"
 trap 'rm -rf "${work}"' EXIT
 
-models=()
-if [[ -n "${sizes_sphere}" ]]; then
-  "${bench}" --model sphere --sweep --sizes "${sizes_sphere}" --threads "${threads}" --repeat 1 --json >"${work}/sphere.json"
-  models+=(sphere)
-fi
-if [[ -n "${sizes_voronoi}" ]]; then
-  "${bench}" --model voronoi --sweep --sizes "${sizes_voronoi}" --threads "${threads}" --repeat 1 \
-    --contact-model "${contact_model}" --json >"${work}/voronoi.json"
-  models+=(voronoi)
-fi
-table="$("${py}" - "${work}" "${threads}" "${contact_model}" "${models[@]}" <<'PY'
-import json, sys
-work, threads, law, models = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv[4:]
-print(f"Measured {__import__('datetime').datetime.utcnow():%Y-%m-%d %H:%M} UTC on {open('/proc/cpuinfo').read().split('model name')[1].split(':')[1].splitlines()[0].strip()}, "
-      f"{threads} thread(s), `bench/size_sweep.sh`.\n")
-print("| model | grains | steps | particle-steps/s | ns / particle-step | vs smallest | rebuild share | memory / grain | engine containers / grain |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-for model in models:
-    o = json.load(open(f"{work}/{model}.json"))
-    rows = sorted(o["models"].values(), key=lambda m: m["n_grains"])
-    base = None
-    for m in rows:
-        r = m["repeats"][0]
-        pss = m["median_particle_steps_per_s"]
-        ns = 1e9 / pss if pss > 0 else float("nan")
-        base = base or ns
-        wall = sum(r["stage_s"].values())
-        share = r["stage_s"]["broad"] / wall if wall > 0 else 0.0
-        mem = m["memory"]["rss_after_run_bytes_per_grain"]
-        eng = m["memory"].get("engine_bytes_per_grain", float("nan"))
-        name = model if model == "sphere" else f"{model} ({law})"
-        print(f"| {name} | {m['n_grains']} | {m['steps']} | {pss:.4g} | {ns:.0f} | {ns / base:.2f}x | {100 * share:.0f} % | {mem / 1024:.2f} KiB | {eng / 1024:.2f} KiB |")
+# run MODEL N STEPS WARMUP BUDGET [extra args]: one size in its own process, its JSON in work/MODEL_N.json
+run() {
+  local model="$1" n="$2" steps="$3" warmup="$4" budget="$5"
+  shift 5
+  local repeat
+  repeat="$("${py}" -c "import sys; print(max(1, min(9, int(float(sys.argv[1]) / (float(sys.argv[2]) * int(sys.argv[3]))))))" \
+    "${budget}" "${n}" "${steps}")"
+  "${bench}" --model "${model}" --grains "${n}" --steps "${steps}" --warmup "${warmup}" --repeat "${repeat}" \
+    --threads "${threads}" --json "$@" >"${work}/${model}_${n}.json"
+  echo "size_sweep.sh: ${model} ${n} done at $(date -u +%H:%M:%S)" >&2
+}
+files=()
+IFS=',' read -r -a ns <<<"${sizes_sphere}"
+for n in "${ns[@]}"; do
+  [[ -n "${n}" ]] || continue
+  run sphere "${n}" "${steps_sphere}" "${warmup_sphere}" 6e7
+  files+=("${work}/sphere_${n}.json")
+done
+IFS=',' read -r -a ns <<<"${sizes_voronoi}"
+for n in "${ns[@]}"; do
+  [[ -n "${n}" ]] || continue
+  run voronoi "${n}" "${steps_voronoi}" "${warmup_voronoi}" 5e5 --contact-model "${contact_model}"
+  files+=("${work}/voronoi_${n}.json")
+done
+if [[ -n "${json_dir}" ]]; then mkdir -p "${json_dir}" && cp "${files[@]}" "${json_dir}/"; fi
+table="$("${py}" - "${threads}" "${contact_model}" "${files[@]}" <<'PY'
+import datetime, json, statistics, sys
+threads, law, files = sys.argv[1], sys.argv[2], sys.argv[3:]
+cpu = open('/proc/cpuinfo').read().split('model name')[1].split(':')[1].splitlines()[0].strip()
+load = open('/proc/loadavg').read().split()[:3]
+print(f"Measured {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC on {cpu}, {threads} thread(s), "
+      f"load average at the end {' '.join(load)}, `bench/size_sweep.sh`.\n")
+print("| model | grains | window steps (warm-up) | repeats | particle-steps/s | ns / particle-step | vs smallest "
+      "| 2nd half / 1st | rebuilds in window (share) | first list build | memory / grain | engine containers / grain |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+base = {}
+for f in files:
+    o = json.load(open(f))
+    (m,) = o["models"].values()
+    reps = m["repeats"]
+    model = f.rsplit("/", 1)[1].split("_")[0]
+    pss = m["median_particle_steps_per_s"]
+    ns = 1e9 / pss if pss > 0 else float("nan")
+    base.setdefault(model, ns)
+    halves = statistics.median(r["window_halves_s"][1] / r["window_halves_s"][0] for r in reps
+                               if r["window_halves_s"][0] > 0)
+    r0 = reps[0]
+    rebuilds = statistics.median(r["rebuilds"] for r in reps)
+    share = statistics.median(r["rebuild_s"] / r["wall_s"] for r in reps if r["wall_s"] > 0)
+    fb = statistics.median(r["first_build_s"] for r in reps)
+    mem = m["memory"]["rss_after_run_bytes_per_grain"]
+    eng = m["memory"].get("engine_bytes_per_grain", float("nan"))
+    name = model if model == "sphere" else f"{model} ({law})"
+    print(f"| {name} | {m['n_grains']} | {m['steps']} ({m['warmup_steps']}) | {len(reps)} | {pss:.4g} | {ns:.0f} "
+          f"| {ns / base[model]:.2f}x | {halves:.2f} | {rebuilds:g} ({100 * share:.0f} %) "
+          f"| {fb:.3g} s ({1e6 * fb / m['n_grains']:.1f} us) | {mem / 1024:.2f} KiB | {eng / 1024:.2f} KiB |")
 PY
 )"
 echo "${table}"
