@@ -31,10 +31,14 @@
 //   --sweep   a size sweep: N = 1e3, 1e4, 1e5 (and 1e6 for spheres), or the --sizes list
 //   --packed  keep the tube (the packed column at rest inside it) instead of releasing it
 //   --warmup  steps after the first force evaluation and before the timed window (default 0)
+//   --pause-before-window  stop the process (SIGSTOP) before each timed window; it goes on at SIGCONT. For
+//             a quiet window after a build and warm-up under load: bench/size_sweep.sh --quiet CMD
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -75,6 +79,15 @@ Rss readRss() {
     if (std::sscanf(line.c_str(), "VmHWM: %ld kB", &kb) == 1) r.hwm_bytes = kb * 1024;
   }
   return r;
+}
+
+/// CPU time of this process [s] (CLOCK_PROCESS_CPUTIME_ID): on a loaded machine the wall time of a
+/// one-thread window counts the time other processes held the core, its CPU time does not (shared caches
+/// still slow it).
+double processCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
 }
 
 template <class T>
@@ -129,6 +142,8 @@ struct RepeatResult {
   double warmup_s = 0.0;               ///< the warm-up steps (not in wall_s)
   double half_wall_s[2] = {0.0, 0.0};  ///< the window's first and second half (steps / 2 each)
   double wall_s = 0.0;                 ///< the stepping loop
+  double cpu_s =
+      0.0;  ///< the process's CPU time over the stepping loop (all threads; less load-bound than wall)
   double particle_steps_per_s = 0.0;
   SolverStats stats;
   bool failed = false;
@@ -140,8 +155,8 @@ struct RepeatResult {
   int threads = 1;
 };
 
-RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warmup, int threads,
-                     bool packed) {
+RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warmup, int threads, bool packed,
+                     bool pause) {
   RepeatResult r;
   r.before = readRss();
   const auto b0 = Clock::now();
@@ -163,7 +178,9 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warm
     while (k < warmup && solver.step()) ++k;
     r.warmup_steps = k;
     const bool ok = !solver.failure().failed;
+    if (pause) std::raise(SIGSTOP);  // --pause-before-window: whoever sent SIGCONT times the window alone
     const SolverStats primed = solver.stats();
+    const double c0 = processCpuSeconds();
     const auto t0 = Clock::now();
     r.warmup_s = std::chrono::duration<double>(t0 - w0).count();
     auto th = t0;
@@ -173,6 +190,7 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warm
       if (!solver.step()) break;
     }
     const auto t1 = Clock::now();
+    r.cpu_s = processCpuSeconds() - c0;
     r.wall_s = std::chrono::duration<double>(t1 - t0).count();
     r.half_wall_s[0] = std::chrono::duration<double>(th - t0).count();
     r.half_wall_s[1] = std::chrono::duration<double>(t1 - th).count();
@@ -208,6 +226,7 @@ nlohmann::json repeatJson(const RepeatResult& r) {
   return {{"particle_steps_per_s", r.particle_steps_per_s},
           {"threads", r.threads},
           {"wall_s", r.wall_s},
+          {"cpu_s", r.cpu_s},
           {"build_s", r.build_s},
           {"prime_s", r.prime_s},
           {"first_build_s", r.first_build_s},
@@ -366,7 +385,7 @@ int main(int argc, char** argv) {
   std::string config_path;
   int threads = 1;
   double grains = 0.0;
-  bool sweep = false, packed = false;
+  bool sweep = false, packed = false, pause = false;
   std::vector<double> sizes;
   std::string contact_model;  // empty: each case's own (the config's, or the default feature_sum)
   for (int i = 1; i < argc; ++i) {
@@ -408,6 +427,8 @@ int main(int argc, char** argv) {
         if (!(n >= 1.0)) return usage("--sizes: a comma-separated list of grain counts");
         sizes.push_back(n);
       }
+    } else if (a == "--pause-before-window") {
+      pause = true;
     } else if (a == "--packed") {
       packed = true;
     } else if (a == "--contact-model") {
@@ -481,7 +502,7 @@ int main(int argc, char** argv) {
     ModelResult m;
     m.model = name;
     for (int r = 0; r < repeat; ++r) {
-      m.repeats.push_back(runOnce(def, n_steps, warmup, threads, packed));
+      m.repeats.push_back(runOnce(def, n_steps, warmup, threads, packed, pause));
       any_failed |= m.repeats.back().failed;
     }
     if (!json) printHuman(m);

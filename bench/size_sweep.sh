@@ -13,7 +13,8 @@
 #      the build run on a cold cache, and feature_sum's clear bounds restart at the build;
 #   4. the timed window of S steps (--steps-sphere, default 200; --steps-voronoi, default 100): the
 #      particle-steps/s and ns per particle-step columns (grains x S / wall), the ratio to the smallest
-#      size (target: within 1.5x), the second half of the window against its first (about 1: steady), and
+#      size (target: within 1.5x), the same from the process's CPU time (on a loaded machine the wall
+#      time also counts the time other processes held the core), the second half of the window against its first (about 1: steady), and
 #      the list rebuilds inside the window (their share of the window's wall).
 # Small sizes are repeated (the median is shown) so that each row has about the same particle-steps:
 # repeats = clamp(budget / (N S), 1, 9), budget 6e7 sphere / 5e5 Voronoi particle-steps. A fixed
@@ -26,12 +27,16 @@
 #
 # Usage: bench/size_sweep.sh [BUILD_DIR] [--threads T] [--out FILE] [--sizes-sphere LIST] [--sizes-voronoi LIST]
 #                            [--contact-model feature_sum|patch] [--steps-sphere S] [--steps-voronoi S]
-#                            [--warmup-sphere W] [--warmup-voronoi W] [--json-dir DIR]
+#                            [--warmup-sphere W] [--warmup-voronoi W] [--json-dir DIR] [--quiet CMD]
 #   --out FILE   also write the table to FILE (default: stdout only)
 #   LIST         comma-separated grain counts (defaults 1000,10000,100000,1000000 and 1000,10000,100000);
 #                an empty LIST skips that model
 #   --contact-model  the law of the Voronoi rows (default feature_sum; docs/patch-contacts.md)
 #   --json-dir DIR   keep each size's runout_bench JSON in DIR
+#   --quiet CMD      run only each timed window under CMD (e.g. /work/quiet-run.sh, which pauses other work
+#                    while it runs its arguments): the bench stops itself before each window
+#                    (runout_bench --pause-before-window) and `CMD bash -c '...'` sends it SIGCONT and waits
+#                    for the window's end; the build, first list build and warm-up run outside CMD
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -46,6 +51,7 @@ steps_voronoi=100
 warmup_sphere=10
 warmup_voronoi=10
 json_dir=""
+quiet=""
 while (($#)); do
   case "$1" in
     --threads) threads="${2:?}"; shift 2 ;;
@@ -58,7 +64,8 @@ while (($#)); do
     --warmup-sphere) warmup_sphere="${2:?}"; shift 2 ;;
     --warmup-voronoi) warmup_voronoi="${2:?}"; shift 2 ;;
     --json-dir) json_dir="${2:?}"; shift 2 ;;
-    -h|--help) sed -n '2,35p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    --quiet) quiet="${2:?}"; shift 2 ;;
+    -h|--help) sed -n '2,40p' "${BASH_SOURCE[0]}"; exit 0 ;;
     -*) echo "size_sweep.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
     *) build="$1"; shift ;;
   esac
@@ -78,8 +85,25 @@ run() {
   local repeat
   repeat="$("${py}" -c "import sys; print(max(1, min(9, int(float(sys.argv[1]) / (float(sys.argv[2]) * int(sys.argv[3]))))))" \
     "${budget}" "${n}" "${steps}")"
-  "${bench}" --model "${model}" --grains "${n}" --steps "${steps}" --warmup "${warmup}" --repeat "${repeat}" \
-    --threads "${threads}" --json "$@" >"${work}/${model}_${n}.json"
+  local args=(--model "${model}" --grains "${n}" --steps "${steps}" --warmup "${warmup}" --repeat "${repeat}"
+    --threads "${threads}" --json "$@")
+  if [[ -z "${quiet}" ]]; then
+    "${bench}" "${args[@]}" >"${work}/${model}_${n}.json"
+  else
+    "${bench}" "${args[@]}" --pause-before-window >"${work}/${model}_${n}.json" &
+    local pid=$!
+    # /proc/PID/stat field 3: T = stopped (before a window); gone = finished
+    stopped() { [[ "$(cut -d' ' -f3 "/proc/$1/stat" 2>/dev/null)" == T ]]; }
+    while kill -0 "${pid}" 2>/dev/null; do
+      if stopped "${pid}"; then
+        ${quiet} bash -c 'kill -CONT "$1"; sleep 0.05
+          while kill -0 "$1" 2>/dev/null && [[ "$(cut -d" " -f3 "/proc/$1/stat" 2>/dev/null)" != T ]]; do sleep 0.05; done' \
+          _ "${pid}"
+      fi
+      sleep 0.2
+    done
+    wait "${pid}"
+  fi
   echo "size_sweep.sh: ${model} ${n} done at $(date -u +%H:%M:%S)" >&2
 }
 files=()
@@ -104,9 +128,9 @@ load = open('/proc/loadavg').read().split()[:3]
 print(f"Measured {datetime.datetime.now(datetime.timezone.utc):%Y-%m-%d %H:%M} UTC on {cpu}, {threads} thread(s), "
       f"load average at the end {' '.join(load)}, `bench/size_sweep.sh`.\n")
 print("| model | grains | window steps (warm-up) | repeats | particle-steps/s | ns / particle-step | vs smallest "
-      "| 2nd half / 1st | rebuilds in window (share) | first list build | memory / grain | engine containers / grain |")
-print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-base = {}
+      "| CPU ns / particle-step (vs smallest) | 2nd half / 1st | rebuilds in window (share) | first list build | memory / grain | engine containers / grain |")
+print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+base, base_cpu = {}, {}
 for f in files:
     o = json.load(open(f))
     (m,) = o["models"].values()
@@ -115,6 +139,8 @@ for f in files:
     pss = m["median_particle_steps_per_s"]
     ns = 1e9 / pss if pss > 0 else float("nan")
     base.setdefault(model, ns)
+    cpu = statistics.median(1e9 * r["cpu_s"] / (r["n_grains"] * r["steps"]) for r in reps if r["steps"] > 0)
+    base_cpu.setdefault(model, cpu)
     halves = statistics.median(r["window_halves_s"][1] / r["window_halves_s"][0] for r in reps
                                if r["window_halves_s"][0] > 0)
     r0 = reps[0]
@@ -125,7 +151,7 @@ for f in files:
     eng = m["memory"].get("engine_bytes_per_grain", float("nan"))
     name = model if model == "sphere" else f"{model} ({law})"
     print(f"| {name} | {m['n_grains']} | {m['steps']} ({m['warmup_steps']}) | {len(reps)} | {pss:.4g} | {ns:.0f} "
-          f"| {ns / base[model]:.2f}x | {halves:.2f} | {rebuilds:g} ({100 * share:.0f} %) "
+          f"| {ns / base[model]:.2f}x | {cpu:.0f} ({cpu / base_cpu[model]:.2f}x) | {halves:.2f} | {rebuilds:g} ({100 * share:.0f} %) "
           f"| {fb:.3g} s ({1e6 * fb / m['n_grains']:.1f} us) | {mem / 1024:.2f} KiB | {eng / 1024:.2f} KiB |")
 PY
 )"
