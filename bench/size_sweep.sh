@@ -98,13 +98,15 @@ run() {
       if stopped "${pid}"; then
         ${quiet} bash -c 'kill -CONT "$1"; sleep 0.05
           while kill -0 "$1" 2>/dev/null && [[ "$(cut -d" " -f3 "/proc/$1/stat" 2>/dev/null)" != T ]]; do sleep 0.05; done' \
-          _ "${pid}"
+          _ "${pid}" ||
+          echo "size_sweep.sh: ${model} ${n}: the quiet command ended before the window did (status $?); the window goes on outside it" >&2
       fi
       sleep 0.2
     done
     wait "${pid}"
   fi
   echo "size_sweep.sh: ${model} ${n} done at $(date -u +%H:%M:%S)" >&2
+  if [[ -n "${json_dir}" ]]; then mkdir -p "${json_dir}" && cp "${work}/${model}_${n}.json" "${json_dir}/"; fi
 }
 files=()
 IFS=',' read -r -a ns <<<"${sizes_sphere}"
@@ -119,7 +121,6 @@ for n in "${ns[@]}"; do
   run voronoi "${n}" "${steps_voronoi}" "${warmup_voronoi}" 5e5 --contact-model "${contact_model}"
   files+=("${work}/voronoi_${n}.json")
 done
-if [[ -n "${json_dir}" ]]; then mkdir -p "${json_dir}" && cp "${files[@]}" "${json_dir}/"; fi
 table="$("${py}" - "${threads}" "${contact_model}" "${files[@]}" <<'PY'
 import datetime, json, statistics, sys
 threads, law, files = sys.argv[1], sys.argv[2], sys.argv[3:]
