@@ -138,6 +138,7 @@ struct RepeatResult {
   double build_s = 0.0;        ///< building the column (not in wall_s)
   double prime_s = 0.0;        ///< the first force evaluation, with the first list build (not in wall_s)
   double first_build_s = 0.0;  ///< of prime_s, the list build (SolverStats::rebuild_s)
+  double prime_cpu_s = 0.0;    ///< the process's CPU time over prime_s
   std::int64_t warmup_steps = 0;
   double warmup_s = 0.0;               ///< the warm-up steps (not in wall_s)
   double half_wall_s[2] = {0.0, 0.0};  ///< the window's first and second half (steps / 2 each)
@@ -169,9 +170,11 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warm
   {
     runout::engine::Solver solver(scene.world, scene.params);
     if (!packed) solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
+    const double pc0 = processCpuSeconds();
     const auto p0 = Clock::now();
     solver.primeForces();  // the first list build, outside the window
     const auto w0 = Clock::now();
+    r.prime_cpu_s = processCpuSeconds() - pc0;
     r.prime_s = std::chrono::duration<double>(w0 - p0).count();
     r.first_build_s = solver.stats().rebuild_s;
     std::int64_t k = 0;
@@ -230,6 +233,7 @@ nlohmann::json repeatJson(const RepeatResult& r) {
           {"build_s", r.build_s},
           {"prime_s", r.prime_s},
           {"first_build_s", r.first_build_s},
+          {"prime_cpu_s", r.prime_cpu_s},
           {"warmup_steps", r.warmup_steps},
           {"warmup_s", r.warmup_s},
           {"window_halves_s", {r.half_wall_s[0], r.half_wall_s[1]}},

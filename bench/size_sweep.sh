@@ -8,7 +8,8 @@
 # the column (the same simulated time after the release; dt differs by < 2 % between sizes):
 #   1. the build of the column (not timed here; CGAL for Voronoi grains);
 #   2. the first force evaluation with the first full list build, timed on its own: the "first list build"
-#      column (SolverStats::rebuild_s of it, in s and in us a grain);
+#      column (SolverStats::rebuild_s of it, wall; then the whole first force evaluation's CPU time, in s and
+#      in us a grain);
 #   3. W warm-up steps (--warmup-sphere / --warmup-voronoi, default 10), not timed: the first steps after
 #      the build run on a cold cache, and feature_sum's clear bounds restart at the build;
 #   4. the timed window of S steps (--steps-sphere, default 200; --steps-voronoi, default 100): the
@@ -148,12 +149,13 @@ for f in files:
     rebuilds = statistics.median(r["rebuilds"] for r in reps)
     share = statistics.median(r["rebuild_s"] / r["wall_s"] for r in reps if r["wall_s"] > 0)
     fb = statistics.median(r["first_build_s"] for r in reps)
+    pc = statistics.median(r.get("prime_cpu_s", float("nan")) for r in reps)
     mem = m["memory"]["rss_after_run_bytes_per_grain"]
     eng = m["memory"].get("engine_bytes_per_grain", float("nan"))
     name = model if model == "sphere" else f"{model} ({law})"
     print(f"| {name} | {m['n_grains']} | {m['steps']} ({m['warmup_steps']}) | {len(reps)} | {pss:.4g} | {ns:.0f} "
           f"| {ns / base[model]:.2f}x | {cpu:.0f} ({cpu / base_cpu[model]:.2f}x) | {halves:.2f} | {rebuilds:g} ({100 * share:.0f} %) "
-          f"| {fb:.3g} s ({1e6 * fb / m['n_grains']:.1f} us) | {mem / 1024:.2f} KiB | {eng / 1024:.2f} KiB |")
+          f"| {fb:.3g} s; {pc:.3g} s ({1e6 * pc / m['n_grains']:.1f} us) | {mem / 1024:.2f} KiB | {eng / 1024:.2f} KiB |")
 PY
 )"
 echo "${table}"
