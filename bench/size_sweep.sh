@@ -21,10 +21,13 @@
 # repeats = clamp(budget / (N S), 1, 9), budget 6e7 sphere / 5e5 Voronoi particle-steps. A fixed
 # particle-step budget per size (the sweep of 2026-12-17) was rejected: it timed 2,000 steps at 1e3 and 20
 # at 1e5, different states of the collapse (the first steps after the release carry twice the contacts a
-# step of the later 2,000 does), so the rows did not compare one cost.
+# step of the later 2,000 does), so the rows did not compare one cost. Spheres: their lattice is 2 % apart,
+# so the default window is the free fall before the first touch at every size; --warmup-sphere 8000 times
+# them landed and touching (docs/engine.md 17, "Size sweep 2").
 # Memory per grain: VmRSS increase over build and run (first repeat, the solver's lists alive), and the
 # engine's containers (Solver::memoryUse); targets <= 1 KiB per sphere, <= 4 KiB per polyhedron.
-# The default run takes about 5 minutes of one core (most of it the 1e5 Voronoi rows under feature_sum).
+# The default run takes about 4 minutes of one quiet core (most of it the 1e5 Voronoi row under feature_sum:
+# the CGAL build, a first list build of 65 M feature pairs and 110 steps).
 #
 # Usage: bench/size_sweep.sh [BUILD_DIR] [--threads T] [--out FILE] [--sizes-sphere LIST] [--sizes-voronoi LIST]
 #                            [--contact-model feature_sum|patch] [--steps-sphere S] [--steps-voronoi S]
@@ -66,7 +69,7 @@ while (($#)); do
     --warmup-voronoi) warmup_voronoi="${2:?}"; shift 2 ;;
     --json-dir) json_dir="${2:?}"; shift 2 ;;
     --quiet) quiet="${2:?}"; shift 2 ;;
-    -h|--help) sed -n '2,40p' "${BASH_SOURCE[0]}"; exit 0 ;;
+    -h|--help) sed -n '2,/^set -euo/{/^set -euo/d;p}' "${BASH_SOURCE[0]}"; exit 0 ;;
     -*) echo "size_sweep.sh: unknown option '$1' (try --help)" >&2; exit 2 ;;
     *) build="$1"; shift ;;
   esac
