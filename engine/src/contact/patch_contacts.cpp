@@ -152,7 +152,10 @@ std::string PatchContacts::init(const World& w) {
           static_cast<int>(d.edge.size()) == ne &&
           same({d.face_normal.front().data(), 3 * d.face_normal.size()}, t.face_normal_body[f0].data()) &&
           same(d.edge_radius, t.edge_half_len.data() + e0);
-      for (int e = 0; ok && e < ne; ++e)
+      // The table's edges are absent while another solver under this law holds the world (it released
+      // them after the same check on the same table, solver.cpp).
+      const bool edges = static_cast<int>(t.edge.size()) == t.edgeCount();
+      for (int e = 0; ok && edges && e < ne; ++e)
         ok = d.edge[e][0] + v0 == t.edge[e0 + e][0] && d.edge[e][1] + v0 == t.edge[e0 + e][1];
       const int k0 = t.face_vert_begin[f0];
       for (int f = 0; ok && f <= nf; ++f) ok = d.face_begin[f] + k0 == t.face_vert_begin[f0 + f];

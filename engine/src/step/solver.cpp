@@ -5,9 +5,11 @@
 #include <sstream>
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "contact/law/law.h"
 #include "contact/overlap_message.h"
 #include "engine/base/assert.h"
+#include "engine/world/world_builder.h"
 #include "step/checks.h"
 #include "step/integrate.h"
 #include "step/solver_impl.h"
@@ -87,6 +89,9 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
     w.vert_world.resize(w.shapes.vertCount());
     w.normal_world.resize(w.shapes.faceCount());
   }
+  // A world an earlier solver ran under the patch law lacks the table's edges, which the feature sum
+  // reads and the patch law's init checks its own against.
+  if (w.shape == GrainShape::kSpheroPolyhedron) restoreEdges(w.shapes);
   // The patch law's shapes first: the walls keep the histories of the law that runs.
   if (params.contact_model == ContactModel::kPatch && w.shape == GrainShape::kSpheroPolyhedron) {
     const std::string err = patch.init(w);
@@ -94,6 +99,11 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
       failure.failed = true;
       failure.kind = FailureKind::kShapeTooLarge;
       failure.message = err;
+    } else {
+      // The table's edges (8 B an edge, ~300 B a Voronoi grain) are the feature sum's: the patch law
+      // reads its shapes' byte edges, checked equal to them by init. Rejected: a world built without them
+      // for the patch law, which would make the world's content depend on the contact model chosen later.
+      release(w.shapes.edge);
     }
   }
   list.init(w);

@@ -27,7 +27,29 @@ void pushCommon(World& w, double mass, const Vec3& inertia, double radius, doubl
   w.torque.push_back(Vec3::Zero());
 }
 
+/// Appends grain i's edges to s.edge: each side of its face rings once, as (low, high) global vertex
+/// indices, in increasing order (the order the feature keys and the patch shapes' edges follow).
+void appendGrainEdges(ShapeTable& s, int i) {
+  std::set<std::pair<int, int>> edges;
+  for (int f = s.face_begin[i]; f < s.face_begin[i + 1]; ++f) {
+    const int k0 = s.face_vert_begin[f], k1 = s.face_vert_begin[f + 1];
+    for (int k = k0; k < k1; ++k) {
+      const int a = s.face_vert[k], b = s.face_vert[k + 1 < k1 ? k + 1 : k0];
+      edges.emplace(std::min(a, b), std::max(a, b));
+    }
+  }
+  for (const auto& [a, b] : edges) s.edge.push_back({a, b});
+}
+
 }  // namespace
+
+void restoreEdges(ShapeTable& s) {
+  if (s.edge.size() == s.edge_half_len.size()) return;
+  std::vector<std::array<int, 2>>().swap(s.edge);
+  s.edge.reserve(s.edge_half_len.size());
+  for (int i = 0; i + 1 < static_cast<int>(s.vert_begin.size()); ++i) appendGrainEdges(s, i);
+  RUNOUT_ASSERT(s.edge.size() == s.edge_half_len.size());
+}
 
 int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass, const Vec3& inertia,
                  const Vec3& x, const Quat& q, double volume) {
@@ -45,7 +67,6 @@ int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass
     s.vert_body.push_back(p);
     reach = std::max(reach, p.norm());
   }
-  std::set<std::pair<int, int>> edges;
   for (const auto& f : core.faces) {
     Vec3 nrm = Vec3::Zero();  // Newell's normal: robust for slightly non-planar or sliver faces
     for (size_t k = 0; k < f.size(); ++k) {
@@ -53,20 +74,19 @@ int addPolyGrain(World& w, const ConvexPolyhedron& core, double r_s, double mass
       const Vec3& b = core.vertices[f[(k + 1) % f.size()]];
       nrm += Vec3((a.y() - b.y()) * (a.z() + b.z()), (a.z() - b.z()) * (a.x() + b.x()),
                   (a.x() - b.x()) * (a.y() + b.y()));
-      const int i = f[k], j = f[(k + 1) % f.size()];
-      edges.emplace(std::min(i, j), std::max(i, j));
       s.face_vert.push_back(base + f[k]);
     }
     s.face_vert_begin.push_back(static_cast<int>(s.face_vert.size()));
     s.face_normal_body.push_back(nrm.normalized());
   }
-  for (const auto& [i, j] : edges) {
-    s.edge.push_back({base + i, base + j});
-    s.edge_half_len.push_back(0.5 * (core.vertices[i] - core.vertices[j]).norm());
-  }
   s.vert_begin.push_back(s.vertCount());
-  s.edge_begin.push_back(s.edgeCount());
   s.face_begin.push_back(s.faceCount());
+  const int grain = static_cast<int>(s.vert_begin.size()) - 2;
+  appendGrainEdges(s, grain);
+  for (std::size_t e = s.edge_half_len.size(); e < s.edge.size(); ++e)
+    s.edge_half_len.push_back(
+        0.5 * (core.vertices[s.edge[e][0] - base] - core.vertices[s.edge[e][1] - base]).norm());
+  s.edge_begin.push_back(static_cast<int>(s.edge.size()));
   pushCommon(w, mass, inertia, r_s, reach + r_s, volume, x, q);
   w.vert_world.resize(s.vertCount());
   w.normal_world.resize(s.faceCount());

@@ -16,18 +16,21 @@ enum class GrainShape { kSpheroPolyhedron, kSphere };
 /// Body-frame geometry of all sphero-polyhedral cores, in flat tables. Indices into vert_body /
 /// vert_world are global (not per grain), so an edge or face addresses world vertices directly.
 struct ShapeTable {
-  std::vector<int> vert_begin;           ///< (ngrain+1) first vertex of each grain
-  std::vector<int> edge_begin;           ///< (ngrain+1) first edge of each grain
-  std::vector<int> face_begin;           ///< (ngrain+1) first face of each grain
-  std::vector<Vec3> vert_body;           ///< (nvert) core vertices, body frame [m]
-  std::vector<std::array<int, 2>> edge;  ///< (nedge) global vertex indices
-  std::vector<double> edge_half_len;     ///< (nedge) half the edge length [m]
-  std::vector<int> face_vert_begin;      ///< (nface+1) first entry of each face in face_vert
-  std::vector<int> face_vert;            ///< face vertex rings, CCW from outside, global indices
-  std::vector<Vec3> face_normal_body;    ///< (nface) unit outward normals, body frame
+  std::vector<int> vert_begin;  ///< (ngrain+1) first vertex of each grain
+  std::vector<int> edge_begin;  ///< (ngrain+1) first edge of each grain
+  std::vector<int> face_begin;  ///< (ngrain+1) first face of each grain
+  std::vector<Vec3> vert_body;  ///< (nvert) core vertices, body frame [m]
+  /// (nedge) global vertex indices, (low, high); empty while a Solver under the patch law holds the world
+  /// (it reads only the patch shapes' edges; restoreEdges in world_builder.h fills it again)
+  std::vector<std::array<int, 2>> edge;
+  std::vector<double> edge_half_len;   ///< (nedge) half the edge length [m]
+  std::vector<int> face_vert_begin;    ///< (nface+1) first entry of each face in face_vert
+  std::vector<int> face_vert;          ///< face vertex rings, CCW from outside, global indices
+  std::vector<Vec3> face_normal_body;  ///< (nface) unit outward normals, body frame
 
   int vertCount() const { return static_cast<int>(vert_body.size()); }
-  int edgeCount() const { return static_cast<int>(edge.size()); }
+  /// Also while `edge` is released (edge_half_len is always complete).
+  int edgeCount() const { return static_cast<int>(edge_half_len.size()); }
   int faceCount() const { return static_cast<int>(face_normal_body.size()); }
 };
 

@@ -17,6 +17,11 @@ int addPolyGrain(World& world, const ConvexPolyhedron& core_body, double sphero_
 /// Values are copied, not changed; for a world that is complete, before a Solver takes it.
 void fitWorld(World& world);
 
+/// Fill s.edge again when it was released (a Solver under the patch law frees it: only the feature sum
+/// reads it, the patch law has its own edges, 2 B an edge against 8), with what addPolyGrain put there:
+/// the edges of each grain's face rings, in the same order. Nothing when s.edge is complete.
+void restoreEdges(ShapeTable& shapes);
+
 /// Append a solid sphere of the given radius and density at x. The world must be of shape kSphere.
 int addSphereGrain(World& world, double radius_m, double density_kg_m3, const Vec3& x);
 
