@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstring>
 
-#include "base/parallel.h"
 #include "base/release.h"
 #include "engine/shape/polyhedron.h"
 
@@ -184,19 +183,7 @@ std::string PatchContacts::init(const World& w) {
     s.edge_radius = {t.edge_half_len.data() + e0, static_cast<std::size_t>(ne)};
     s.reach = d.reach;
   }
-  face_center_world_.assign(t.faceCount(), Vec3::Zero());
   return "";
-}
-
-void PatchContacts::pose(const World& w, int threads) {
-  const ShapeTable& t = w.shapes;
-  parallelFor(threads, w.size(), [&](long i) {
-    const PatchShape& s = shapes_[i];
-    const Mat3& r = w.rot[i];
-    const Vec3& x = w.x[i];
-    Vec3* fc = face_center_world_.data() + t.face_begin[i];
-    for (std::size_t f = 0; f < s.face_center.size(); ++f) fc[f] = x + r * s.face_center[f];
-  });
 }
 
 PosedCore PatchContacts::core(const World& w, int i) const {
@@ -205,7 +192,7 @@ PosedCore PatchContacts::core(const World& w, int i) const {
   c.shape = &shapes_[i];
   c.vert = w.vert_world.data() + t.vert_begin[i];
   c.face_normal = w.normal_world.data() + t.face_begin[i];
-  c.face_center = face_center_world_.data() + t.face_begin[i];
+  c.rot = &w.rot[i];  // face centres posed where read (PosedCore::faceCenter)
   c.center = w.x[i];
   c.r_s = w.radius[i];
   return c;
@@ -296,7 +283,6 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
 
 void PatchContacts::memory(std::vector<MemoryItem>& out) const {
   addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_center_, face_radius_, edge_));
-  addItem(out, "patch.face_centers_world", HeapBytes{}.add(face_center_world_));
   addItem(out, "patch.pair_caches", HeapBytes{}.add(face_cache, pair_energy));
   addItem(out, "patch.wall_energy", HeapBytes{}.add(wall_energy));
 }

@@ -102,18 +102,17 @@ inline void addZeroLinePull(const ContactMaterial& m, const ManifoldPoint& mp, K
 /// the tube (curved) gets the vertex contacts alone.
 void wallManifold(const PosedCore& a, const Wall& wall, BlendedManifold& out);
 
-/// The patch law's state for one run: a PatchShape per grain, the world face centres (refreshed by
-/// pose()), and the normal elastic energy of each contact of the last evaluation, which
-/// Solver::elasticEnergy reads (recomputing manifolds there would be a second narrow phase).
+/// The patch law's state for one run: a PatchShape per grain and the normal elastic energy of each contact of
+/// the last evaluation, which Solver::elasticEnergy reads (recomputing manifolds there would be a second
+/// narrow phase).
 class PatchContacts {
  public:
   /// Builds the shapes of every grain of `w` (polyhedra); an error naming the grain and the bound when a
   /// core is too large for the fixed buffers of narrow/patch.h (empty on success).
   std::string init(const World& w);
   bool ready() const { return !shapes_.empty(); }
-  /// Refresh the world face centres from w.x and w.rot (after updateWorldGeometry).
-  void pose(const World& w, int threads);
-  /// The posed core of grain i (valid until the next pose()).
+  /// The posed core of grain i: w's world vertices and normals, its face centres posed from w.rot when
+  /// read (valid while w's geometry is).
   PosedCore core(const World& w, int i) const;
   const PatchShape& shape(int i) const { return shapes_[i]; }
 
@@ -156,7 +155,9 @@ class PatchContacts {
   std::vector<Vec3> face_center_;                    ///< (nface) body frame [m]
   std::vector<double> face_radius_;                  ///< (nface) [m]
   std::vector<std::array<PatchVertIndex, 2>> edge_;  ///< (nedge) like ShapeTable::edge, local
-  std::vector<Vec3> face_center_world_;              ///< (nface) indexed like w.normal_world
+  // No world array of the face centres (8 B x 3 a face, ~350 B a Voronoi grain): PosedCore::faceCenter
+  // poses the one a test reads (a cached separating face, a cached face pair), and the full searches pose
+  // a grain's all on the stack (narrow/patch.cpp), the same expression, so the same bits.
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the

@@ -219,14 +219,15 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
   const Vec3 helper = std::abs(fr.n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
   fr.u = fr.n.cross(helper).normalized();
   fr.w = fr.n.cross(fr.u);
-  fr.o = 0.5 * (a.face_center[fa] + b.face_center[fb]);
+  const Vec3 ca = a.faceCenter(fa), cb = b.faceCenter(fb);
+  fr.o = 0.5 * (ca + cb);
   const double cna = na.dot(fr.n);  // > 0
   const double cnb = nb.dot(fr.n);  // < 0
   const double ra = a.r_s + 0.5 * extra;
   const double rb = b.r_s + 0.5 * extra;
   // Height along n of A's face plane at o + p: na.(c_a - o - p.x u - p.y w) / cna; B's likewise.
-  const double ha0 = na.dot(a.face_center[fa] - fr.o) / cna;
-  const double hb0 = nb.dot(b.face_center[fb] - fr.o) / cnb;
+  const double ha0 = na.dot(ca - fr.o) / cna;
+  const double hb0 = nb.dot(cb - fr.o) / cnb;
   // (n.u, n.w) as one lane pair, the projection's arithmetic below: the same bits as the two dots.
   const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
   auto dotUW = [&](const Vec3& d) { return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z); };
@@ -655,6 +656,27 @@ bool grainsApart(const PosedCore& a, const PosedCore& b, double reach, Candidate
   return apart;
 }
 
+/// A core whose face centres are a world array, for the searches that read every face's centre (the
+/// outcodes, the face pairs' sphere test, the vertex-face pairs): `c` itself when it has one, else a copy
+/// that points at its own buffer, posed here once by faceCenter (the same expression, so the same bits).
+/// Not copyable: the copy would point at the original's buffer.
+class WithFaceCenters {
+ public:
+  explicit WithFaceCenters(const PosedCore& c) : core_(c) {
+    if (c.face_center) return;
+    const int nf = static_cast<int>(c.shape->face_center.size());
+    for (int f = 0; f < nf; ++f) buf_[f] = c.faceCenter(f);
+    core_.face_center = buf_.data();
+  }
+  WithFaceCenters(const WithFaceCenters&) = delete;
+  WithFaceCenters& operator=(const WithFaceCenters&) = delete;
+  const PosedCore& core() const { return core_; }
+
+ private:
+  PosedCore core_;
+  std::array<Vec3, kPatchMaxFaces> buf_;  // left unset where face_center was given
+};
+
 }  // namespace
 
 PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
@@ -783,10 +805,12 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   return g;
 }
 
-bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, CandidateCounts* counts,
+bool faceFacePatch(const PosedCore& a_in, const PosedCore& b_in, PatchManifold& out, CandidateCounts* counts,
                    PatchPolygon* polygon) {
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return false;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return false;
+  const WithFaceCenters pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
@@ -840,10 +864,12 @@ bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int f
   return clipAndFillFacePatch(a, fa, b, fb, angle, out);
 }
 
-PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
+PatchManifold featureManifold(const PosedCore& a_in, const PosedCore& b_in, CandidateCounts* counts) {
   PatchManifold out;
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return out;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return out;
+  const WithFaceCenters pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts && codes.separated(*a.shape, *b.shape)) return out;
@@ -869,7 +895,7 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
   const PosedCore& pf = s.side == 0 ? a : b;  // the face's core
   const PosedCore& pv = s.side == 0 ? b : a;  // the vertices' core
   const Vec3& n = pf.face_normal[s.face];
-  const Vec3& c = pf.face_center[s.face];
+  const Vec3 c = pf.faceCenter(s.face);
   const int nv = static_cast<int>(pv.shape->vert.size());
   // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
   for (int v = 0; v < nv; ++v)
@@ -906,12 +932,14 @@ SeparatingPlane findSeparatingAxis(const PosedCore& a, const PosedCore& b) {
 
 }  // namespace
 
-PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
+PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in, CandidateCounts* counts,
                                    PatchPolygon* polygon, SeparatingPlane* separating) {
   PatchManifold out;
   if (separating) *separating = SeparatingPlane{};
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return out;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return out;
+  const WithFaceCenters pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts) {  // counting runs every level
@@ -956,8 +984,9 @@ bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchMan
     fr.n = n;
     fr.u = u;
     fr.w = w;
-    const double gap_c = offset_m - n.dot(a.face_center[f]);
-    fr.o = a.face_center[f] + gap_c * n;  // the face centre's foot on the plane
+    const Vec3 center_f = a.faceCenter(f);
+    const double gap_c = offset_m - n.dot(center_f);
+    fr.o = center_f + gap_c * n;  // the face centre's foot on the plane
     // The core face above the plane point o + P lies at height h(P) = gap_c + (nf . P) / (nf . n) (on the
     // grain side, along -n); delta = r_s - h; the contact point is delta / 2 into the wall, where the vertex
     // rule's base + n (r_s - delta / 2) puts it.
@@ -1007,9 +1036,11 @@ PatchManifold reducePointContacts(const PointContact* contacts, int n, double sc
   return out;
 }
 
-void countCandidates(const PosedCore& a, const PosedCore& b, double margin_m, CandidateCounts& counts) {
-  const double reach = a.r_s + b.r_s + margin_m;
-  if (grainsApart(a, b, reach, &counts)) return;
+void countCandidates(const PosedCore& a_in, const PosedCore& b_in, double margin_m, CandidateCounts& counts) {
+  const double reach = a_in.r_s + b_in.r_s + margin_m;
+  if (grainsApart(a_in, b_in, reach, &counts)) return;
+  const WithFaceCenters pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   facePatchImpl(a, b, codes, margin_m, &counts, nullptr, nullptr);

@@ -128,15 +128,24 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core_body);
 /// A posed core: the shape plus its world-frame vertices, normals and face centres. The pointers address
 /// caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like the
 /// shape's. Not owning. From the engine's arrays: vert = vert_world + (grain's first vertex), face_normal =
-/// normal_world + (grain's first face), when the PatchShape came from the same body-frame core; the face
-/// centres are one more world array to refresh with them (edge midpoints are taken from the vertices).
+/// normal_world + (grain's first face), when the PatchShape came from the same body-frame core (edge
+/// midpoints are taken from the vertices). The face centres may be a world array too, or be posed from the
+/// body frame when read (face_center null, `rot` set): the engine's way, which holds no world array of them
+/// (faceCenter; the searches that scan every face pose them all once, on the stack).
 struct PosedCore {
   const PatchShape* shape = nullptr;  ///< the body-frame shape (topology, radii, reach)
   const Vec3* vert = nullptr;         ///< (nvert) world frame [m]
   const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit
-  const Vec3* face_center = nullptr;  ///< (nface) world frame [m]
+  const Vec3* face_center = nullptr;  ///< (nface) world frame [m]; null: posed by faceCenter from `rot`
+  const Mat3* rot = nullptr;          ///< body -> world rotation, where face_center is null
   Vec3 center = Vec3::Zero();         ///< world position of the body origin [m]
   double r_s = 0.0;                   ///< sphero-radius [m]
+  /// Face f's centre in the world frame [m]: face_center[f], or center + rot * (body centre), the
+  /// expression the world array is filled by (PatchContacts, poseGrain), so the same bits either way.
+  Vec3 faceCenter(int f) const {
+    if (face_center) return face_center[f];
+    return center + *rot * shape->face_center[f];
+  }
 };
 
 /// World-frame arrays of one pose, owning; for tests, benchmarks and callers without world arrays of their

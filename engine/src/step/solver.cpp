@@ -222,10 +222,6 @@ bool Solver::Impl::computeForces(double half_dt) {
     if (!rebuilt && walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
   }
   const ContactContext ctx = context();
-  if (ctx.patch) {
-    StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    patch.pose(w, threads);
-  }
   GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
   FailureNote pair_failure, wall_failure;
   // Spheres on the split (GrainContacts::splits) without a rough floor: each thread adds the walls to its

@@ -526,7 +526,6 @@ TEST(PatchFront, DebugDriftOnFloor) {
     const EnergyBudget b = solver.energyBudget();
     const double inc = b.total() - prev;
     prev = b.total();
-    pc.pose(w, 1);
     BlendedManifold man;
     wallManifold(pc.core(w, 0), floor, man);
     PatchManifold face;
@@ -591,7 +590,6 @@ TEST(PatchFront, RoughSmallColumn) {
       if (solver.time() > t_end - 0.03) {
         PatchContacts pc;
         pc.init(w);
-        pc.pose(w, 1);
         for (int j = 0; j < w.size(); ++j) {
           if (j == fast) continue;
           BlendedManifold man;
