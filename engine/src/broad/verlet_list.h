@@ -52,6 +52,8 @@ class VerletList {
     pairs_only_ = on;
     pairs_reach_factor_ = reach_factor;
   }
+  /// Whether setPairsOnly is on (the lists are the patch law's).
+  bool pairsOnly() const { return pairs_only_; }
 
   /// After needsRebuild() said yes: re-list the grains that moved past half the skin, together with those
   /// past a quarter of it for spheres, a sixteenth for polyhedra (they would cross soon, each crossing

@@ -19,7 +19,7 @@
 
 namespace runout::engine {
 
-/// A grain pair of the list with its sphere histories.
+/// A grain pair of the list with its sphere histories (spheres, and polyhedra under the feature sum).
 struct GrainPair {
   int a, b;         ///< a < b
   int begin, end;   ///< FeaturePair range (polyhedra)
@@ -30,13 +30,7 @@ struct GrainPair {
   double d0_min;    ///< polyhedra: smallest feature distance d0 at the last rebuild [m]; spheres: rSum()
   double m_eff;     ///< m_a m_b / (m_a + m_b) [kg]
   double g_n;       ///< spheres: damping coefficient of the one contact (law::ContactLaw) [kg/s]
-  // The patch law has no rolling slot, so its twist spring (law::patchTwist) keeps its history in `roll`:
-  // the angle [rad] and the stiffness it was stored with [N m/rad]. Two fields of their own would add 16
-  // bytes to every sphere pair (0.91 -> 0.99 KiB a grain at 9e4 spheres, docs/engine.md 17).
-  double& twist() { return roll.x(); }
-  double& kTwist() { return roll.y(); }
-  double twist() const { return roll.x(); }
-  double kTwist() const { return roll.y(); }
+  // The patch law's pairs are PatchPairs, with their twist spring's history in fields of their own.
   // Spheres have no feature distance, so d0_min holds r_a + r_b, computed at adopt() from the radii
   // (fixed between re-listings: a world edited by hand goes through Solver::invalidateLists): the gap
   // test of the ~85 % of listed pairs that do not touch reads it from the pair it loads anyway, not the
@@ -44,6 +38,25 @@ struct GrainPair {
   // same bits.
   double rSum() const { return d0_min; }
 };
+
+/// A grain pair of a pairs-only list (the patch law, VerletList::setPairsOnly) with its histories, in
+/// place of a GrainPair: 56 bytes against 96 (~270 B a Voronoi grain at ~6.7 pairs a grain). The patch law
+/// reads no feature range or blocks (begin, end, block_begin) and no sphere damping (g_n); the pair's
+/// d0_min is the list's (VerletList::pairs, the same index k) and m_eff is computed where it is used from
+/// the two masses, by the expression adopt() stored it with: the same bits. a, b stay, for the history
+/// merge at adopt() (the list's old pairs are gone by then) and the gather.
+struct PatchPair {
+  int a, b;        ///< a < b
+  Vec3 xi;         ///< tangential history at the manifold's centroid [m]
+  double twist;    ///< law::patchTwist's angle [rad]
+  double k_twist;  ///< the stiffness it was stored with [N m/rad]
+  bool touching;   ///< the manifold had points at the last evaluation (its histories may be non-zero)
+};
+
+/// The reduced mass of grains a and b [kg]: m_a m_b / (m_a + m_b).
+inline double reducedMass(const World& w, int a, int b) {
+  return w.mass[a] * w.mass[b] / (w.mass[a] + w.mass[b]);
+}
 
 /// A feature pair of the list with its tangential history.
 struct FeaturePair {
@@ -131,7 +144,16 @@ class ContactStore {
   static constexpr int kSplitSamples = 256;
   static constexpr double kRebalance = 1.10;
 
-  std::vector<GrainPair> pairs;
+  std::vector<GrainPair> pairs;  ///< empty for a pairs-only list (patch_pairs instead)
+  /// Polyhedra under the patch law (a pairs-only list; `pairs` empty): the pairs, in list order.
+  std::vector<PatchPair> patch_pairs;
+  /// Listed grain pairs, of either kind.
+  long pairCount() const { return static_cast<long>(pairs.empty() ? patch_pairs.size() : pairs.size()); }
+  /// The grains (a, b) of pair k, of either kind.
+  std::array<int, 2> pairGrains(long k) const {
+    if (!pairs.empty()) return {pairs[k].a, pairs[k].b};
+    return {patch_pairs[k].a, patch_pairs[k].b};
+  }
   std::vector<FeaturePair> features;
   // Hot copies for the contact loop, which scans every listed feature pair each step: the full records
   // (48 bytes) of a few 10^5 pairs stream megabytes per step; the contact loop reads only these
@@ -192,17 +214,22 @@ class ContactStore {
 
   /// Its heap by part (store.*), for Solver::memoryUse.
   void memory(std::vector<MemoryItem>& out) const {
-    addItem(out, "store.pairs", HeapBytes{}.add(pairs, active));
+    addItem(out, "store.pairs", HeapBytes{}.add(pairs, patch_pairs, active));
     addItem(out, "store.features", HeapBytes{}.add(features, feat_d0, feat_touch, feat_ref, feat_type));
     addItem(out, "store.feature_blocks", HeapBytes{}.add(block_d0, block_touch));
     addItem(out, "store.slots", HeapBytes{}.add(force, energy, incidence_begin, incidence));
     addItem(
         out, "store.split",
         HeapBytes{}.add(split_grain, split_pair, cross, cross_out, cross_in_begin, cross_in, cross_force));
-    addItem(out, "store.old_lists", HeapBytes{}.add(old_pairs_, old_features_, old_touch_));
+    addItem(out, "store.old_lists", HeapBytes{}.add(old_pairs_, old_patch_pairs_, old_features_, old_touch_));
   }
 
  private:
+  /// adopt() for a pairs-only list: patch_pairs from it, the histories merged by (a, b).
+  void adoptPatchPairs(const World& w, const VerletList& list, int threads);
+  /// incidence_begin, incidence of the pairs `ps` (GrainPair or PatchPair) over n grains, in list order.
+  template <class Pair>
+  void buildIncidence(const std::vector<Pair>& ps, int n);
   void splitBlocks(const std::vector<Vec3>& x, const std::vector<int>* wall_grains);
   /// Each block's step time over the samples filled: their lower octile (the 32nd of 256), not the
   /// mean or the median: a step in which the owner thread was descheduled (the machine shared) only adds
@@ -211,6 +238,7 @@ class ContactStore {
   std::vector<double> blockTimes() const;
 
   std::vector<GrainPair> old_pairs_;
+  std::vector<PatchPair> old_patch_pairs_;
   std::vector<FeaturePair> old_features_;
   std::vector<std::uint8_t> old_touch_;
   // The measured balance (splitBlocks): each block's last kSplitSamples step times, ring-buffered
@@ -226,6 +254,11 @@ class ContactStore {
 template <class DampingFn>
 void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_of, int threads,
                          const std::vector<int>* wall_grains) {
+  if (list.pairsOnly() && w.shape == GrainShape::kSpheroPolyhedron) {
+    adoptPatchPairs(w, list, threads);
+    return;
+  }
+  release(patch_pairs);
   old_pairs_.swap(pairs);
   old_features_.swap(features);
   old_touch_.swap(feat_touch);
@@ -317,20 +350,67 @@ void ContactStore::adopt(const World& w, const VerletList& list, DampingFn g_n_o
     return;
   }
   force.resize(pairs.size());
+  buildIncidence(pairs, w.size());
+}
+
+template <class Pair>
+void ContactStore::buildIncidence(const std::vector<Pair>& ps, int n) {
   // Incidence in list order.
-  const int n = w.size();
   incidence_begin.assign(n + 1, 0);
-  for (const GrainPair& p : pairs) {
+  for (const Pair& p : ps) {
     ++incidence_begin[p.a + 1];
     ++incidence_begin[p.b + 1];
   }
   for (int i = 0; i < n; ++i) incidence_begin[i + 1] += incidence_begin[i];
-  incidence.resize(2 * pairs.size());
+  incidence.resize(2 * ps.size());
   std::vector<int> fill(incidence_begin.begin(), incidence_begin.end() - 1);
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    incidence[fill[pairs[k].a]++] = 2 * static_cast<int>(k);
-    incidence[fill[pairs[k].b]++] = 2 * static_cast<int>(k) + 1;
+  for (std::size_t k = 0; k < ps.size(); ++k) {
+    incidence[fill[ps[k].a]++] = 2 * static_cast<int>(k);
+    incidence[fill[ps[k].b]++] = 2 * static_cast<int>(k) + 1;
   }
+}
+
+inline void ContactStore::adoptPatchPairs(const World& w, const VerletList& list, int threads) {
+  // What adopt() does for a polyhedral list without feature pairs, on PatchPairs: the new pairs with zero
+  // histories, the histories of the pairs that stay listed moved over by the sorted merge on (a, b), no
+  // feature pairs, blocks or clear bounds, slots and incidence for more than one thread.
+  release(pairs);
+  old_patch_pairs_.swap(patch_pairs);
+  const std::vector<ListedPair>& lp = list.pairs();
+  patch_pairs.resize(lp.size());
+  for (std::size_t k = 0; k < lp.size(); ++k)
+    patch_pairs[k] = {lp[k].a, lp[k].b, Vec3::Zero(), 0.0, 0.0, false};
+  std::size_t op = 0;
+  for (PatchPair& p : patch_pairs) {
+    const std::vector<PatchPair>& old = old_patch_pairs_;
+    while (op < old.size() && (old[op].a < p.a || (old[op].a == p.a && old[op].b < p.b))) ++op;
+    if (op >= old.size() || old[op].a != p.a || old[op].b != p.b) continue;
+    p.xi = old[op].xi;
+    p.twist = old[op].twist;
+    p.k_twist = old[op].k_twist;
+    p.touching = old[op].touching;
+  }
+  release(old_patch_pairs_);
+  for (auto* v : {&features, &old_features_}) release(*v);
+  for (auto* v : {&feat_touch, &old_touch_, &feat_type, &block_touch}) release(*v);
+  release(feat_d0);
+  release(feat_ref);
+  release(block_d0);
+  release(pair_path);
+  release(pair_clear);
+  release(block_clear);
+  release(feat_clear);
+  active.assign(patch_pairs.size(), 0);
+  slots = threads > 1;
+  split = 1;
+  if (!slots) {
+    release(force);
+    release(incidence_begin);
+    release(incidence);
+    return;
+  }
+  force.resize(patch_pairs.size());
+  buildIncidence(patch_pairs, w.size());
 }
 
 inline std::vector<double> ContactStore::blockTimes() const {

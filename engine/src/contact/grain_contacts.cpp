@@ -96,6 +96,53 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
   applySideB(w, p.a, p.b, pf.f_b, pf.t_b, pf.roll_a, pe, rolling, ctx, energy);
 }
 
+// The patch law's pairs [k_lo, k_hi) (one manifold per grain pair, contact/patch_contacts.h): the d0 skip of
+// the polyhedral loop on the list's d0_min, then PatchContacts::pair. `direct` (no slots): each touching
+// pair is applied to its grains at once, in list order. Rejected: the polyhedral loop with a branch for it,
+// which read a GrainPair (96 B a pair, 56 for a PatchPair: ContactStore::patch_pairs).
+PairCounts patchBlock(World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
+                      const ContactContext& ctx, GrainEnergy* energy, long k_lo, long k_hi, bool direct,
+                      FailureNote& note) {
+  std::int64_t active = 0, max_springs = 0, evals = 0;
+  const ListedPair* lp = list.pairs().data();
+  for (long k = k_lo; k < k_hi; ++k) {
+    PatchPair& p = store.patch_pairs[k];
+    const int a = p.a, b = p.b;
+    store.active[k] = 0;
+    if (bothAsleep(ctx, a, b)) continue;
+    const double r_sum = w.radius[a] + w.radius[b];
+    // Features d0 apart when the pair was listed are now at least d0 - |dx_a - dx_b - dx0| - rot_a - rot_b
+    // apart (VerletList::pairDx0); a face patch can touch at core distances up to r_sum / cos(kPatchAngleTol
+    // / 2) (its overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md
+    // 4).
+    const double reach = r_sum * kPatchReachFactor;
+    const double slack =
+        reach + (list.dx()[a] - list.dx()[b] - list.pairDx0()[k]).norm() + list.rot()[a] + list.rot()[b];
+    if (!p.touching && lp[k].d0_min >= slack) continue;
+    PairForce local;
+    PairForce& pf = direct ? local : store.force[k];
+    PairEnergy* pe = ctx.energy ? &store.energy[k] : nullptr;
+    const double limit = ctx.max_overlap_rel * r_sum;
+    const PatchContacts::PairResult r = ctx.patch->pair(w, k, p, m, ctx, limit, pf, pe);
+    ++evals;
+    if (!r.ok) {
+      const Body A{w.x[a], w.v[a], w.omega[a]};
+      const Body B{w.x[b], w.v[b], w.omega[b]};
+      sphereOverlapFailure(note, k, w, a, b, r.failed, limit, m, A, B);
+      continue;
+    }
+    if (!r.touching) continue;
+    active += r.points;
+    max_springs = std::max<std::int64_t>(max_springs, r.points);
+    store.active[k] = 1;
+    if (direct) {
+      applySideA(w, a, b, pf.f_b, pf.t_a, pf.roll_a, pe, false, ctx, energy);
+      applySideB(w, a, b, pf.f_b, pf.t_b, pf.roll_a, pe, false, ctx, energy);
+    }
+  }
+  return {active, max_springs, evals};
+}
+
 // A sphere pair that touches (sphereBlock's rare branch): out of line, so that the loop over the pairs
 // that do not touch keeps its pointers in registers (spilled and reloaded for every pair while this was
 // inlined: about 4 instructions of its ~38, callgrind). The same operations in the same order: the same bits.
@@ -262,7 +309,7 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
 PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletList& list,
                                    const ContactMaterial& m, const ContactContext& ctx, GrainEnergy* energy,
                                    FailureNote& failure, const GrainBlockFn* after) {
-  const long np = static_cast<long>(store.pairs.size());
+  const long np = store.pairCount();
   // Without slots (one thread) the pairs are applied to their grains as they are evaluated, serially.
   const bool direct = !store.slots;
   const bool sphere = w.shape == GrainShape::kSphere;
@@ -328,6 +375,10 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
                     0, 0};
       return;
     }
+    if (ctx.patch) {
+      counts_[t] = patchBlock(w, store, list, m, ctx, energy, k_lo, k_hi, direct, note);
+      return;
+    }
     for (long k = k_lo; k < k_hi; ++k) {
       GrainPair& p = store.pairs[k];
       const int a = p.a, b = p.b;
@@ -367,29 +418,12 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
       } apply_at_end{direct, k, w, store, pf, rolling, ctx, energy};
       // Polyhedra. Features d0 apart when the pair was listed are now at least
       // d0 - |dx_a - dx_b - dx0| - rot_a - rot_b apart (VerletList::pairDx0): the relative motion since the
-      // listing bounds the change, so a column falling as a block does not widen the window.
-      // Under `patch` a face patch can touch at core distances up to r_sum / cos(kPatchAngleTol / 2) (its
-      // overlap is measured along the bisector of faces up to kPatchAngleTol apart; patch-contacts.md 4).
-      const double reach = ctx.patch ? r_sum * kPatchReachFactor : r_sum;
+      // listing bounds the change, so a column falling as a block does not widen the window. (The patch
+      // law's pairs: patchBlock.)
       const double slack =
-          reach + (list.dx()[a] - list.dx()[b] - list.pairDx0()[k]).norm() + list.rot()[a] + list.rot()[b];
+          r_sum + (list.dx()[a] - list.dx()[b] - list.pairDx0()[k]).norm() + list.rot()[a] + list.rot()[b];
       if (!p.touching && p.d0_min >= slack) continue;
       if (track && !p.touching && static_cast<double>(store.pair_clear[k]) > path) continue;
-      if (ctx.patch) {  // the patch law: one manifold per grain pair (contact/patch_contacts.h)
-        const double limit = ctx.max_overlap_rel * r_sum;
-        const PatchContacts::PairResult r =
-            ctx.patch->pair(w, k, p, m, ctx, limit, pf, ctx.energy ? &store.energy[k] : nullptr);
-        ++evals;
-        if (!r.ok) {
-          sphereOverlapFailure(note, k, w, a, b, r.failed, limit, m, A, B);
-          continue;
-        }
-        if (!r.touching) continue;
-        active += r.points;
-        max_springs = std::max<std::int64_t>(max_springs, r.points);
-        store.active[k] = 1;
-        continue;
-      }
       // Pass 1: closest points of every listed feature pair that may touch; count the touching ones.
       // By blocks of kFeatureBlock feature pairs (ContactStore::block_d0 has the argument): a block at
       // least `slack` away whose features touched nothing at the last step is passed over whole; the
@@ -591,7 +625,8 @@ void GrainContacts::gather(World& w, const ContactStore& store, const ContactMat
         if (rolling) t -= pf.roll_a;
       }
       if (sleeper) {  // a sleeping grain touched by a moving one wakes next step
-        const int j = is_b ? store.pairs[k].a : store.pairs[k].b;
+        const std::array<int, 2> ab = store.pairGrains(k);
+        const int j = is_b ? ab[0] : ab[1];
         if (!ctx.asleep[j] && ctx.speed[j] > ctx.sleep_speed) pushed = true;
       }
       if (energy) {

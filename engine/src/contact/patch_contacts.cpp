@@ -198,7 +198,7 @@ PosedCore PatchContacts::core(const World& w, int i) const {
   return c;
 }
 
-PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair& p, const ContactMaterial& m,
+PatchContacts::PairResult PatchContacts::pair(const World& w, long k, PatchPair& p, const ContactMaterial& m,
                                               const ContactContext& ctx, double limit, PairForce& pf,
                                               PairEnergy* e) {
   PairResult res;
@@ -214,13 +214,13 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   double& e_normal = pair_energy[k];
   e_normal = 0.0;
   if (man.count == 0) {
-    if (p.touching) p.xi.setZero(), p.roll.setZero(), p.touching = false;
+    if (p.touching) p.xi.setZero(), p.twist = 0.0, p.k_twist = 0.0, p.touching = false;
     return res;
   }
   const Body A{w.x[a], w.v[a], w.omega[a]};
   const Body B{w.x[b], w.v[b], w.omega[b]};
   const double r_a = w.radius[a];
-  const double g_n = law::PatchPointLaw::dampingCoefficient(m, p.m_eff, 1);
+  const double g_n = law::PatchPointLaw::dampingCoefficient(m, reducedMass(w, a, b), 1);
   const bool first = !p.touching;
   std::array<KernelResult, kBlendMaxPoints> kr;
   double fn_sum = 0.0;
@@ -251,7 +251,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
   const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, ctx.dt, p.xi);
   const Vec3 twist_b = law::patchTwist(m, arms.j, arms.arm_fn, (w.omega[b] - w.omega[a]).dot(man.normal),
-                                       ctx.dt, p.twist(), p.kTwist()) *
+                                       ctx.dt, p.twist, p.k_twist) *
                        man.normal;  // on b; a gets -twist_b
   Vec3 fb_sum = Vec3::Zero(), ta_sum = -twist_b, tb_sum = twist_b;
   if (e) *e = PairEnergy{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), -twist_b, twist_b};

@@ -124,9 +124,9 @@ class PatchContacts {
     ContactGap failed{};
   };
   /// The force of grain pair k (a, b) into `pf` (and `e` when non-null) under the patch law; updates the
-  /// pair's tangential history p.xi and p.touching. `limit`: the overlap guard [m]. Captures go to
+  /// pair's histories (tangential p.xi, twist) and p.touching. `limit`: the overlap guard [m]. Captures go to
   /// ctx.capture.
-  PairResult pair(const World& w, long k, GrainPair& p, const ContactMaterial& m, const ContactContext& ctx,
+  PairResult pair(const World& w, long k, PatchPair& p, const ContactMaterial& m, const ContactContext& ctx,
                   double limit, PairForce& pf, PairEnergy* e);
 
   /// What one grain against one wall did; the force is applied by the caller through `apply`.

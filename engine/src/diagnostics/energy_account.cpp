@@ -27,8 +27,8 @@ std::array<double, 3> elasticParts(const World& w, const ContactStore& store, co
     // The patch law keeps what the last evaluation stored (the configuration it was evaluated at is the
     // current one after a step or primeForces).
     for (double x : patch->pair_energy) e[0] += x;
-    for (const GrainPair& p : store.pairs)
-      if (p.touching) e[1] += Law::tangentialEnergy(m, p.xi) + law::twistEnergy(p.twist(), p.kTwist());
+    for (const PatchPair& p : store.patch_pairs)
+      if (p.touching) e[1] += Law::tangentialEnergy(m, p.xi) + law::twistEnergy(p.twist, p.k_twist);
     for (int k = 0; k < 2; ++k) {
       if (!walls.present(k)) continue;
       for (double x : patch->wall_energy[k]) e[0] += x;

@@ -214,7 +214,7 @@ bool Solver::Impl::computeForces(double half_dt) {
       store.adopt(
           w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads,
           w.shape == GrainShape::kSphere ? &walls.candidates() : nullptr);
-      stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
+      stats.grain_pairs = store.pairCount();
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
     // The wall candidates are those near a wall at the references: listed above after a re-listing, and
