@@ -83,15 +83,15 @@ void VerletList::polyFeatures(const World& w, double skin, double margin, double
   // Vertices by their face-plane distances, edges by clipping the segment (Cyrus-Beck).
   auto insideDilated = [&](const Vec3& p, int g) {
     for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f)
-      if (w.normal_world[f].dot(p) - face_c_[f] >= reach) return false;
+      if (nw_[f].dot(p) - face_c_[f] >= reach) return false;
     return true;
   };
   auto segmentMeetsDilated = [&](const Vec3& p0, const Vec3& p1, int g) {
     double t_lo = 0.0, t_hi = 1.0;
     const Vec3 dp = p1 - p0;
     for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) {
-      const double num = face_c_[f] + reach - w.normal_world[f].dot(p0);
-      const double den = w.normal_world[f].dot(dp);
+      const double num = face_c_[f] + reach - nw_[f].dot(p0);
+      const double den = nw_[f].dot(dp);
       if (den == 0.0) {
         if (num <= 0.0) return false;
       } else if (den > 0.0) {
@@ -166,7 +166,7 @@ void VerletList::polyPair(const World& w, double skin, double margin, double rot
   // d0_min is the bound less the rotational margin (the translational one is the pair's dx0).
   const ShapeTable& s = w.shapes;
   const Vec3* vw = w.vert_world.data();
-  const Vec3* nw = w.normal_world.data();
+  const Vec3* nw = nw_;
   const double reach = pairs_reach_factor_ * (w.radius[a] + w.radius[b]) + skin;
   double best = -1e300;
   auto sweep = [&](int f_owner, int v_owner) {
@@ -193,9 +193,17 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
   const ShapeTable& s = w.shapes;
   face_c_.resize(s.faceCount());
   const int nf = s.faceCount();
-  parallelFor(threads, nf, [&](long f) {
-    face_c_[f] = w.normal_world[f].dot(w.vert_world[s.face_vert[s.face_vert_begin[f]]]);
-  });
+  nw_ = w.normal_world.data();
+  if (!w.keep_normal_world) {  // posed for the culls (updateGrainGeometry's expression), freed after them
+    face_n_.resize(nf);
+    parallelFor(threads, w.size(), [&](long g) {
+      const Mat3& r = w.rot[g];
+      for (int f = s.face_begin[g]; f < s.face_begin[g + 1]; ++f) face_n_[f] = r * s.face_normal_body[f];
+    });
+    nw_ = face_n_.data();
+  }
+  parallelFor(threads, nf,
+              [&](long f) { face_c_[f] = nw_[f].dot(w.vert_world[s.face_vert[s.face_vert_begin[f]]]); });
   // How far a grain's present core may lie from its reference one: 0 for a grain re-listed now.
   auto kept = [&](int g) { return relisted && !(*relisted)[g]; };
   auto margin = [&](int g) { return kept(g) ? dx_[g].norm() + rot_[g] : 0.0; };
@@ -251,6 +259,8 @@ void VerletList::candidateFeatures(const World& w, double skin, int threads,
     release(sc.pair_dx0);
   }
   release(face_c_);  // read only by the culls above (8 B a face, ~110 B a Voronoi grain)
+  release(face_n_);
+  nw_ = nullptr;
 }
 
 void VerletList::rebuild(const World& w, double skin, int threads) {
@@ -367,7 +377,7 @@ void VerletList::memory(std::vector<MemoryItem>& out) const {
   addItem(out, "list.features", HeapBytes{}.add(features_));
   addItem(out, "list.per_grain",
           HeapBytes{}.add(x_ref_, q_ref_, reach_, dx_, rot_, relist_, relist_flag_, flags_));
-  addItem(out, "list.face_planes", HeapBytes{}.add(face_c_));
+  addItem(out, "list.face_planes", HeapBytes{}.add(face_c_, face_n_));
   HeapBytes s;
   s.add(new_pairs_, new_features_, new_pair_dx0_, scratch_pairs_, scratch_features_, scratch_dx0_, cand_);
   s.add(scratch_);  // the vector of Scratch itself

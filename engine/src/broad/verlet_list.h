@@ -121,6 +121,9 @@ class VerletList {
   std::vector<Vec3> dx_;
   std::vector<double> rot_;
   std::vector<double> face_c_;  ///< (nface) plane offsets n.x, during a rebuild only [m]
+  /// (nface) world face normals, during a rebuild only, where the world keeps none (World::keep_normal_world)
+  std::vector<Vec3> face_n_;
+  const Vec3* nw_ = nullptr;  ///< during a rebuild: the world face normals, w.normal_world or face_n_
   std::vector<Scratch> scratch_;
   std::vector<char> flags_;  ///< needsRebuild: one flag per thread block
   bool pairs_only_ = false;  ///< setPairsOnly

@@ -191,8 +191,10 @@ PosedCore PatchContacts::core(const World& w, int i) const {
   PosedCore c;
   c.shape = &shapes_[i];
   c.vert = w.vert_world.data() + t.vert_begin[i];
-  c.face_normal = w.normal_world.data() + t.face_begin[i];
-  c.rot = &w.rot[i];  // face centres posed where read (PosedCore::faceCenter)
+  // Under a Solver the world keeps no face normals (World::keep_normal_world) and never face centres: both
+  // posed where read (PosedCore::faceNormal, faceCenter).
+  c.face_normal = w.keep_normal_world ? w.normal_world.data() + t.face_begin[i] : nullptr;
+  c.rot = &w.rot[i];
   c.center = w.x[i];
   c.r_s = w.radius[i];
   return c;

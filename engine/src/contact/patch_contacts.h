@@ -111,8 +111,8 @@ class PatchContacts {
   /// core is too large for the fixed buffers of narrow/patch.h (empty on success).
   std::string init(const World& w);
   bool ready() const { return !shapes_.empty(); }
-  /// The posed core of grain i: w's world vertices and normals, its face centres posed from w.rot when
-  /// read (valid while w's geometry is).
+  /// The posed core of grain i: w's world vertices (and normals, where w keeps them), its face normals
+  /// and centres otherwise posed from w.rot when read (valid while w's geometry is).
   PosedCore core(const World& w, int i) const;
   const PatchShape& shape(int i) const { return shapes_[i]; }
 

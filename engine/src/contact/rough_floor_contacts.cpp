@@ -1,6 +1,7 @@
 #include "contact/rough_floor_contacts.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -8,6 +9,8 @@
 #include "base/parallel.h"
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
+#include "engine/base/assert.h"
+#include "narrow/patch.h"
 #include "narrow/point_core.h"
 #include "narrow/sphere_gap.h"
 
@@ -56,7 +59,17 @@ bool RoughFloorContacts::siteGap(const World& w, int i, const Vec3& c, double r_
   if ((c - w.x[i]).squaredNorm() >= reach * reach) return false;
   Vec3 p = Vec3::Zero();
   double dist = 0.0;
-  switch (closestPointCore(w.shapes, w.vert_world.data(), w.normal_world.data(), i, c, r_sum, p, dist)) {
+  // A world under the patch law keeps no face normals (World::keep_normal_world): this grain's, posed
+  // here by updateGrainGeometry's expression (the same bits), at most kPatchMaxFaces of them there.
+  const ShapeTable& s = w.shapes;
+  const int f0 = s.face_begin[i], nf = s.face_begin[i + 1] - f0;
+  std::array<Vec3, kPatchMaxFaces> posed;
+  const Vec3* nw = w.keep_normal_world ? w.normal_world.data() + f0 : posed.data();
+  if (!w.keep_normal_world) {
+    RUNOUT_ASSERT(nf <= kPatchMaxFaces);
+    for (int f = 0; f < nf; ++f) posed[f] = w.rot[i] * s.face_normal_body[f0 + f];
+  }
+  switch (closestPointCore(s, w.vert_world.data(), nw, i, c, r_sum, p, dist)) {
     case PointCore::kApart:
       return false;
     case PointCore::kInside:

@@ -211,8 +211,8 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
                     PatchFrame& fr, AreaMoments& mom) {
   const PatchShape& sa = *a.shape;
   const PatchShape& sb = *b.shape;
-  const Vec3& na = a.face_normal[fa];
-  const Vec3& nb = b.face_normal[fb];
+  const Vec3 na = a.faceNormal(fa);
+  const Vec3 nb = b.faceNormal(fb);
   fr.n = (na - nb).normalized();
   // Any in-plane basis: area, centroid and moments do not depend on it (nor do the manifold points, which
   // come from the principal axes).
@@ -381,8 +381,9 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
 
 /// Angle between A's face fa and B's inward face fb [rad].
 double faceAngle(const PosedCore& a, int fa, const PosedCore& b, int fb) {
-  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
-  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
+  const Vec3 na = a.faceNormal(fa), nb = b.faceNormal(fb);
+  const double c = -na.dot(nb);
+  const double sn = na.cross(nb).norm();
   return std::atan2(sn, c);
 }
 
@@ -656,25 +657,30 @@ bool grainsApart(const PosedCore& a, const PosedCore& b, double reach, Candidate
   return apart;
 }
 
-/// A core whose face centres are a world array, for the searches that read every face's centre (the
-/// outcodes, the face pairs' sphere test, the vertex-face pairs): `c` itself when it has one, else a copy
-/// that points at its own buffer, posed here once by faceCenter (the same expression, so the same bits).
-/// Not copyable: the copy would point at the original's buffer.
-class WithFaceCenters {
+/// A core whose face normals and centres are world arrays, for the searches that read every face's (the
+/// outcodes, the face pairs' tests, the vertex-face pairs, the floor's face patches): `c` itself when it
+/// has them, else a copy that points at its own buffers, posed here once by faceNormal and faceCenter (the
+/// same expressions, so the same bits). Not copyable: the copy would point at the original's buffers.
+class WithFaceArrays {
  public:
-  explicit WithFaceCenters(const PosedCore& c) : core_(c) {
-    if (c.face_center) return;
+  explicit WithFaceArrays(const PosedCore& c) : core_(c) {
     const int nf = static_cast<int>(c.shape->face_center.size());
-    for (int f = 0; f < nf; ++f) buf_[f] = c.faceCenter(f);
-    core_.face_center = buf_.data();
+    if (!c.face_normal) {
+      for (int f = 0; f < nf; ++f) normal_[f] = c.faceNormal(f);
+      core_.face_normal = normal_.data();
+    }
+    if (!c.face_center) {
+      for (int f = 0; f < nf; ++f) center_[f] = c.faceCenter(f);
+      core_.face_center = center_.data();
+    }
   }
-  WithFaceCenters(const WithFaceCenters&) = delete;
-  WithFaceCenters& operator=(const WithFaceCenters&) = delete;
+  WithFaceArrays(const WithFaceArrays&) = delete;
+  WithFaceArrays& operator=(const WithFaceArrays&) = delete;
   const PosedCore& core() const { return core_; }
 
  private:
   PosedCore core_;
-  std::array<Vec3, kPatchMaxFaces> buf_;  // left unset where face_center was given
+  std::array<Vec3, kPatchMaxFaces> normal_, center_;  // left unset where the core had the array
 };
 
 }  // namespace
@@ -809,7 +815,7 @@ bool faceFacePatch(const PosedCore& a_in, const PosedCore& b_in, PatchManifold& 
                    PatchPolygon* polygon) {
   const double reach = a_in.r_s + b_in.r_s;
   if (grainsApart(a_in, b_in, reach, counts)) return false;
-  const WithFaceCenters pa(a_in), pb(b_in);
+  const WithFaceArrays pa(a_in), pb(b_in);
   const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
@@ -835,7 +841,7 @@ bool clipAndFillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb
 }  // namespace
 
 bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
-  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+  if (-a.faceNormal(fa).dot(b.faceNormal(fb)) < std::cos(kPatchAngleTol)) return false;
   return clipAndFillFacePatch(a, fa, b, fb, -1.0, out);
 }
 
@@ -849,8 +855,8 @@ bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int f
   // differently from atan2 at round-off next to the limit.
   static const double t_lo = std::tan(0.5 * kPatchAngleTol);
   static const double below2 = (0.9 * t_lo) * (0.9 * t_lo), above2 = (1.1 * t_lo) * (1.1 * t_lo);
-  const Vec3& na = a.face_normal[fa];
-  const Vec3& nb = b.face_normal[fb];
+  const Vec3 na = a.faceNormal(fa);
+  const Vec3 nb = b.faceNormal(fb);
   const double c = -na.dot(nb);
   if (c < std::cos(kPatchAngleTol)) return false;
   const double s2 = na.cross(nb).squaredNorm();
@@ -868,7 +874,7 @@ PatchManifold featureManifold(const PosedCore& a_in, const PosedCore& b_in, Cand
   PatchManifold out;
   const double reach = a_in.r_s + b_in.r_s;
   if (grainsApart(a_in, b_in, reach, counts)) return out;
-  const WithFaceCenters pa(a_in), pb(b_in);
+  const WithFaceArrays pa(a_in), pb(b_in);
   const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
@@ -894,7 +900,7 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
   }
   const PosedCore& pf = s.side == 0 ? a : b;  // the face's core
   const PosedCore& pv = s.side == 0 ? b : a;  // the vertices' core
-  const Vec3& n = pf.face_normal[s.face];
+  const Vec3 n = pf.faceNormal(s.face);
   const Vec3 c = pf.faceCenter(s.face);
   const int nv = static_cast<int>(pv.shape->vert.size());
   // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
@@ -938,7 +944,7 @@ PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in,
   if (separating) *separating = SeparatingPlane{};
   const double reach = a_in.r_s + b_in.r_s;
   if (grainsApart(a_in, b_in, reach, counts)) return out;
-  const WithFaceCenters pa(a_in), pb(b_in);
+  const WithFaceArrays pa(a_in), pb(b_in);
   const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
@@ -958,7 +964,9 @@ PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in,
   return out;
 }
 
-bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out) {
+bool facePlanePatch(const PosedCore& a_in, const Vec3& n, double offset_m, PatchManifold& out) {
+  const WithFaceArrays pa(a_in);
+  const PosedCore& a = pa.core();
   const PatchShape& sa = *a.shape;
   const int nf = static_cast<int>(sa.face_normal.size());
   const double cos_tol = std::cos(kPatchAngleTol);
@@ -1039,7 +1047,7 @@ PatchManifold reducePointContacts(const PointContact* contacts, int n, double sc
 void countCandidates(const PosedCore& a_in, const PosedCore& b_in, double margin_m, CandidateCounts& counts) {
   const double reach = a_in.r_s + b_in.r_s + margin_m;
   if (grainsApart(a_in, b_in, reach, &counts)) return;
-  const WithFaceCenters pa(a_in), pb(b_in);
+  const WithFaceArrays pa(a_in), pb(b_in);
   const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);

@@ -129,15 +129,16 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core_body);
 /// caller-owned arrays (the engine keeps world vertices and normals per grain already) indexed like the
 /// shape's. Not owning. From the engine's arrays: vert = vert_world + (grain's first vertex), face_normal =
 /// normal_world + (grain's first face), when the PatchShape came from the same body-frame core (edge
-/// midpoints are taken from the vertices). The face centres may be a world array too, or be posed from the
-/// body frame when read (face_center null, `rot` set): the engine's way, which holds no world array of them
-/// (faceCenter; the searches that scan every face pose them all once, on the stack).
+/// midpoints are taken from the vertices). The face normals and centres may be world arrays too, or be
+/// posed from the body frame when read (face_normal, face_center null, `rot` set): the engine's way under
+/// the patch law, which holds no world array of them (faceNormal, faceCenter; the searches that scan every
+/// face pose them all once, on the stack).
 struct PosedCore {
   const PatchShape* shape = nullptr;  ///< the body-frame shape (topology, radii, reach)
   const Vec3* vert = nullptr;         ///< (nvert) world frame [m]
-  const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit
+  const Vec3* face_normal = nullptr;  ///< (nface) world frame, unit; null: posed by faceNormal from `rot`
   const Vec3* face_center = nullptr;  ///< (nface) world frame [m]; null: posed by faceCenter from `rot`
-  const Mat3* rot = nullptr;          ///< body -> world rotation, where face_center is null
+  const Mat3* rot = nullptr;          ///< body -> world rotation, where face_normal or face_center is null
   Vec3 center = Vec3::Zero();         ///< world position of the body origin [m]
   double r_s = 0.0;                   ///< sphero-radius [m]
   /// Face f's centre in the world frame [m]: face_center[f], or center + rot * (body centre), the
@@ -145,6 +146,12 @@ struct PosedCore {
   Vec3 faceCenter(int f) const {
     if (face_center) return face_center[f];
     return center + *rot * shape->face_center[f];
+  }
+  /// Face f's outward unit normal in the world frame: face_normal[f], or rot * (body normal), the
+  /// expression of the engine's world normals (updateGrainGeometry), so the same bits either way.
+  Vec3 faceNormal(int f) const {
+    if (face_normal) return face_normal[f];
+    return *rot * shape->face_normal[f];
   }
 };
 

@@ -18,7 +18,8 @@ enum class PointCore {
   kInside,  ///< the point is in the core or on its surface: there is no normal (a failed contact)
 };
 
-/// Closest point `p` of grain g's core (world vertices `vw`, world face normals `nw`) to `c`, and its
+/// Closest point `p` of grain g's core (world vertices `vw`, the world normals of g's own faces `nw_g`,
+/// indexed from its first face: w.normal_world + s.face_begin[g], or posed by the caller) to `c`, and its
 /// distance `dist`, when that distance is below `r` [m].
 ///
 /// For c outside the core the closest point p lies on a face k whose plane c is in front of: c - p is in
@@ -31,13 +32,13 @@ enum class PointCore {
 /// few sites forEachNear offers). Ties (p on an edge, found from both faces) keep the first face in order,
 /// so the result is the same on any thread count. Rejected: GJK, iterative and no faster for a point
 /// against ~15 faces; the MechSys vertex-face/edge sum (contact/rough_floor_contacts.h says why).
-[[gnu::always_inline]] inline PointCore closestPointCore(const ShapeTable& s, const Vec3* vw, const Vec3* nw,
-                                                         int g, const Vec3& c, double r, Vec3& p,
-                                                         double& dist) {
+[[gnu::always_inline]] inline PointCore closestPointCore(const ShapeTable& s, const Vec3* vw,
+                                                         const Vec3* nw_g, int g, const Vec3& c, double r,
+                                                         Vec3& p, double& dist) {
   const int f0 = s.face_begin[g], f1 = s.face_begin[g + 1];
   bool front = false;
   for (int f = f0; f < f1; ++f) {
-    const double h = (c - vw[s.face_vert[s.face_vert_begin[f]]]).dot(nw[f]);
+    const double h = (c - vw[s.face_vert[s.face_vert_begin[f]]]).dot(nw_g[f - f0]);
     if (h >= r) return PointCore::kApart;
     front = front || h > 0.0;
   }
@@ -46,8 +47,8 @@ enum class PointCore {
   bool found = false;
   for (int f = f0; f < f1; ++f) {
     const int r0 = s.face_vert_begin[f];
-    if ((c - vw[s.face_vert[r0]]).dot(nw[f]) <= 0.0) continue;
-    const Vec3 q = closestPointPolygon(c, vw, &s.face_vert[r0], s.face_vert_begin[f + 1] - r0, nw[f]);
+    if ((c - vw[s.face_vert[r0]]).dot(nw_g[f - f0]) <= 0.0) continue;
+    const Vec3 q = closestPointPolygon(c, vw, &s.face_vert[r0], s.face_vert_begin[f + 1] - r0, nw_g[f - f0]);
     const double d2 = (c - q).squaredNorm();
     if (!found || d2 < best) {
       best = d2;

@@ -36,7 +36,8 @@ void refreshGeometry(World& w, int threads) {
   const ShapeTable& s = w.shapes;
   w.rot.resize(n);
   if (static_cast<int>(w.vert_world.size()) != s.vertCount()) w.vert_world.resize(s.vertCount());
-  if (static_cast<int>(w.normal_world.size()) != s.faceCount()) w.normal_world.resize(s.faceCount());
+  if (w.keep_normal_world && static_cast<int>(w.normal_world.size()) != s.faceCount())
+    w.normal_world.resize(s.faceCount());
   parallelFor(threads, n, [&](long i) { updateGrainGeometry(w, static_cast<int>(i)); });
 }
 

@@ -87,6 +87,7 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   if (static_cast<int>(w.omega.size()) != n) w.omega.assign(n, Vec3::Zero());
   if (w.shape == GrainShape::kSpheroPolyhedron) {
     w.vert_world.resize(w.shapes.vertCount());
+    w.keep_normal_world = true;  // until the patch law, below, says otherwise
     w.normal_world.resize(w.shapes.faceCount());
   }
   // A world an earlier solver ran under the patch law lacks the table's edges, which the feature sum
@@ -104,6 +105,12 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
       // reads its shapes' byte edges, checked equal to them by init. Rejected: a world built without them
       // for the patch law, which would make the world's content depend on the contact model chosen later.
       release(w.shapes.edge);
+      // Nor a world array of the face normals (24 B a face, ~340 B a Voronoi grain): the patch law poses
+      // the one a cached separating face or face pair reads, and a grain's all on the stack for a full
+      // search, the rough floor and the list rebuild's culls, by updateGrainGeometry's expression: the
+      // same bits. callgrind: docs/engine.md 17.
+      w.keep_normal_world = false;
+      release(w.normal_world);
     }
   }
   list.init(w);

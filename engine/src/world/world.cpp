@@ -39,6 +39,7 @@ void updateGrainGeometry(World& w, int i) {
   w.rot[i] = r;
   const Vec3 c = w.x[i];
   for (int k = s.vert_begin[i]; k < s.vert_begin[i + 1]; ++k) w.vert_world[k] = c + r * s.vert_body[k];
+  if (!w.keep_normal_world) return;
   for (int f = s.face_begin[i]; f < s.face_begin[i + 1]; ++f) w.normal_world[f] = r * s.face_normal_body[f];
 }
 
@@ -47,7 +48,8 @@ void updateWorldGeometry(World& w) {
   const ShapeTable& s = w.shapes;
   w.rot.resize(w.size());
   if (static_cast<int>(w.vert_world.size()) != s.vertCount()) w.vert_world.resize(s.vertCount());
-  if (static_cast<int>(w.normal_world.size()) != s.faceCount()) w.normal_world.resize(s.faceCount());
+  if (w.keep_normal_world && static_cast<int>(w.normal_world.size()) != s.faceCount())
+    w.normal_world.resize(s.faceCount());
   for (int i = 0; i < w.size(); ++i) updateGrainGeometry(w, i);
 }
 

@@ -79,7 +79,8 @@ TEST(RoughFloorVoronoi, ClosestPointOfTheCoreIsExact) {
     Vec3 p = Vec3::Zero();
     double dist = 0.0;
     const PointCore r =
-        closestPointCore(box.shapes, box.vert_world.data(), box.normal_world.data(), 0, c, kD, p, dist);
+        closestPointCore(box.shapes, box.vert_world.data(),
+                         box.normal_world.data() + box.shapes.face_begin[0], 0, c, kD, p, dist);
     const double d_exact = (c - p_exact).norm();
     if (d_exact >= kD) {
       EXPECT_EQ(r, PointCore::kApart);
@@ -94,7 +95,8 @@ TEST(RoughFloorVoronoi, ClosestPointOfTheCoreIsExact) {
   // Inside: no normal.
   Vec3 p = Vec3::Zero();
   double dist = 0.0;
-  EXPECT_EQ(closestPointCore(box.shapes, box.vert_world.data(), box.normal_world.data(), 0, x, kD, p, dist),
+  EXPECT_EQ(closestPointCore(box.shapes, box.vert_world.data(),
+                             box.normal_world.data() + box.shapes.face_begin[0], 0, x, kD, p, dist),
             PointCore::kInside);
 
   const World w = voronoiWorld();
@@ -104,8 +106,8 @@ TEST(RoughFloorVoronoi, ClosestPointOfTheCoreIsExact) {
   for (int g = 0; g < w.size(); ++g) {
     for (int t = 0; t < 300; ++t) {
       const Vec3 c = w.x[g] + 1.2 * kD * Vec3(u(rng), u(rng), u(rng));
-      const PointCore r =
-          closestPointCore(s, w.vert_world.data(), w.normal_world.data(), g, c, 10.0 * kD, p, dist);
+      const PointCore r = closestPointCore(s, w.vert_world.data(), w.normal_world.data() + s.face_begin[g], g,
+                                           c, 10.0 * kD, p, dist);
       if (r != PointCore::kNear) continue;
       ++checked;
       const double scale = kD * 1e-12;

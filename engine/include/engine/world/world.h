@@ -59,7 +59,10 @@ struct World {
 
   ShapeTable shapes;               ///< polyhedra only
   std::vector<Vec3> vert_world;    ///< (nvert) world core vertices, refreshed every step [m]
-  std::vector<Vec3> normal_world;  ///< (nface) world face normals, refreshed every step
+  std::vector<Vec3> normal_world;  ///< (nface) world face normals, refreshed every step (keep_normal_world)
+  /// false: normal_world is empty and not refreshed, its readers pose a normal from `rot` where they read it
+  /// (a Solver under the patch law: 24 B a face, ~340 B a Voronoi grain; the same expression, the same bits)
+  bool keep_normal_world = true;
 
   int size() const { return static_cast<int>(mass.size()); }
 };
