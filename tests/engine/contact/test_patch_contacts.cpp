@@ -357,5 +357,43 @@ TEST(PatchColumn, SameBitsOnAnyThreadCount) {
   }
 }
 
+// A Solver under the patch law frees the world's table edges and face normals (the patch law poses what it
+// reads); a later solver under the feature sum on that world gets them back, equal to a fresh build's, and
+// runs it to the same bits as the fresh world.
+TEST(PatchColumn, WorldHeldByAPatchSolverRunsUnderTheFeatureSumAsBuilt) {
+  ColumnDef def;
+  def.model = GrainShape::kSpheroPolyhedron;
+  def.contact_model = ContactModel::kPatch;
+  def.d_m = kD;
+  def.R_i_m = 2.0 * kD;
+  def.H_i_m = 3.0 * kD;
+  def.sphero_radius_m = 0.05 * kD;
+  def.skin_m = 0.05 * kD;
+  ColumnScene held = buildColumn(def);
+  ColumnScene fresh = buildColumn(def);
+  {
+    Solver patch(held.world, held.params);
+    ASSERT_FALSE(patch.failure().failed) << patch.failure().message;
+    EXPECT_TRUE(held.world.shapes.edge.empty());
+    EXPECT_TRUE(held.world.normal_world.empty());
+    EXPECT_FALSE(held.world.keep_normal_world);
+    EXPECT_EQ(held.world.shapes.edgeCount(), fresh.world.shapes.edgeCount());
+  }
+  held.params.contact_model = ContactModel::kFeatureSum;
+  fresh.params.contact_model = ContactModel::kFeatureSum;
+  Solver a(held.world, held.params);
+  Solver b(fresh.world, fresh.params);
+  ASSERT_EQ(held.world.shapes.edge, fresh.world.shapes.edge);
+  ASSERT_EQ(held.world.normal_world.size(), fresh.world.normal_world.size());
+  a.removeTube();
+  b.removeTube();
+  for (int k = 0; k < 300; ++k) {
+    ASSERT_TRUE(a.step()) << a.failure().message;
+    ASSERT_TRUE(b.step()) << b.failure().message;
+  }
+  for (int i = 0; i < held.world.size(); ++i)
+    EXPECT_EQ((held.world.x[i] - fresh.world.x[i]).norm(), 0.0) << i;
+}
+
 }  // namespace
 }  // namespace runout::engine
