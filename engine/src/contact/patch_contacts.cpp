@@ -125,7 +125,6 @@ std::string PatchContacts::init(const World& w) {
   // normals, edges and half lengths must be those of the table, bit for bit (the same core, the same
   // formulas in the same order: world_builder.cpp), since the views read the table's.
   face_vert_.resize(t.face_vert.size());
-  face_center_.resize(t.faceCount());
   face_radius_.resize(t.faceCount());
   edge_.resize(t.edgeCount());
   shapes_.resize(n);
@@ -169,7 +168,6 @@ std::string PatchContacts::init(const World& w) {
     const PatchShapeData& d = *r.shape;
     const int k0 = t.face_vert_begin[f0];
     std::copy(d.face_vert.begin(), d.face_vert.end(), face_vert_.begin() + k0);
-    std::copy(d.face_center.begin(), d.face_center.end(), face_center_.begin() + f0);
     std::copy(d.face_radius.begin(), d.face_radius.end(), face_radius_.begin() + f0);
     std::copy(d.edge.begin(), d.edge.end(), edge_.begin() + e0);
     PatchShape& s = shapes_[i];
@@ -177,7 +175,6 @@ std::string PatchContacts::init(const World& w) {
     s.face_begin = {t.face_vert_begin.data() + f0, static_cast<std::size_t>(nf + 1)};
     s.face_vert = face_vert_;  // whole: face_begin holds the table's offsets
     s.face_normal = {t.face_normal_body.data() + f0, static_cast<std::size_t>(nf)};
-    s.face_center = {face_center_.data() + f0, static_cast<std::size_t>(nf)};
     s.face_radius = {face_radius_.data() + f0, static_cast<std::size_t>(nf)};
     s.edge = {edge_.data() + e0, static_cast<std::size_t>(ne)};
     s.edge_radius = {t.edge_half_len.data() + e0, static_cast<std::size_t>(ne)};
@@ -284,7 +281,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, PatchPair&
 }
 
 void PatchContacts::memory(std::vector<MemoryItem>& out) const {
-  addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_center_, face_radius_, edge_));
+  addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_radius_, edge_));
   addItem(out, "patch.pair_caches", HeapBytes{}.add(face_cache, pair_energy));
   addItem(out, "patch.wall_energy", HeapBytes{}.add(wall_energy));
 }

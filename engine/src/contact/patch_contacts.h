@@ -152,12 +152,13 @@ class PatchContacts {
   // and added 8 heap blocks and 192 bytes of vector headers to each (docs/engine.md 17).
   std::vector<PatchShape> shapes_;
   std::vector<PatchVertIndex> face_vert_;            ///< like ShapeTable::face_vert, local indices
-  std::vector<Vec3> face_center_;                    ///< (nface) body frame [m]
   std::vector<double> face_radius_;                  ///< (nface) [m]
   std::vector<std::array<PatchVertIndex, 2>> edge_;  ///< (nedge) like ShapeTable::edge, local
-  // No world array of the face centres (8 B x 3 a face, ~350 B a Voronoi grain): PosedCore::faceCenter
-  // poses the one a test reads (a cached separating face, a cached face pair), and the full searches pose
-  // a grain's all on the stack (narrow/patch.cpp), the same expression, so the same bits.
+  // No array of the face centres, world (8 B x 3 a face, ~350 B a Voronoi grain) or body frame (as many):
+  // PosedCore::faceCenter poses the one a test reads (a cached separating face, a cached face pair) from
+  // the mean of its ring's body vertices (PatchShape::bodyFaceCenter), and the full searches pose a
+  // grain's all on the stack (narrow/patch.cpp), by makePatchShape's and the pose's expressions, so the
+  // same bits.
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the

@@ -664,7 +664,7 @@ bool grainsApart(const PosedCore& a, const PosedCore& b, double reach, Candidate
 class WithFaceArrays {
  public:
   explicit WithFaceArrays(const PosedCore& c) : core_(c) {
-    const int nf = static_cast<int>(c.shape->face_center.size());
+    const int nf = static_cast<int>(c.shape->face_normal.size());
     if (!c.face_normal) {
       for (int f = 0; f < nf; ++f) normal_[f] = c.faceNormal(f);
       core_.face_normal = normal_.data();
@@ -728,7 +728,6 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
     for (int k = 0; k < n; ++k) rad = std::max(rad, (core.vertices[ring[k]] - mean).norm());
     s.face_begin.push_back(static_cast<int>(s.face_vert.size()));
     s.face_normal.push_back(newell.normalized());
-    s.face_center.push_back(mean);
     s.face_radius.push_back(rad);
   }
   for (const auto& [key, unused] : edge_index) {
@@ -752,7 +751,6 @@ PatchShapeData& PatchShapeData::operator=(const PatchShapeData& o) {
   face_begin = o.face_begin;
   face_vert = o.face_vert;
   face_normal = o.face_normal;
-  face_center = o.face_center;
   face_radius = o.face_radius;
   edge = o.edge;
   edge_radius = o.edge_radius;
@@ -766,7 +764,6 @@ PatchShapeData& PatchShapeData::operator=(PatchShapeData&& o) noexcept {
   face_begin = std::move(o.face_begin);
   face_vert = std::move(o.face_vert);
   face_normal = std::move(o.face_normal);
-  face_center = std::move(o.face_center);
   face_radius = std::move(o.face_radius);
   edge = std::move(o.edge);
   edge_radius = std::move(o.edge_radius);
@@ -781,7 +778,6 @@ void PatchShapeData::bind() {
   view_.face_begin = face_begin;
   view_.face_vert = face_vert;
   view_.face_normal = face_normal;
-  view_.face_center = face_center;
   view_.face_radius = face_radius;
   view_.edge = edge;
   view_.edge_radius = edge_radius;
@@ -807,7 +803,8 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   const Mat3 rot = q.normalized().toRotationMatrix();
   for (const Vec3& v : shape.vert) g.vert.push_back(x + rot * v);
   for (const Vec3& n : shape.face_normal) g.face_normal.push_back(rot * n);
-  for (const Vec3& c : shape.face_center) g.face_center.push_back(x + rot * c);
+  for (int f = 0; f < static_cast<int>(shape.face_normal.size()); ++f)
+    g.face_center.push_back(x + rot * shape.bodyFaceCenter(f));
   return g;
 }
 

@@ -78,11 +78,21 @@ struct PatchShape {
   /// larger array holding the rings of other cores around this one's.
   std::span<const PatchVertIndex> face_vert;
   std::span<const Vec3> face_normal;    ///< (nface) unit outward normals (Newell), body frame
-  std::span<const Vec3> face_center;    ///< (nface) mean of the face's vertices, body frame [m]
-  std::span<const double> face_radius;  ///< (nface) largest |vertex - face_center| of the face [m]
+  std::span<const double> face_radius;  ///< (nface) largest |vertex - bodyFaceCenter| of the face [m]
   std::span<const std::array<PatchVertIndex, 2>> edge;  ///< (nedge) local vertex pairs, each edge once
   std::span<const double> edge_radius;                  ///< (nedge) half length [m]
   double reach = 0.0;  ///< largest |vertex| [m]: a ball about the centre that holds the core
+  /// Face f's centre, body frame [m]: the mean of its ring's vertices, summed in ring order and divided by
+  /// their count as makePatchShape does for face_radius, so the same bits. Rejected: an array of them (24 B
+  /// a face, ~340 B a Voronoi grain); a centre is posed only where a test reads it (PosedCore::faceCenter),
+  /// ~20 instructions more (docs/engine.md 17).
+  Vec3 bodyFaceCenter(int f) const {
+    Vec3 mean = Vec3::Zero();
+    const int k0 = face_begin[f], k1 = face_begin[f + 1];
+    for (int k = k0; k < k1; ++k) mean += vert[face_vert[k]];
+    mean /= k1 - k0;
+    return mean;
+  }
 };
 
 /// The arrays of one PatchShape, owning (makePatchShape; tests and benchmarks). Converts to the view,
@@ -93,7 +103,6 @@ class PatchShapeData {
   std::vector<int> face_begin;  ///< from 0
   std::vector<PatchVertIndex> face_vert;
   std::vector<Vec3> face_normal;
-  std::vector<Vec3> face_center;
   std::vector<double> face_radius;
   std::vector<std::array<PatchVertIndex, 2>> edge;
   std::vector<double> edge_radius;
@@ -145,7 +154,7 @@ struct PosedCore {
   /// expression the world array is filled by (PatchContacts, poseGrain), so the same bits either way.
   Vec3 faceCenter(int f) const {
     if (face_center) return face_center[f];
-    return center + *rot * shape->face_center[f];
+    return center + *rot * shape->bodyFaceCenter(f);
   }
   /// Face f's outward unit normal in the world frame: face_normal[f], or rot * (body normal), the
   /// expression of the engine's world normals (updateGrainGeometry), so the same bits either way.
