@@ -4,7 +4,6 @@
 #include <cmath>
 #include <cstring>
 
-#include "base/parallel.h"
 #include "base/release.h"
 #include "engine/shape/polyhedron.h"
 
@@ -126,7 +125,6 @@ std::string PatchContacts::init(const World& w) {
   // normals, edges and half lengths must be those of the table, bit for bit (the same core, the same
   // formulas in the same order: world_builder.cpp), since the views read the table's.
   face_vert_.resize(t.face_vert.size());
-  face_center_.resize(t.faceCount());
   face_radius_.resize(t.faceCount());
   edge_.resize(t.edgeCount());
   shapes_.resize(n);
@@ -152,7 +150,10 @@ std::string PatchContacts::init(const World& w) {
           static_cast<int>(d.edge.size()) == ne &&
           same({d.face_normal.front().data(), 3 * d.face_normal.size()}, t.face_normal_body[f0].data()) &&
           same(d.edge_radius, t.edge_half_len.data() + e0);
-      for (int e = 0; ok && e < ne; ++e)
+      // The table's edges are absent while another solver under this law holds the world (it released
+      // them after the same check on the same table, solver.cpp).
+      const bool edges = static_cast<int>(t.edge.size()) == t.edgeCount();
+      for (int e = 0; ok && edges && e < ne; ++e)
         ok = d.edge[e][0] + v0 == t.edge[e0 + e][0] && d.edge[e][1] + v0 == t.edge[e0 + e][1];
       const int k0 = t.face_vert_begin[f0];
       for (int f = 0; ok && f <= nf; ++f) ok = d.face_begin[f] + k0 == t.face_vert_begin[f0 + f];
@@ -167,7 +168,6 @@ std::string PatchContacts::init(const World& w) {
     const PatchShapeData& d = *r.shape;
     const int k0 = t.face_vert_begin[f0];
     std::copy(d.face_vert.begin(), d.face_vert.end(), face_vert_.begin() + k0);
-    std::copy(d.face_center.begin(), d.face_center.end(), face_center_.begin() + f0);
     std::copy(d.face_radius.begin(), d.face_radius.end(), face_radius_.begin() + f0);
     std::copy(d.edge.begin(), d.edge.end(), edge_.begin() + e0);
     PatchShape& s = shapes_[i];
@@ -175,25 +175,12 @@ std::string PatchContacts::init(const World& w) {
     s.face_begin = {t.face_vert_begin.data() + f0, static_cast<std::size_t>(nf + 1)};
     s.face_vert = face_vert_;  // whole: face_begin holds the table's offsets
     s.face_normal = {t.face_normal_body.data() + f0, static_cast<std::size_t>(nf)};
-    s.face_center = {face_center_.data() + f0, static_cast<std::size_t>(nf)};
     s.face_radius = {face_radius_.data() + f0, static_cast<std::size_t>(nf)};
     s.edge = {edge_.data() + e0, static_cast<std::size_t>(ne)};
     s.edge_radius = {t.edge_half_len.data() + e0, static_cast<std::size_t>(ne)};
     s.reach = d.reach;
   }
-  face_center_world_.assign(t.faceCount(), Vec3::Zero());
   return "";
-}
-
-void PatchContacts::pose(const World& w, int threads) {
-  const ShapeTable& t = w.shapes;
-  parallelFor(threads, w.size(), [&](long i) {
-    const PatchShape& s = shapes_[i];
-    const Mat3& r = w.rot[i];
-    const Vec3& x = w.x[i];
-    Vec3* fc = face_center_world_.data() + t.face_begin[i];
-    for (std::size_t f = 0; f < s.face_center.size(); ++f) fc[f] = x + r * s.face_center[f];
-  });
 }
 
 PosedCore PatchContacts::core(const World& w, int i) const {
@@ -201,14 +188,16 @@ PosedCore PatchContacts::core(const World& w, int i) const {
   PosedCore c;
   c.shape = &shapes_[i];
   c.vert = w.vert_world.data() + t.vert_begin[i];
-  c.face_normal = w.normal_world.data() + t.face_begin[i];
-  c.face_center = face_center_world_.data() + t.face_begin[i];
+  // Under a Solver the world keeps no face normals (World::keep_normal_world) and never face centres: both
+  // posed where read (PosedCore::faceNormal, faceCenter).
+  c.face_normal = w.keep_normal_world ? w.normal_world.data() + t.face_begin[i] : nullptr;
+  c.rot = &w.rot[i];
   c.center = w.x[i];
   c.r_s = w.radius[i];
   return c;
 }
 
-PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair& p, const ContactMaterial& m,
+PatchContacts::PairResult PatchContacts::pair(const World& w, long k, PatchPair& p, const ContactMaterial& m,
                                               const ContactContext& ctx, double limit, PairForce& pf,
                                               PairEnergy* e) {
   PairResult res;
@@ -224,13 +213,13 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   double& e_normal = pair_energy[k];
   e_normal = 0.0;
   if (man.count == 0) {
-    if (p.touching) p.xi.setZero(), p.roll.setZero(), p.touching = false;
+    if (p.touching) p.xi.setZero(), p.twist = 0.0, p.k_twist = 0.0, p.touching = false;
     return res;
   }
   const Body A{w.x[a], w.v[a], w.omega[a]};
   const Body B{w.x[b], w.v[b], w.omega[b]};
   const double r_a = w.radius[a];
-  const double g_n = law::PatchPointLaw::dampingCoefficient(m, p.m_eff, 1);
+  const double g_n = law::PatchPointLaw::dampingCoefficient(m, reducedMass(w, a, b), 1);
   const bool first = !p.touching;
   std::array<KernelResult, kBlendMaxPoints> kr;
   double fn_sum = 0.0;
@@ -261,7 +250,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   const Vec3 vt = vrel - vrel.dot(man.normal) * man.normal;
   const Vec3 ft = law::patchTangential(m, man.normal, vt, fn_sum, ctx.dt, p.xi);
   const Vec3 twist_b = law::patchTwist(m, arms.j, arms.arm_fn, (w.omega[b] - w.omega[a]).dot(man.normal),
-                                       ctx.dt, p.twist(), p.kTwist()) *
+                                       ctx.dt, p.twist, p.k_twist) *
                        man.normal;  // on b; a gets -twist_b
   Vec3 fb_sum = Vec3::Zero(), ta_sum = -twist_b, tb_sum = twist_b;
   if (e) *e = PairEnergy{Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), -twist_b, twist_b};
@@ -292,8 +281,7 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
 }
 
 void PatchContacts::memory(std::vector<MemoryItem>& out) const {
-  addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_center_, face_radius_, edge_));
-  addItem(out, "patch.face_centers_world", HeapBytes{}.add(face_center_world_));
+  addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_radius_, edge_));
   addItem(out, "patch.pair_caches", HeapBytes{}.add(face_cache, pair_energy));
   addItem(out, "patch.wall_energy", HeapBytes{}.add(wall_energy));
 }

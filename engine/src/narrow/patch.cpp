@@ -211,22 +211,23 @@ double clipFacePair(const PosedCore& a, int fa, const PosedCore& b, int fb, doub
                     PatchFrame& fr, AreaMoments& mom) {
   const PatchShape& sa = *a.shape;
   const PatchShape& sb = *b.shape;
-  const Vec3& na = a.face_normal[fa];
-  const Vec3& nb = b.face_normal[fb];
+  const Vec3 na = a.faceNormal(fa);
+  const Vec3 nb = b.faceNormal(fb);
   fr.n = (na - nb).normalized();
   // Any in-plane basis: area, centroid and moments do not depend on it (nor do the manifold points, which
   // come from the principal axes).
   const Vec3 helper = std::abs(fr.n.x()) < 0.6 ? Vec3::UnitX() : Vec3::UnitY();
   fr.u = fr.n.cross(helper).normalized();
   fr.w = fr.n.cross(fr.u);
-  fr.o = 0.5 * (a.face_center[fa] + b.face_center[fb]);
+  const Vec3 ca = a.faceCenter(fa), cb = b.faceCenter(fb);
+  fr.o = 0.5 * (ca + cb);
   const double cna = na.dot(fr.n);  // > 0
   const double cnb = nb.dot(fr.n);  // < 0
   const double ra = a.r_s + 0.5 * extra;
   const double rb = b.r_s + 0.5 * extra;
   // Height along n of A's face plane at o + p: na.(c_a - o - p.x u - p.y w) / cna; B's likewise.
-  const double ha0 = na.dot(a.face_center[fa] - fr.o) / cna;
-  const double hb0 = nb.dot(b.face_center[fb] - fr.o) / cnb;
+  const double ha0 = na.dot(ca - fr.o) / cna;
+  const double hb0 = nb.dot(cb - fr.o) / cnb;
   // (n.u, n.w) as one lane pair, the projection's arithmetic below: the same bits as the two dots.
   const Vec2 uw_x(fr.u.x(), fr.w.x()), uw_y(fr.u.y(), fr.w.y()), uw_z(fr.u.z(), fr.w.z());
   auto dotUW = [&](const Vec3& d) { return Vec2((d.x() * uw_x + d.y() * uw_y) + d.z() * uw_z); };
@@ -380,8 +381,9 @@ void patchPoints(const Polygon2& poly, const AreaMoments& m, const PatchFrame& f
 
 /// Angle between A's face fa and B's inward face fb [rad].
 double faceAngle(const PosedCore& a, int fa, const PosedCore& b, int fb) {
-  const double c = -a.face_normal[fa].dot(b.face_normal[fb]);
-  const double sn = a.face_normal[fa].cross(b.face_normal[fb]).norm();
+  const Vec3 na = a.faceNormal(fa), nb = b.faceNormal(fb);
+  const double c = -na.dot(nb);
+  const double sn = na.cross(nb).norm();
   return std::atan2(sn, c);
 }
 
@@ -655,6 +657,32 @@ bool grainsApart(const PosedCore& a, const PosedCore& b, double reach, Candidate
   return apart;
 }
 
+/// A core whose face normals and centres are world arrays, for the searches that read every face's (the
+/// outcodes, the face pairs' tests, the vertex-face pairs, the floor's face patches): `c` itself when it
+/// has them, else a copy that points at its own buffers, posed here once by faceNormal and faceCenter (the
+/// same expressions, so the same bits). Not copyable: the copy would point at the original's buffers.
+class WithFaceArrays {
+ public:
+  explicit WithFaceArrays(const PosedCore& c) : core_(c) {
+    const int nf = static_cast<int>(c.shape->face_normal.size());
+    if (!c.face_normal) {
+      for (int f = 0; f < nf; ++f) normal_[f] = c.faceNormal(f);
+      core_.face_normal = normal_.data();
+    }
+    if (!c.face_center) {
+      for (int f = 0; f < nf; ++f) center_[f] = c.faceCenter(f);
+      core_.face_center = center_.data();
+    }
+  }
+  WithFaceArrays(const WithFaceArrays&) = delete;
+  WithFaceArrays& operator=(const WithFaceArrays&) = delete;
+  const PosedCore& core() const { return core_; }
+
+ private:
+  PosedCore core_;
+  std::array<Vec3, kPatchMaxFaces> normal_, center_;  // left unset where the core had the array
+};
+
 }  // namespace
 
 PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
@@ -700,7 +728,6 @@ PatchShapeResult makePatchShape(const ConvexPolyhedron& core) {
     for (int k = 0; k < n; ++k) rad = std::max(rad, (core.vertices[ring[k]] - mean).norm());
     s.face_begin.push_back(static_cast<int>(s.face_vert.size()));
     s.face_normal.push_back(newell.normalized());
-    s.face_center.push_back(mean);
     s.face_radius.push_back(rad);
   }
   for (const auto& [key, unused] : edge_index) {
@@ -724,7 +751,6 @@ PatchShapeData& PatchShapeData::operator=(const PatchShapeData& o) {
   face_begin = o.face_begin;
   face_vert = o.face_vert;
   face_normal = o.face_normal;
-  face_center = o.face_center;
   face_radius = o.face_radius;
   edge = o.edge;
   edge_radius = o.edge_radius;
@@ -738,7 +764,6 @@ PatchShapeData& PatchShapeData::operator=(PatchShapeData&& o) noexcept {
   face_begin = std::move(o.face_begin);
   face_vert = std::move(o.face_vert);
   face_normal = std::move(o.face_normal);
-  face_center = std::move(o.face_center);
   face_radius = std::move(o.face_radius);
   edge = std::move(o.edge);
   edge_radius = std::move(o.edge_radius);
@@ -753,7 +778,6 @@ void PatchShapeData::bind() {
   view_.face_begin = face_begin;
   view_.face_vert = face_vert;
   view_.face_normal = face_normal;
-  view_.face_center = face_center;
   view_.face_radius = face_radius;
   view_.edge = edge;
   view_.edge_radius = edge_radius;
@@ -779,14 +803,17 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   const Mat3 rot = q.normalized().toRotationMatrix();
   for (const Vec3& v : shape.vert) g.vert.push_back(x + rot * v);
   for (const Vec3& n : shape.face_normal) g.face_normal.push_back(rot * n);
-  for (const Vec3& c : shape.face_center) g.face_center.push_back(x + rot * c);
+  for (int f = 0; f < static_cast<int>(shape.face_normal.size()); ++f)
+    g.face_center.push_back(x + rot * shape.bodyFaceCenter(f));
   return g;
 }
 
-bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, CandidateCounts* counts,
+bool faceFacePatch(const PosedCore& a_in, const PosedCore& b_in, PatchManifold& out, CandidateCounts* counts,
                    PatchPolygon* polygon) {
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return false;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return false;
+  const WithFaceArrays pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   return facePatchImpl(a, b, codes, 0.0, counts, &out, polygon);
@@ -811,7 +838,7 @@ bool clipAndFillFacePatch(const PosedCore& a, int fa, const PosedCore& b, int fb
 }  // namespace
 
 bool faceFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int fb, PatchManifold& out) {
-  if (-a.face_normal[fa].dot(b.face_normal[fb]) < std::cos(kPatchAngleTol)) return false;
+  if (-a.faceNormal(fa).dot(b.faceNormal(fb)) < std::cos(kPatchAngleTol)) return false;
   return clipAndFillFacePatch(a, fa, b, fb, -1.0, out);
 }
 
@@ -825,8 +852,8 @@ bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int f
   // differently from atan2 at round-off next to the limit.
   static const double t_lo = std::tan(0.5 * kPatchAngleTol);
   static const double below2 = (0.9 * t_lo) * (0.9 * t_lo), above2 = (1.1 * t_lo) * (1.1 * t_lo);
-  const Vec3& na = a.face_normal[fa];
-  const Vec3& nb = b.face_normal[fb];
+  const Vec3 na = a.faceNormal(fa);
+  const Vec3 nb = b.faceNormal(fb);
   const double c = -na.dot(nb);
   if (c < std::cos(kPatchAngleTol)) return false;
   const double s2 = na.cross(nb).squaredNorm();
@@ -840,10 +867,12 @@ bool fullWeightFacePatchOf(const PosedCore& a, int fa, const PosedCore& b, int f
   return clipAndFillFacePatch(a, fa, b, fb, angle, out);
 }
 
-PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts) {
+PatchManifold featureManifold(const PosedCore& a_in, const PosedCore& b_in, CandidateCounts* counts) {
   PatchManifold out;
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return out;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return out;
+  const WithFaceArrays pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts && codes.separated(*a.shape, *b.shape)) return out;
@@ -868,8 +897,8 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
   }
   const PosedCore& pf = s.side == 0 ? a : b;  // the face's core
   const PosedCore& pv = s.side == 0 ? b : a;  // the vertices' core
-  const Vec3& n = pf.face_normal[s.face];
-  const Vec3& c = pf.face_center[s.face];
+  const Vec3 n = pf.faceNormal(s.face);
+  const Vec3 c = pf.faceCenter(s.face);
   const int nv = static_cast<int>(pv.shape->vert.size());
   // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
   for (int v = 0; v < nv; ++v)
@@ -906,12 +935,14 @@ SeparatingPlane findSeparatingAxis(const PosedCore& a, const PosedCore& b) {
 
 }  // namespace
 
-PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
+PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in, CandidateCounts* counts,
                                    PatchPolygon* polygon, SeparatingPlane* separating) {
   PatchManifold out;
   if (separating) *separating = SeparatingPlane{};
-  const double reach = a.r_s + b.r_s;
-  if (grainsApart(a, b, reach, counts)) return out;
+  const double reach = a_in.r_s + b_in.r_s;
+  if (grainsApart(a_in, b_in, reach, counts)) return out;
+  const WithFaceArrays pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts) {  // counting runs every level
@@ -930,7 +961,9 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
   return out;
 }
 
-bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchManifold& out) {
+bool facePlanePatch(const PosedCore& a_in, const Vec3& n, double offset_m, PatchManifold& out) {
+  const WithFaceArrays pa(a_in);
+  const PosedCore& a = pa.core();
   const PatchShape& sa = *a.shape;
   const int nf = static_cast<int>(sa.face_normal.size());
   const double cos_tol = std::cos(kPatchAngleTol);
@@ -956,8 +989,9 @@ bool facePlanePatch(const PosedCore& a, const Vec3& n, double offset_m, PatchMan
     fr.n = n;
     fr.u = u;
     fr.w = w;
-    const double gap_c = offset_m - n.dot(a.face_center[f]);
-    fr.o = a.face_center[f] + gap_c * n;  // the face centre's foot on the plane
+    const Vec3 center_f = a.faceCenter(f);
+    const double gap_c = offset_m - n.dot(center_f);
+    fr.o = center_f + gap_c * n;  // the face centre's foot on the plane
     // The core face above the plane point o + P lies at height h(P) = gap_c + (nf . P) / (nf . n) (on the
     // grain side, along -n); delta = r_s - h; the contact point is delta / 2 into the wall, where the vertex
     // rule's base + n (r_s - delta / 2) puts it.
@@ -1007,9 +1041,11 @@ PatchManifold reducePointContacts(const PointContact* contacts, int n, double sc
   return out;
 }
 
-void countCandidates(const PosedCore& a, const PosedCore& b, double margin_m, CandidateCounts& counts) {
-  const double reach = a.r_s + b.r_s + margin_m;
-  if (grainsApart(a, b, reach, &counts)) return;
+void countCandidates(const PosedCore& a_in, const PosedCore& b_in, double margin_m, CandidateCounts& counts) {
+  const double reach = a_in.r_s + b_in.r_s + margin_m;
+  if (grainsApart(a_in, b_in, reach, &counts)) return;
+  const WithFaceArrays pa(a_in), pb(b_in);
+  const PosedCore &a = pa.core(), &b = pb.core();
   CullCodes codes;
   codes.compute(a, b, reach);
   facePatchImpl(a, b, codes, margin_m, &counts, nullptr, nullptr);

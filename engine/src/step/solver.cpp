@@ -5,9 +5,11 @@
 #include <sstream>
 
 #include "base/parallel.h"
+#include "base/release.h"
 #include "contact/law/law.h"
 #include "contact/overlap_message.h"
 #include "engine/base/assert.h"
+#include "engine/world/world_builder.h"
 #include "step/checks.h"
 #include "step/integrate.h"
 #include "step/solver_impl.h"
@@ -85,8 +87,12 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
   if (static_cast<int>(w.omega.size()) != n) w.omega.assign(n, Vec3::Zero());
   if (w.shape == GrainShape::kSpheroPolyhedron) {
     w.vert_world.resize(w.shapes.vertCount());
+    w.keep_normal_world = true;  // until the patch law, below, says otherwise
     w.normal_world.resize(w.shapes.faceCount());
   }
+  // A world an earlier solver ran under the patch law lacks the table's edges, which the feature sum
+  // reads and the patch law's init checks its own against.
+  if (w.shape == GrainShape::kSpheroPolyhedron) restoreEdges(w.shapes);
   // The patch law's shapes first: the walls keep the histories of the law that runs.
   if (params.contact_model == ContactModel::kPatch && w.shape == GrainShape::kSpheroPolyhedron) {
     const std::string err = patch.init(w);
@@ -94,6 +100,17 @@ Solver::Impl::Impl(World& world, const SolverParams& p)
       failure.failed = true;
       failure.kind = FailureKind::kShapeTooLarge;
       failure.message = err;
+    } else {
+      // The table's edges (8 B an edge, ~300 B a Voronoi grain) are the feature sum's: the patch law
+      // reads its shapes' byte edges, checked equal to them by init. Rejected: a world built without them
+      // for the patch law, which would make the world's content depend on the contact model chosen later.
+      release(w.shapes.edge);
+      // Nor a world array of the face normals (24 B a face, ~340 B a Voronoi grain): the patch law poses
+      // the one a cached separating face or face pair reads, and a grain's all on the stack for a full
+      // search, the rough floor and the list rebuild's culls, by updateGrainGeometry's expression: the
+      // same bits. callgrind: docs/engine.md 17.
+      w.keep_normal_world = false;
+      release(w.normal_world);
     }
   }
   list.init(w);
@@ -204,7 +221,7 @@ bool Solver::Impl::computeForces(double half_dt) {
       store.adopt(
           w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads,
           w.shape == GrainShape::kSphere ? &walls.candidates() : nullptr);
-      stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
+      stats.grain_pairs = store.pairCount();
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
     // The wall candidates are those near a wall at the references: listed above after a re-listing, and
@@ -212,10 +229,6 @@ bool Solver::Impl::computeForces(double half_dt) {
     if (!rebuilt && walls.candidatesStale()) walls.listCandidates(w, list.xRef(), params.skin_m);
   }
   const ContactContext ctx = context();
-  if (ctx.patch) {
-    StageTimer t(stats.stage_s[SolverStats::kContacts]);
-    patch.pose(w, threads);
-  }
   GrainEnergy* parts = params.track_energy ? &energy.parts : nullptr;
   FailureNote pair_failure, wall_failure;
   // Spheres on the split (GrainContacts::splits) without a rough floor: each thread adds the walls to its
