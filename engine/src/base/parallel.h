@@ -11,6 +11,10 @@
 
 #include <omp.h>
 
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <thread>
 #include <utility>
 
 namespace runout::engine {
@@ -46,6 +50,42 @@ void parallelRun(int nt, Body&& body) {
 inline void threadBarrier() {
 #pragma omp barrier
 }
+
+/// Point-to-point waits inside one parallel region, instead of a barrier: flag u is posted by the thread
+/// that owns block u when it has done a phase of it, and a thread that needs that phase done waits for that
+/// flag alone. Each region passes a new `gen` (increasing), so the flags need no reset. A barrier makes
+/// every thread wait for the slowest at every phase: on the sphere split (docs/engine.md 17, "Sphere
+/// threads 3") the phases are unequal per block (the first block has the floor's walls and the touching
+/// pairs, the last the most grains), and the waits summed per phase were 12 to 16 us of a 70 us two-thread
+/// step, although the blocks' totals were within 8 %. A post is one release store to its own cache line;
+/// a wait spins on it (with a pause, yielding after a while: a descheduled poster on a shared machine).
+class BlockFlags {
+ public:
+  void resize(int n) {
+    if (n == n_) return;
+    slot_ = std::make_unique<Slot[]>(static_cast<std::size_t>(n));
+    n_ = n;
+  }
+  void post(int u, std::uint64_t gen) { slot_[u].v.store(gen, std::memory_order_release); }
+  void wait(int u, std::uint64_t gen) const {
+    for (int spin = 0; slot_[u].v.load(std::memory_order_acquire) < gen; ++spin) {
+      if (spin < 4096) {
+#if defined(__x86_64__) || defined(__i386__)
+        __builtin_ia32_pause();
+#endif
+      } else {
+        std::this_thread::yield();
+      }
+    }
+  }
+
+ private:
+  struct alignas(64) Slot {
+    std::atomic<std::uint64_t> v{0};
+  };
+  std::unique_ptr<Slot[]> slot_;
+  int n_ = 0;
+};
 
 /// Block t of T of the range [0, n): contiguous, in order, the blocks covering the range.
 inline std::pair<long, long> blockOf(long n, int t, int T) { return {n * t / T, n * (t + 1) / T}; }

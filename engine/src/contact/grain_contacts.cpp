@@ -12,6 +12,7 @@
 #include "contact/kernel.h"
 #include "contact/overlap_message.h"
 #include "contact/patch_contacts.h"
+#include "engine/base/assert.h"
 #include "narrow/feature_pair.h"
 #include "narrow/sphere_gap.h"
 
@@ -206,20 +207,30 @@ std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m
   return active;
 }
 
-// The sphere split on its threads (ContactStore::split, more than one thread). Block u's thread: (1) its
-// incoming cross pairs (b in u, a in an earlier block), in list order: b's side added at once, a's into
-// the pair's SideForce; (2) its own pairs with b in u, in list order, both sides at once; barrier; (3) a's
-// side of its outgoing cross pairs (a in u), in list order. For a grain i of block u the list order of its
-// pairs is exactly that: the pairs (a', i) with a' before u come first in a list sorted by (a, b), then the
-// pairs inside u in list order, and the pairs (i, b) with b after u last (b is sorted within a), so every
-// grain gets the additions of the one-thread loop in its order: the same bits. A team smaller than
-// store.split (the runtime may give fewer threads) takes blocks u = t, t + T, ..: still one owner each.
+// The sphere split on its threads (ContactStore::split, more than one thread). Block u's thread: (0) with
+// `before`, the block's first half, posted in before_done; (1) its incoming cross pairs (b in u, a in an
+// earlier block), in list order, once the earlier blocks' first halves are posted: b's side added at once,
+// a's into the pair's SideForce; posted in cross_done; (2) its own pairs with b in u, in list order, both
+// sides at once; (3) once every later block has posted cross_done (their sides for u's grains are written,
+// and they no longer read u's grains, which the second half in `after` changes), a's side of its outgoing
+// cross pairs (a in u), in list order, then `after`. For a grain i of block u the list order of its pairs is
+// exactly that: the pairs (a', i) with a' before u come first in a list sorted by (a, b), then the pairs
+// inside u in list order, and the pairs (i, b) with b after u last (b is sorted within a), so every grain
+// gets the additions of the one-thread loop in its order: the same bits. No thread reads another block's
+// grains but in (1), and no thread writes them: the two waits order every read after the writes it needs.
+// A team smaller than store.split (the runtime may give fewer threads) takes blocks u = t, t + T, ..: still
+// one owner each, and every wait is for a phase that its poster reaches without waiting on a later one (all
+// its (0) first, then (1) and (2) block by block, then (3)), so no cycle.
 // Rejected: per-pair slots and a gather over every grain's incidence (the polyhedra's path, and the
 // spheres' before): for a sphere pair, ~38 instructions when apart, the slot, the incidence and the
-// gather cost more than the pair itself, and two threads ran slower than one (docs/engine.md 17).
+// gather cost more than the pair itself, and two threads ran slower than one (docs/engine.md 17). A barrier
+// between (2) and (3) (sphere-threads, sphere-threads2): every thread then waited for the slowest one's
+// pairs, the first block's (the touching pairs at the pile's bottom) while the last block's thread had its
+// walls and second half left: 3 to 8 us a step of ~70 (docs/engine.md 17, "Sphere threads 3").
 std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
                          GrainEnergy* energy, bool rolling, int t, int T, FailureNote& note,
-                         const GrainBlockFn* after) {
+                         const GrainBlockFn* after, const GrainBlockFn* before, BlockFlags& before_done,
+                         BlockFlags& cross_done, std::uint64_t gen) {
   std::int64_t active = 0;
   const int S = store.split;
   const Vec3* x = w.x.data();
@@ -230,19 +241,30 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
   const std::uint8_t* const asleep = ctx.capture ? nullptr : ctx.asleep;
   double* const busy = store.split_busy_s.data();  // each block's time, for the next split's balance
   using Clock = std::chrono::steady_clock;
+  if (before)
+    for (int u = t; u < S; u += T) {
+      const Clock::time_point t0 = Clock::now();
+      (*before)(t, store.split_grain[u], store.split_grain[u + 1]);
+      before_done.post(u, gen);
+      busy[u] += std::chrono::duration<double>(Clock::now() - t0).count();
+    }
   for (int u = t; u < S; u += T) {
+    if (before)
+      for (int v = 0; v < u; ++v)
+        if (store.cross_in_begin[u + 1] > store.cross_in_begin[u]) before_done.wait(v, gen);
     const Clock::time_point t0 = Clock::now();
     for (int e = store.cross_in_begin[u]; e < store.cross_in_begin[u + 1]; ++e) {
       const int j = store.cross_in[e];
       if (spherePair(w, store, m, ctx, energy, slot + j, rolling, x, pairs, act, asleep, cross[j], note))
         ++active;
     }
+    cross_done.post(u, gen);
     active += sphereBlock<true>(w, store, m, ctx, energy, rolling, store.split_pair[u],
                                 store.split_pair[u + 1], store.split_grain[u + 1], note);
     busy[u] += std::chrono::duration<double>(Clock::now() - t0).count();
   }
-  threadBarrier();
   for (int u = t; u < S; u += T) {
+    for (int v = u + 1; v < S; ++v) cross_done.wait(v, gen);
     const Clock::time_point t0 = Clock::now();
     for (int j = store.cross_out[u]; j < store.cross_out[u + 1]; ++j) {
       const int k = cross[j];
@@ -261,7 +283,8 @@ std::int64_t sphereSplit(World& w, ContactStore& store, const ContactMaterial& m
 
 PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletList& list,
                                    const ContactMaterial& m, const ContactContext& ctx, GrainEnergy* energy,
-                                   FailureNote& failure, const GrainBlockFn* after) {
+                                   FailureNote& failure, const GrainBlockFn* after,
+                                   const GrainBlockFn* before) {
   const long np = static_cast<long>(store.pairs.size());
   // Without slots (one thread) the pairs are applied to their grains as they are evaluated, serially.
   const bool direct = !store.slots;
@@ -279,6 +302,12 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     ctx.patch->face_cache.resize(np);        // entries are checked against their pair before use
   }
   counts_.assign(nt, PairCounts{});
+  RUNOUT_ASSERT(!before || split);
+  const std::uint64_t gen = ++gen_;
+  if (split) {
+    before_done_.resize(store.split);
+    cross_done_.resize(store.split);
+  }
   // The clear bounds (ContactStore::pair_path) need each feature_sum loop's motion since the previous one:
   // a loop of another kind in between, or no previous loop, and the bounds are forgotten (and this loop's
   // motion is zero: nothing is skipped by a bound set before it).
@@ -323,7 +352,8 @@ PairCounts GrainContacts::evaluate(World& w, ContactStore& store, const VerletLi
     const Vec3* step_dx = step_dx_.data();
     const double* step_rot = step_rot_.data();
     if (sphere) {
-      counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note, after)
+      counts_[t] = {split ? sphereSplit(w, store, m, ctx, energy, rolling, t, T, note, after, before,
+                                        before_done_, cross_done_, gen)
                           : sphereBlock<false>(w, store, m, ctx, energy, rolling, 0, np, 0, note),
                     0, 0};
       return;

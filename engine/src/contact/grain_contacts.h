@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "base/parallel.h"
 #include "broad/verlet_list.h"
 #include "contact/contact_context.h"
 #include "contact/contact_store.h"
@@ -44,10 +45,13 @@ class GrainContacts {
   /// without slots (store.slots false: one thread) straight onto w.force / w.torque (and `energy`), in
   /// list order. A guard that fires is noted in `failure` (the first in list order). `after` (null: none):
   /// called inside the region for each grain block once its forces are complete, when splits() (every
-  /// grain in exactly one call); else not called.
+  /// grain in exactly one call); else not called. `before` (null: none; only with splits()): called inside
+  /// the region for each grain block before any of its grains is read by a pair (the step's first half,
+  /// docs/engine.md 15): a block's pairs wait for its own call, the cross pairs coming in for those of the
+  /// earlier blocks.
   PairCounts evaluate(World& w, ContactStore& store, const VerletList& list, const ContactMaterial& m,
                       const ContactContext& ctx, GrainEnergy* energy, FailureNote& failure,
-                      const GrainBlockFn* after = nullptr);
+                      const GrainBlockFn* after = nullptr, const GrainBlockFn* before = nullptr);
 
   /// Whether evaluate() runs the sphere split (ContactStore::split) on more than one thread.
   static bool splits(const World& w, const ContactStore& store, const ContactContext& ctx);
@@ -72,6 +76,10 @@ class GrainContacts {
   std::vector<std::vector<Touch>> touch_;  ///< per thread
   std::vector<FailureNote> notes_;         ///< per thread
   std::vector<PairCounts> counts_;         ///< per thread
+  // The sphere split's point-to-point waits (sphereSplit): per block, its `before` call done and its cross
+  // pairs coming in done, posted with the evaluation's number gen_.
+  BlockFlags before_done_, cross_done_;
+  std::uint64_t gen_ = 0;
   // The clear bounds' motion per loop (ContactStore::pair_path): each grain's configuration at the last
   // feature_sum loop, and its translation and rotation bound (2 reach |q - q_prev|) since then. tracking_:
   // the last loop was a feature_sum one over polyhedra (else the store's clear bounds are forgotten first).

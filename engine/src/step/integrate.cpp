@@ -151,6 +151,39 @@ void integrateFirstHalf(World& w, double dt, const std::uint8_t* asleep, int thr
   refreshDerived(w, threads);
 }
 
+void sphereFirstHalfBlock(World& w, double dt, const std::uint8_t* asleep, const Vec3& gravity, long lo,
+                          long hi) {
+  const SphereArrays a{w.x.data(),      w.v.data(),        w.L.data(),    w.omega.data(),   w.force.data(),
+                       w.torque.data(), w.inv_mass.data(), w.mass.data(), w.inertia.data(), asleep};
+  sphereFirstHalf<false>(a, lo, hi, 0.5 * dt, dt, true, gravity, nullptr, 0.0);
+}
+
+bool sphereSecondHalfPredict(World& w, double dt, long lo, long hi, const Vec3* const x_ref, double half2) {
+  // As sphereSecondHalf (no sleepers); then the next first half's kick and drift into locals, the same
+  // expressions as sphereFirstHalf on the values it will read (force and torque are not changed between
+  // the steps: the next reset comes after its kick). The margin covers any doubt about rounding.
+  Vec3* const x = w.x.data();
+  Vec3* const v = w.v.data();
+  Vec3* const L = w.L.data();
+  Vec3* const omega = w.omega.data();
+  const Vec3* const force = w.force.data();
+  const Vec3* const torque = w.torque.data();
+  const double* const inv_mass = w.inv_mass.data();
+  const Vec3* const inertia = w.inertia.data();
+  const double hh = 0.5 * dt;
+  const double safe2 = half2 * (1.0 - 1e-6);
+  bool may = false;
+  for (long i = lo; i < hi; ++i) {
+    v[i] += hh * inv_mass[i] * force[i];
+    L[i] += hh * torque[i];
+    omega[i] = L[i] / inertia[i].x();
+    const Vec3 vn = v[i] + hh * inv_mass[i] * force[i];
+    const Vec3 xn = x[i] + dt * vn;
+    if ((xn - x_ref[i]).squaredNorm() > safe2) may = true;
+  }
+  return may;
+}
+
 void sphereSecondHalf(World& w, double dt, const std::uint8_t* asleep, long lo, long hi) {
   // omega in the same pass, the arrays in locals, as in integrateFirstHalf
   Vec3* const v = w.v.data();

@@ -55,6 +55,19 @@ void integrateSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, int 
 /// their forces are complete (the contacts' region, GrainBlockFn): the loop integrateSecondHalf runs.
 void sphereSecondHalf(World& w, double dt_s, const std::uint8_t* asleep, long lo, long hi);
 
+/// The sphere first half (kick, drift, omega, forces reset to m g and zero) of grains [lo, hi) alone, for
+/// the thread that owns them at the start of the contacts' region (the fused step, docs/engine.md 15): the
+/// loop integrateFirstHalf runs with `gravity` and without a drift test.
+void sphereFirstHalfBlock(World& w, double dt_s, const std::uint8_t* asleep, const Vec3& gravity, long lo,
+                          long hi);
+
+/// sphereSecondHalf, and the next step's drift test made now: returns true when some grain of [lo, hi) may
+/// lie more than sqrt(half2) from x_ref after the next first half, which will read the forces and velocities
+/// this pass leaves (the same kick and drift on the same values; the test keeps a relative margin of 1e-6
+/// besides). False: the next step needs no re-listing (Solver::step then runs its first half in the contacts'
+/// region). Sleeping grains are not modelled: for a solver without sleep.
+bool sphereSecondHalfPredict(World& w, double dt_s, long lo, long hi, const Vec3* x_ref, double half2);
+
 /// World geometry (polyhedra) and omega of every grain from x, q, L, in parallel.
 void refreshDerived(World& w, int threads);
 

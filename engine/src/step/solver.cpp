@@ -1,6 +1,7 @@
 // Solver: orchestration only. Each stage is one call into its concept's folder, timed by a StageTimer.
 #include "engine/world/solver.h"
 
+#include <atomic>
 #include <chrono>
 #include <sstream>
 
@@ -164,9 +165,19 @@ bool Solver::Impl::integrationBlocks(GrainBlocks& b) {
   return true;
 }
 
-bool Solver::Impl::computeForces(double half_dt) {
+bool Solver::Impl::fuseFirstHalf() {
+  if (!drift_safe || safe_step != stats.steps || !primed || need_rebuild || capture || sleep.on())
+    return false;
+  if (w.shape != GrainShape::kSphere || rough.present() || walls.candidatesStale()) return false;
+  if (list.xRef().size() != static_cast<std::size_t>(w.size())) return false;
+  GrainBlocks b;
+  return integrationBlocks(b) && GrainContacts::splits(w, store, context());
+}
+
+bool Solver::Impl::computeForces(double half_dt, bool fused) {
   const int n = w.size();
   split_timed = false;
+  drift_safe = false;
   {
     StageTimer t(stats.stage_s[SolverStats::kExternal]);
     const Vec3 g = params.gravity;
@@ -233,20 +244,38 @@ bool Solver::Impl::computeForces(double half_dt) {
   // only), so the same operations on the same values: the same bits, one parallel region fewer a step.
   // Thread 0's time in it counts in the integrate stage, not in contacts.
   const bool half_in_pairs = walls_in_pairs && half_dt > 0.0;
+  RUNOUT_ASSERT(!fused || half_in_pairs);
   const std::uint8_t* asleep = sleep.asleepFlags();
-  double half_s = 0.0;  // thread 0's time in the second half
+  // Without sleep, the second half also makes the next step's rebuild test (sphereSecondHalfPredict): when
+  // no grain will pass half the skin, the next step runs its first half in this region too (fuseFirstHalf).
+  const bool predict = half_in_pairs && !sleep.on() && list.xRef().size() == static_cast<std::size_t>(n);
+  const double half_skin = 0.5 * params.skin_m;
+  std::atomic<bool> may_move{false};
+  double half_s = 0.0;  // thread 0's time in the two half steps
   auto walls_fn = [&](int t, int lo, int hi) {
     walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]);
     if (!half_in_pairs) return;
     const Clock::time_point t0 = Clock::now();
-    sphereSecondHalf(w, half_dt, asleep, lo, hi);
+    if (!predict)
+      sphereSecondHalf(w, half_dt, asleep, lo, hi);
+    else if (sphereSecondHalfPredict(w, half_dt, lo, hi, list.xRef().data(), half_skin * half_skin))
+      may_move.store(true, std::memory_order_relaxed);
     if (t == 0) half_s += std::chrono::duration<double>(Clock::now() - t0).count();
   };
   const GrainBlockFn walls_of(walls_fn);
+  // The fused step (Solver::step): each block's first half at the start of the region, before any pair
+  // reads its grains. Nothing before the region needs the new positions: no re-listing is due (the last
+  // step's prediction), the wall candidates are current, and the forces' reset is the first half's.
+  auto first_fn = [&](int t, int lo, int hi) {
+    const Clock::time_point t0 = Clock::now();
+    sphereFirstHalfBlock(w, half_dt, asleep, params.gravity, lo, hi);
+    if (t == 0) half_s += std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  const GrainBlockFn first_of(first_fn);
   {
     StageTimer t(stats.stage_s[SolverStats::kContacts]);
     const PairCounts c = pairs.evaluate(w, store, list, params.grain_grain, ctx, parts, pair_failure,
-                                        walls_in_pairs ? &walls_of : nullptr);
+                                        walls_in_pairs ? &walls_of : nullptr, fused ? &first_of : nullptr);
     pairs.gather(w, store, params.grain_grain, ctx, parts);
     stats.active_contacts = c.active;
     stats.max_springs_per_pair = c.max_springs;
@@ -255,6 +284,8 @@ bool Solver::Impl::computeForces(double half_dt) {
   stats.stage_s[SolverStats::kContacts] -= half_s;
   stats.stage_s[SolverStats::kIntegrate] += half_s;
   split_timed = split && !rebuilt;
+  drift_safe = predict && !may_move.load(std::memory_order_relaxed);
+  safe_step = stats.steps + 1;  // Solver::step counts this step after computeForces
   if (walls_in_pairs) {
     for (const FailureNote& n : wall_notes) wall_failure.merge(n);
   } else {
@@ -311,7 +342,20 @@ bool Solver::step() {
   // contacts' region where it may be (computeForces), each block timed for the split's balance.
   GrainBlocks blocks;
   const bool first_on_split = s.integrationBlocks(blocks);
-  {
+  // The fused step (fuseFirstHalf): the first half at the start of the contacts' region, each block's by
+  // its owner, so the step is one parallel region with point-to-point waits (GrainContacts::evaluate).
+  // Two regions and a barrier made each thread wait for the slowest at each phase: on two threads the first
+  // block's thread had the shorter first half (fewer grains) and the longer pairs and walls, and the waits
+  // summed to 12-16 us of a 70 us step (docs/engine.md 17, "Sphere threads 3"). The same operations on the
+  // same values in each grain's order: the same bits. The rebuild test needs every grain's new position
+  // before the pairs, so it is made one step ahead, in the second half (sphereSecondHalfPredict); a step
+  // that may re-list runs the first half in its own region, as before.
+  const bool fused = s.fuseFirstHalf();
+  if (fused) {
+    s.forces_reset = true;
+    s.drift_known = true;
+    s.drift_moved = false;
+  } else {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
     // Spheres: the first half resets the forces in its pass (one pass over the grains fewer).
     const bool fold = s.w.shape == GrainShape::kSphere;
@@ -329,7 +373,7 @@ bool Solver::step() {
     s.drift_known = test;
     s.drift_moved = drift.moved;
   }
-  const bool second_done = s.computeForces(dt);
+  const bool second_done = s.computeForces(dt, fused);
   {
     StageTimer t(s.stats.stage_s[SolverStats::kIntegrate]);
     bool second_on_split = second_done;

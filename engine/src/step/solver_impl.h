@@ -32,6 +32,11 @@ struct Solver::Impl {
   bool drift_known = false;  ///< drift_moved holds the list's rebuild test, made by integrateFirstHalf
   bool drift_moved = false;
   bool forces_reset = false;  ///< world.force / torque already hold m g and zero (integrateFirstHalf)
+  /// The last step's second half found that the next first half moves no grain past half the skin
+  /// (sphereSecondHalfPredict), for the step numbered safe_step: that step may run its first half in the
+  /// contacts' region (fuseFirstHalf).
+  bool drift_safe = false;
+  std::int64_t safe_step = -1;
   SolverStats stats;
   SolverFailure failure;
 
@@ -49,7 +54,14 @@ struct Solver::Impl {
   /// half step's kick (half_dt = the step dt) of each block in the contacts' region too, where nothing
   /// adds to a grain's force after its walls (the split without a rough floor or capture); returns whether
   /// it did (else the caller runs integrateSecondHalf).
-  bool computeForces(double half_dt = 0.0);
+  /// `fused` (Solver::step, when fuseFirstHalf): the first half step of each block too, at the start of
+  /// the contacts' region, before any pair reads its grains (GrainContacts::evaluate's `before`).
+  bool computeForces(double half_dt = 0.0, bool fused = false);
+  /// Whether the step about to run may put its first half in the contacts' region: spheres on the split
+  /// with the walls and the second half there, no sleep, no capture, the lists current and the last
+  /// step's prediction that no grain passes half the skin (no re-listing), so nothing between the first
+  /// half and the pairs needs the new positions.
+  bool fuseFirstHalf();
   /// The split's grain blocks for the integration (spheres on more than one thread); false: none.
   bool integrationBlocks(GrainBlocks& b);
   bool split_timed = false;  ///< the last computeForces ran every block timed on the split, no re-listing
