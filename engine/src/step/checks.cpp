@@ -3,8 +3,12 @@
 namespace runout::engine {
 
 FailureNote checkState(const World& w, bool floor, double floor_escape_m) {
+  return checkStateRange(w, floor, floor_escape_m, 0, w.size());
+}
+
+FailureNote checkStateRange(const World& w, bool floor, double floor_escape_m, int lo, int hi) {
   FailureNote note;
-  for (int i = 0; i < w.size(); ++i) {
+  for (int i = lo; i < hi; ++i) {
     if (!w.x[i].allFinite() || !w.v[i].allFinite() || !w.L[i].allFinite()) {
       note.kind = FailureKind::kNotFinite;
       note.message =

@@ -11,4 +11,8 @@ namespace runout::engine {
 /// (when there is a floor); an empty note when none.
 FailureNote checkState(const World& w, bool floor, double floor_escape_m);
 
+/// checkState on grains [lo, hi) alone (the sphere split's blocks, each by its owner at the end of the
+/// fused step): the first of the blocks' notes (FailureNote::merge, by grain) is checkState's.
+FailureNote checkStateRange(const World& w, bool floor, double floor_escape_m, int lo, int hi);
+
 }  // namespace runout::engine

@@ -251,6 +251,13 @@ bool Solver::Impl::computeForces(double half_dt, bool fused) {
   const bool predict = half_in_pairs && !sleep.on() && list.xRef().size() == static_cast<std::size_t>(n);
   const double half_skin = 0.5 * params.skin_m;
   std::atomic<bool> may_move{false};
+  // The state checks due at the end of this step (Solver::step: every 16 steps), by each block's owner
+  // after its second half, where no grain of the block changes any more without sleep: the master's pass
+  // over every grain every 16 steps read the other threads' blocks into its cache, which their next first
+  // half took back (3 % of the two-thread step with a 350 ns cache-line round trip between the cores,
+  // docs/engine.md 17, "Sphere threads 3"). The first block's first failure is the serial scan's.
+  region_checked = predict && ((stats.steps + 1) & 15) == 0;
+  if (region_checked) check_notes.assign(threads, FailureNote{});
   double half_s = 0.0;  // thread 0's time in the two half steps
   auto walls_fn = [&](int t, int lo, int hi) {
     walls.evaluateGrains(w, ctx, parts, lo, hi, wall_notes[t]);
@@ -260,6 +267,7 @@ bool Solver::Impl::computeForces(double half_dt, bool fused) {
       sphereSecondHalf(w, half_dt, asleep, lo, hi);
     else if (sphereSecondHalfPredict(w, half_dt, lo, hi, list.xRef().data(), half_skin * half_skin))
       may_move.store(true, std::memory_order_relaxed);
+    if (region_checked) check_notes[t].merge(checkStateRange(w, params.floor, params.floor_escape_m, lo, hi));
     if (t == 0) half_s += std::chrono::duration<double>(Clock::now() - t0).count();
   };
   const GrainBlockFn walls_of(walls_fn);
@@ -285,6 +293,10 @@ bool Solver::Impl::computeForces(double half_dt, bool fused) {
   stats.stage_s[SolverStats::kIntegrate] += half_s;
   split_timed = split && !rebuilt;
   drift_safe = predict && !may_move.load(std::memory_order_relaxed);
+  if (region_checked) {
+    region_check = FailureNote{};
+    for (const FailureNote& c : check_notes) region_check.merge(c);
+  }
   safe_step = stats.steps + 1;  // Solver::step counts this step after computeForces
   if (walls_in_pairs) {
     for (const FailureNote& n : wall_notes) wall_failure.merge(n);
@@ -394,6 +406,7 @@ bool Solver::step() {
   }
   s.time += dt;
   ++s.stats.steps;
+  s.region_checked = s.region_checked && (s.stats.steps & 15) == 0;  // a check made for this step only
   {
     StageTimer t(s.stats.stage_s[SolverStats::kChecks]);
     if ((s.stats.steps & 15) == 0 || s.failure.failed) {
@@ -403,7 +416,8 @@ bool Solver::step() {
       // d) resting with a corner in a hollow could reach and so fail a sound run.
       const double escape =
           s.params.floor_escape_m + (s.rough.present() ? 2.0 * s.rough.lattice().sphereRadius() : 0.0);
-      s.fail(checkState(s.w, s.params.floor, escape), false);
+      // Made in the contacts' region already (no rough floor there: escape is floor_escape_m).
+      s.fail(s.region_checked ? s.region_check : checkState(s.w, s.params.floor, escape), false);
       if (s.rough.present()) s.fail(s.rough.checkExtent(s.w), false);
     }
   }

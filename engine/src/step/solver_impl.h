@@ -37,6 +37,12 @@ struct Solver::Impl {
   /// contacts' region (fuseFirstHalf).
   bool drift_safe = false;
   std::int64_t safe_step = -1;
+  /// The state checks of the step in progress, made by each block's owner after its second half in the
+  /// contacts' region (a step whose checks are due, on the split without sleep: nothing changes a grain
+  /// after it): per thread, merged into region_check; region_checked says they were made.
+  std::vector<FailureNote> check_notes;
+  FailureNote region_check;
+  bool region_checked = false;
   SolverStats stats;
   SolverFailure failure;
 
