@@ -188,10 +188,13 @@ inline void applyPair(World& w, const GrainPair& p, const PairForce& pf, const P
 // only by a pair that touches. Rejected: keeping it in the shared loop, where every pair paid the
 // polyhedral set-up and an out-of-line apply guard. The same operations in the same order as the shared
 // loop had: the same bits (test_engine's hashes). A template, so the one-thread loop has no b_end test.
+// Out of line: inlined into GrainContacts::evaluate's region body, the one-thread loop took ~1 instruction
+// a pair more once the split's fused step was added there (callgrind, runout_bench --model sphere --steps
+// 3000 --repeat 1: 756.67e6 Ir against main's 748.37e6); out of line 740.99e6 (sphere-threads3).
 template <bool Split>
-std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m, const ContactContext& ctx,
-                         GrainEnergy* energy, bool rolling, long k_lo, long k_hi, int b_end,
-                         FailureNote& note) {
+[[gnu::noinline]] std::int64_t sphereBlock(World& w, ContactStore& store, const ContactMaterial& m,
+                                           const ContactContext& ctx, GrainEnergy* energy, bool rolling,
+                                           long k_lo, long k_hi, int b_end, FailureNote& note) {
   std::int64_t active = 0;
   const Vec3* x = w.x.data();
   GrainPair* pairs = store.pairs.data();
