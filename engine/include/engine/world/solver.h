@@ -153,7 +153,9 @@ class Solver {
   /// captures runs its contact loops on one thread, so the records come in list order.
   void requestContactCapture(std::vector<ContactRecord>* out);
 
-  /// Force list rebuild on the next step (after the world was edited by hand).
+  /// Force list rebuild on the next step (after the world was edited by hand: positions, and also
+  /// velocities or forces, from which a sphere step on more than one thread predicts the next step's
+  /// rebuild test, docs/engine.md 15 "The fused step"; wakeAll and removeTube drop the prediction too).
   void invalidateLists();
 
   /// The heap held now, by component: the world's arrays (per grain, shape table, world geometry) and each
