@@ -15,7 +15,7 @@
 //
 // Usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] [--json]
 //                     [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed]
-//                     [--contact-model feature_sum|patch]
+//                     [--contact-model feature_sum|patch] [--warmup N]
 //   --steps   steps per repeat (default 20000 for spheres, 3000 for Voronoi grains; with --grains or
 //             --sweep: a budget of 2e7 sphere / 2e6 Voronoi particle-steps per repeat, at least 20 steps)
 //   --repeat  repeats per model (default 3)
@@ -26,6 +26,10 @@
 //   --grains  the example column (alpha = 2) scaled to about N grains
 //   --sweep   a size sweep: N = 1e3, 1e4, 1e5 (and 1e6 for spheres), or the --sizes list
 //   --packed  keep the tube (the packed column at rest inside it) instead of releasing it
+//   --warmup  steps run (after the release) before the timed window, not timed: a window of the flow, e.g.
+//             `--warmup 8000 --steps 1000` is about 0.050-0.056 s after the release of the example column
+//             at dt_safety 0.15. Under `valgrind --tool=callgrind --instr-atstart=no` the instrumentation
+//             starts at the window (CALLGRIND_START_INSTRUMENTATION), so the warm-up runs uninstrumented.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -37,6 +41,12 @@
 #include <sstream>
 #include <string>
 #include <vector>
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_START_INSTRUMENTATION
+#endif
 
 #include "engine/scene/column.h"
 #include "engine/world/solver.h"
@@ -130,7 +140,8 @@ struct RepeatResult {
   int threads = 1;
 };
 
-RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool packed) {
+RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool packed,
+                     std::int64_t warmup) {
   RepeatResult r;
   r.before = readRss();
   const auto b0 = Clock::now();
@@ -144,6 +155,9 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, int threads, bool
     runout::engine::Solver solver(scene.world, scene.params);
     if (!packed) solver.removeTube();  // instantaneous release from rest, as runScene does with settle_s = 0
     solver.primeForces();              // the first list build, outside the window
+    for (std::int64_t k = 0; k < warmup; ++k)
+      if (!solver.step()) break;
+    CALLGRIND_START_INSTRUMENTATION;  // a no-op outside valgrind
     const SolverStats primed = solver.stats();
     const auto t0 = Clock::now();
     std::int64_t k = 0;
@@ -317,7 +331,7 @@ int usage(const char* msg) {
   std::cerr << "runout_bench: " << msg
             << "\nusage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
                "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
-               "[--contact-model feature_sum|patch]\n";
+               "[--contact-model feature_sum|patch] [--warmup N]\n";
   return 2;
 }
 
@@ -332,6 +346,7 @@ int main(int argc, char** argv) {
   int threads = 1;
   double grains = 0.0;
   bool sweep = false, packed = false;
+  std::int64_t warmup = 0;
   std::vector<double> sizes;
   std::string contact_model;  // empty: each case's own (the config's, or the default feature_sum)
   for (int i = 1; i < argc; ++i) {
@@ -370,6 +385,9 @@ int main(int argc, char** argv) {
         if (!(n >= 1.0)) return usage("--sizes: a comma-separated list of grain counts");
         sizes.push_back(n);
       }
+    } else if (a == "--warmup") {
+      warmup = std::atoll(value("--warmup"));
+      if (warmup < 0) return usage("--warmup must be a non-negative integer");
     } else if (a == "--packed") {
       packed = true;
     } else if (a == "--contact-model") {
@@ -380,7 +398,7 @@ int main(int argc, char** argv) {
       std::cout
           << "usage: runout_bench [--model sphere|voronoi|both] [--steps N] [--repeat R] [--config FILE] "
              "[--json] [--threads T] [--grains N | --sweep [--sizes N1,N2,...]] [--packed] "
-             "[--contact-model feature_sum|patch]\n"
+             "[--contact-model feature_sum|patch] [--warmup N]\n"
              "  default steps: 20000 (sphere), 3000 (voronoi); default repeat: 3; default threads: 1\n";
       return 0;
     } else {
@@ -443,7 +461,7 @@ int main(int argc, char** argv) {
     ModelResult m;
     m.model = name;
     for (int r = 0; r < repeat; ++r) {
-      m.repeats.push_back(runOnce(def, n_steps, threads, packed));
+      m.repeats.push_back(runOnce(def, n_steps, threads, packed, warmup));
       any_failed |= m.repeats.back().failed;
     }
     if (!json) printHuman(m);
@@ -458,6 +476,7 @@ int main(int argc, char** argv) {
     out["repeat"] = repeat;
     out["threads"] = threads;
     out["packed"] = packed;
+    out["warmup_steps"] = warmup;
     out["contact_model"] = contact_model.empty() ? "each case's own" : contact_model;
     for (const ModelResult& m : results) out["models"][m.model] = modelJson(m);
     std::cout << out.dump() << "\n";

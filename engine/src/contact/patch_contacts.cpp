@@ -68,14 +68,15 @@ void pairManifold(const PosedCore& a, const PosedCore& b, BlendedManifold& out, 
     }
   }
   SeparatingPlane sep;
-  const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep);
+  PatchManifold features;  // set only for a patch in the blend zone
+  const PatchManifold m = computePatchManifold(a, b, nullptr, nullptr, &sep, &features);
   if (cache) {
     cache->fa = static_cast<std::int8_t>(m.kind == ManifoldKind::kFaceFace ? m.face_a : -1);
     cache->fb = static_cast<std::int8_t>(m.kind == ManifoldKind::kFaceFace ? m.face_b : -1);
     cache->setSep(sep);
   }
   if (m.kind == ManifoldKind::kFaceFace && patchBlendWeight(m.face_angle_rad) < 1.0) {
-    blendManifolds(m, featureManifold(a, b), out);
+    blendManifolds(m, features, out);
     return;
   }
   blendManifolds(m, kNoManifold, out);

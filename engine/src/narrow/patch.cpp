@@ -11,6 +11,10 @@
 
 #include "narrow/distance.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace runout::engine {
 
 namespace {
@@ -149,17 +153,64 @@ struct PatchFrame {
   Vec3 point(const Vec2& p) const { return o + p.x() * u + p.y() * w + (m0 + mg.dot(p)) * n; }
 };
 
-/// Outcode of a point against the other core's face slabs: bit f set when the point lies at least `reach` in
-/// front of face f's plane, so at least `reach` from the whole core (a convex core lies behind every plane).
-/// Two points with a common bit bound a segment (or polygon) that is wholly that far: the Cohen-Sutherland
-/// trick, sound for any convex core.
-std::uint64_t outcode(const Vec3& p, const PosedCore& other, double reach) {
-  const int nf = static_cast<int>(other.shape->face_normal.size());
-  std::uint64_t code = 0;
-  for (int f = 0; f < nf; ++f) {
-    if (other.face_normal[f].dot(p - other.face_center[f]) >= reach) code |= std::uint64_t{1} << f;
+/// One core's face planes as lane pairs (structure of arrays, padded to an even count with a zero normal
+/// and centre), for outcodes() two faces at a time.
+struct FaceLanes {
+  int n = 0;  ///< faces (the padding lane is past it)
+  alignas(16) std::array<double, kPatchMaxFaces> nx, ny, nz, cx, cy, cz;
+  void load(const PosedCore& c) {
+    n = static_cast<int>(c.shape->face_normal.size());
+    for (int f = 0; f < n; ++f) {
+      const Vec3& nf = c.face_normal[f];
+      const Vec3& cf = c.face_center[f];
+      nx[f] = nf.x(), ny[f] = nf.y(), nz[f] = nf.z();
+      cx[f] = cf.x(), cy[f] = cf.y(), cz[f] = cf.z();
+    }
+    if (n % 2) nx[n] = ny[n] = nz[n] = cx[n] = cy[n] = cz[n] = 0.0;
   }
-  return code;
+};
+
+/// Outcode of each of the np points p against the other core's face slabs (`lanes`): bit f set when the point
+/// lies at least `reach` in front of face f's plane, n_f . (p - c_f) >= reach, so at least `reach` from the
+/// whole core (a convex core lies behind every plane). Two points with a common bit bound a segment (or
+/// polygon) that is wholly that far: the Cohen-Sutherland trick, sound for any convex core. With SSE2 two
+/// faces per instruction (the scalar loop was one face at a time, `n_f.dot(p - c_f)`), each lane computing
+/// ((n_x d_x + n_y d_y) + n_z d_z) >= reach with d = p - c, the order of Eigen's 3-vector dot in this build
+/// (as the paired projections of the clip, section 9, fourth sitting), and no fused multiply-add
+/// (-ffp-contract=off), so each lane rounds as that expression did; a NaN compares false in both. The padding
+/// lane's bit is masked off. The outcodes are about 90 % of a full search's own instructions (about 840
+/// point-face tests of two Voronoi cores, 20 Ir each as scalar code: docs/patch-contacts.md 9, fifth
+/// sitting).
+void outcodes(const Vec3* p, int np, const FaceLanes& lanes, double reach, std::uint64_t* code) {
+  const int nf = lanes.n;
+  const std::uint64_t live = nf >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << nf) - 1;
+#if defined(__SSE2__)
+  const __m128d r = _mm_set1_pd(reach);
+  for (int v = 0; v < np; ++v) {
+    const __m128d px = _mm_set1_pd(p[v].x()), py = _mm_set1_pd(p[v].y()), pz = _mm_set1_pd(p[v].z());
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; f += 2) {
+      const __m128d dx = _mm_sub_pd(px, _mm_load_pd(&lanes.cx[f]));
+      const __m128d dy = _mm_sub_pd(py, _mm_load_pd(&lanes.cy[f]));
+      const __m128d dz = _mm_sub_pd(pz, _mm_load_pd(&lanes.cz[f]));
+      const __m128d d = _mm_add_pd(
+          _mm_add_pd(_mm_mul_pd(_mm_load_pd(&lanes.nx[f]), dx), _mm_mul_pd(_mm_load_pd(&lanes.ny[f]), dy)),
+          _mm_mul_pd(_mm_load_pd(&lanes.nz[f]), dz));
+      c |= static_cast<std::uint64_t>(_mm_movemask_pd(_mm_cmpge_pd(d, r))) << f;
+    }
+    code[v] = c & live;
+  }
+#else
+  for (int v = 0; v < np; ++v) {
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; ++f) {
+      const double d = (lanes.nx[f] * (p[v].x() - lanes.cx[f]) + lanes.ny[f] * (p[v].y() - lanes.cy[f])) +
+                       lanes.nz[f] * (p[v].z() - lanes.cz[f]);
+      if (d >= reach) c |= std::uint64_t{1} << f;
+    }
+    code[v] = c & live;
+  }
+#endif
 }
 
 /// The per-call cull state of one grain pair: outcodes of each core's vertices against the other's slabs,
@@ -171,8 +222,11 @@ struct CullCodes {
   void compute(const PosedCore& a, const PosedCore& b, double reach) {
     const PatchShape& sa = *a.shape;
     const PatchShape& sb = *b.shape;
-    for (std::size_t v = 0; v < sa.vert.size(); ++v) vert_a[v] = outcode(a.vert[v], b, reach);
-    for (std::size_t v = 0; v < sb.vert.size(); ++v) vert_b[v] = outcode(b.vert[v], a, reach);
+    FaceLanes lanes;
+    lanes.load(b);
+    outcodes(a.vert, static_cast<int>(sa.vert.size()), lanes, reach, vert_a.data());
+    lanes.load(a);
+    outcodes(b.vert, static_cast<int>(sb.vert.size()), lanes, reach, vert_b.data());
     faceCodes(sa, vert_a, face_a);
     faceCodes(sb, vert_b, face_b);
   }
@@ -783,6 +837,19 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   return g;
 }
 
+namespace {
+
+/// The feature fallback from the pair's outcodes at reach r_a + r_b: the touching vertex-face, face-vertex
+/// and edge-edge contacts, reduced into `out`.
+void featuresFromCodes(const PosedCore& a, const PosedCore& b, const CullCodes& codes,
+                       CandidateCounts* counts, PatchManifold& out) {
+  ContactBuffer buf;
+  gatherFeatures(a, b, codes, 0.0, counts, &buf);
+  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+}
+
+}  // namespace
+
 bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out, CandidateCounts* counts,
                    PatchPolygon* polygon) {
   const double reach = a.r_s + b.r_s;
@@ -847,9 +914,7 @@ PatchManifold featureManifold(const PosedCore& a, const PosedCore& b, CandidateC
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts && codes.separated(*a.shape, *b.shape)) return out;
-  ContactBuffer buf;
-  gatherFeatures(a, b, codes, 0.0, counts, &buf);
-  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  featuresFromCodes(a, b, codes, counts, out);
   return out;
 }
 
@@ -871,7 +936,7 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
   const Vec3& n = pf.face_normal[s.face];
   const Vec3& c = pf.face_center[s.face];
   const int nv = static_cast<int>(pv.shape->vert.size());
-  // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
+  // The same expression as outcodes(), so a plane found there is confirmed here on the same pose.
   for (int v = 0; v < nv; ++v)
     if (!(n.dot(pv.vert[v] - c) >= reach)) return false;
   return true;
@@ -907,7 +972,8 @@ SeparatingPlane findSeparatingAxis(const PosedCore& a, const PosedCore& b) {
 }  // namespace
 
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts,
-                                   PatchPolygon* polygon, SeparatingPlane* separating) {
+                                   PatchPolygon* polygon, SeparatingPlane* separating,
+                                   PatchManifold* blend_features) {
   PatchManifold out;
   if (separating) *separating = SeparatingPlane{};
   const double reach = a.r_s + b.r_s;
@@ -921,11 +987,16 @@ PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, Candi
       return out;
     }
   }
-  if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
+  if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) {
+    // featureManifold's own outcodes would be these (the same reach, and no face plane separates: the
+    // test above), so its grainsApart, outcodes and plane test are not repeated (about 18,000 Ir a blended
+    // pair, a twentieth of the flow's instructions, docs/patch-contacts.md 9, fifth sitting).
+    if (blend_features && patchBlendWeight(out.face_angle_rad) < 1.0)
+      featuresFromCodes(a, b, codes, counts, *blend_features);
+    return out;
+  }
   if (polygon) polygon->count = 0;
-  ContactBuffer buf;
-  gatherFeatures(a, b, codes, 0.0, counts, &buf);
-  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  featuresFromCodes(a, b, codes, counts, out);
   if (separating && out.kind == ManifoldKind::kNone) *separating = findSeparatingAxis(a, b);
   return out;
 }

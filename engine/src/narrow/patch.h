@@ -240,9 +240,12 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
 /// ties, docs/patch-contacts.md 2). `separating`, when non-null and the manifold is kNone, is set to a
 /// separating plane: a face plane when the outcodes found one, else the axis between the closest points of
 /// the cores' features within 2 (r_a + r_b) (or the line of centres) where it separates them by the
-/// reach of a patch; else to none.
+/// reach of a patch; else to none. `blend_features`, when non-null and the manifold is a face patch in the
+/// blend zone (patchBlendWeight(face_angle_rad) < 1), is set to featureManifold(a, b), from the outcodes of
+/// this call (the same result, without a second cull); else left as it is.
 PatchManifold computePatchManifold(const PosedCore& a, const PosedCore& b, CandidateCounts* counts = nullptr,
-                                   PatchPolygon* polygon = nullptr, SeparatingPlane* separating = nullptr);
+                                   PatchPolygon* polygon = nullptr, SeparatingPlane* separating = nullptr,
+                                   PatchManifold* blend_features = nullptr);
 
 /// Only the face-face rule: true and `out` set when a face pair touches with positive patch area.
 bool faceFacePatch(const PosedCore& a, const PosedCore& b, PatchManifold& out,
