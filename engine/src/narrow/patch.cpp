@@ -14,6 +14,10 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define RUNOUT_OUTCODES_AVX2 1
+#endif
 
 namespace runout::engine {
 
@@ -153,11 +157,11 @@ struct PatchFrame {
   Vec3 point(const Vec2& p) const { return o + p.x() * u + p.y() * w + (m0 + mg.dot(p)) * n; }
 };
 
-/// One core's face planes as lane pairs (structure of arrays, padded to an even count with a zero normal
-/// and centre), for outcodes() two faces at a time.
+/// One core's face planes as lanes (structure of arrays, padded to a multiple of four with zero normals and
+/// centres), for outcodes() two or four faces at a time.
 struct FaceLanes {
-  int n = 0;  ///< faces (the padding lane is past it)
-  alignas(16) std::array<double, kPatchMaxFaces> nx, ny, nz, cx, cy, cz;
+  int n = 0;  ///< faces (the padding lanes are past it)
+  alignas(32) std::array<double, kPatchMaxFaces> nx, ny, nz, cx, cy, cz;
   void load(const PosedCore& c) {
     n = static_cast<int>(c.shape->face_normal.size());
     for (int f = 0; f < n; ++f) {
@@ -166,9 +170,35 @@ struct FaceLanes {
       nx[f] = nf.x(), ny[f] = nf.y(), nz[f] = nf.z();
       cx[f] = cf.x(), cy[f] = cf.y(), cz[f] = cf.z();
     }
-    if (n % 2) nx[n] = ny[n] = nz[n] = cx[n] = cy[n] = cz[n] = 0.0;
+    for (int f = n; f % 4 != 0; ++f) nx[f] = ny[f] = nz[f] = cx[f] = cy[f] = cz[f] = 0.0;
   }
 };
+
+#if RUNOUT_OUTCODES_AVX2
+/// outcodes() four faces per instruction, for a CPU with AVX2 (chosen at run time, kHasAvx2): the same
+/// operations per lane in the same order (mul, add, sub; no FMA, which `target("avx2")` does not enable and
+/// the intrinsics would not use), so the same bits as the SSE2 and scalar loops on every machine.
+__attribute__((target("avx2"))) void outcodesAvx2(const Vec3* p, int np, const FaceLanes& lanes, double reach,
+                                                  std::uint64_t live, std::uint64_t* code) {
+  const int nf = lanes.n;
+  const __m256d r = _mm256_set1_pd(reach);
+  for (int v = 0; v < np; ++v) {
+    const __m256d px = _mm256_set1_pd(p[v].x()), py = _mm256_set1_pd(p[v].y()), pz = _mm256_set1_pd(p[v].z());
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; f += 4) {
+      const __m256d dx = _mm256_sub_pd(px, _mm256_load_pd(&lanes.cx[f]));
+      const __m256d dy = _mm256_sub_pd(py, _mm256_load_pd(&lanes.cy[f]));
+      const __m256d dz = _mm256_sub_pd(pz, _mm256_load_pd(&lanes.cz[f]));
+      const __m256d d = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_load_pd(&lanes.nx[f]), dx),
+                                                    _mm256_mul_pd(_mm256_load_pd(&lanes.ny[f]), dy)),
+                                      _mm256_mul_pd(_mm256_load_pd(&lanes.nz[f]), dz));
+      c |= static_cast<std::uint64_t>(_mm256_movemask_pd(_mm256_cmp_pd(d, r, _CMP_GE_OQ))) << f;
+    }
+    code[v] = c & live;
+  }
+}
+const bool kHasAvx2 = __builtin_cpu_supports("avx2");
+#endif
 
 /// Outcode of each of the np points p against the other core's face slabs (`lanes`): bit f set when the point
 /// lies at least `reach` in front of face f's plane, n_f . (p - c_f) >= reach, so at least `reach` from the
@@ -178,12 +208,15 @@ struct FaceLanes {
 /// ((n_x d_x + n_y d_y) + n_z d_z) >= reach with d = p - c, the order of Eigen's 3-vector dot in this build
 /// (as the paired projections of the clip, section 9, fourth sitting), and no fused multiply-add
 /// (-ffp-contract=off), so each lane rounds as that expression did; a NaN compares false in both. The padding
-/// lane's bit is masked off. The outcodes are about 90 % of a full search's own instructions (about 840
-/// point-face tests of two Voronoi cores, 20 Ir each as scalar code: docs/patch-contacts.md 9, fifth
-/// sitting).
+/// lanes' bits are masked off. With AVX2 (outcodesAvx2, chosen at run time) four faces at a time. The
+/// outcodes are about 90 % of a full search's own instructions (about 840 point-face tests of two Voronoi
+/// cores, 20 Ir each as scalar code: docs/patch-contacts.md 9, fifth sitting).
 void outcodes(const Vec3* p, int np, const FaceLanes& lanes, double reach, std::uint64_t* code) {
   const int nf = lanes.n;
   const std::uint64_t live = nf >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << nf) - 1;
+#if RUNOUT_OUTCODES_AVX2
+  if (kHasAvx2) return outcodesAvx2(p, np, lanes, reach, live, code);
+#endif
 #if defined(__SSE2__)
   const __m128d r = _mm_set1_pd(reach);
   for (int v = 0; v < np; ++v) {
