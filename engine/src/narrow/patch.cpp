@@ -246,20 +246,74 @@ void outcodes(const Vec3* p, int np, const FaceLanes& lanes, double reach, std::
 #endif
 }
 
+/// The faces f of `lanes` whose plane the point p is within `reach` of: neither n_f . (p - c_f) >= reach nor
+/// <= -reach, the two tests of gatherFeatures' vertex-face loop on the value outcodes() computes (the same
+/// lanes, so the same bits; a NaN passes, as it passed those tests). That loop then visits only these
+/// faces, in the same order, instead of evaluating every face of the other core per vertex.
+#if RUNOUT_OUTCODES_AVX2
+__attribute__((target("avx2"))) std::uint64_t nearFacesAvx2(const Vec3& p, const FaceLanes& lanes,
+                                                            double reach) {
+  const __m256d r = _mm256_set1_pd(reach), mr = _mm256_set1_pd(-reach);
+  const __m256d px = _mm256_set1_pd(p.x()), py = _mm256_set1_pd(p.y()), pz = _mm256_set1_pd(p.z());
+  std::uint64_t far = 0;
+  for (int f = 0; f < lanes.n; f += 4) {
+    const __m256d dx = _mm256_sub_pd(px, _mm256_load_pd(&lanes.cx[f]));
+    const __m256d dy = _mm256_sub_pd(py, _mm256_load_pd(&lanes.cy[f]));
+    const __m256d dz = _mm256_sub_pd(pz, _mm256_load_pd(&lanes.cz[f]));
+    const __m256d d = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_load_pd(&lanes.nx[f]), dx),
+                                                  _mm256_mul_pd(_mm256_load_pd(&lanes.ny[f]), dy)),
+                                    _mm256_mul_pd(_mm256_load_pd(&lanes.nz[f]), dz));
+    const __m256d out = _mm256_or_pd(_mm256_cmp_pd(d, r, _CMP_GE_OQ), _mm256_cmp_pd(d, mr, _CMP_LE_OQ));
+    far |= static_cast<std::uint64_t>(_mm256_movemask_pd(out)) << f;
+  }
+  return far;
+}
+#endif
+
+std::uint64_t nearFaces(const Vec3& p, const FaceLanes& lanes, double reach) {
+  const int nf = lanes.n;
+  const std::uint64_t live = nf >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << nf) - 1;
+#if RUNOUT_OUTCODES_AVX2
+  if (kHasAvx2) return ~nearFacesAvx2(p, lanes, reach) & live;
+#endif
+  std::uint64_t far = 0;
+#if defined(__SSE2__)
+  const __m128d r = _mm_set1_pd(reach), mr = _mm_set1_pd(-reach);
+  const __m128d px = _mm_set1_pd(p.x()), py = _mm_set1_pd(p.y()), pz = _mm_set1_pd(p.z());
+  for (int f = 0; f < nf; f += 2) {
+    const __m128d dx = _mm_sub_pd(px, _mm_load_pd(&lanes.cx[f]));
+    const __m128d dy = _mm_sub_pd(py, _mm_load_pd(&lanes.cy[f]));
+    const __m128d dz = _mm_sub_pd(pz, _mm_load_pd(&lanes.cz[f]));
+    const __m128d d = _mm_add_pd(
+        _mm_add_pd(_mm_mul_pd(_mm_load_pd(&lanes.nx[f]), dx), _mm_mul_pd(_mm_load_pd(&lanes.ny[f]), dy)),
+        _mm_mul_pd(_mm_load_pd(&lanes.nz[f]), dz));
+    far |= static_cast<std::uint64_t>(_mm_movemask_pd(_mm_or_pd(_mm_cmpge_pd(d, r), _mm_cmple_pd(d, mr))))
+           << f;
+  }
+#else
+  for (int f = 0; f < nf; ++f) {
+    const double d = (lanes.nx[f] * (p.x() - lanes.cx[f]) + lanes.ny[f] * (p.y() - lanes.cy[f])) +
+                     lanes.nz[f] * (p.z() - lanes.cz[f]);
+    if (d >= reach || d <= -reach) far |= std::uint64_t{1} << f;
+  }
+#endif
+  return ~far & live;
+}
+
 /// The per-call cull state of one grain pair: outcodes of each core's vertices against the other's slabs,
 /// and their AND over each face and edge. Stack arrays of the kPatchMax* bounds.
 struct CullCodes {
   std::array<std::uint64_t, kPatchMaxVerts> vert_a, vert_b;
   std::array<std::uint64_t, kPatchMaxFaces> face_a, face_b;
+  FaceLanes lanes_a, lanes_b;  ///< each core's face planes, for the outcodes and gatherFeatures' nearFaces
 
   void compute(const PosedCore& a, const PosedCore& b, double reach) {
     const PatchShape& sa = *a.shape;
     const PatchShape& sb = *b.shape;
-    FaceLanes lanes;
-    lanes.load(b);
-    outcodes(a.vert, static_cast<int>(sa.vert.size()), lanes, reach, vert_a.data());
-    lanes.load(a);
-    outcodes(b.vert, static_cast<int>(sb.vert.size()), lanes, reach, vert_b.data());
+    lanes_b.load(b);
+    outcodes(a.vert, static_cast<int>(sa.vert.size()), lanes_b, reach, vert_a.data());
+    lanes_a.load(a);
+    outcodes(b.vert, static_cast<int>(sb.vert.size()), lanes_a, reach, vert_b.data());
     faceCodes(sa, vert_a, face_a);
     faceCodes(sb, vert_b, face_b);
   }
@@ -579,7 +633,7 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
   const double reach = a.r_s + b.r_s + extra;
   // Vertices of `pv` against the faces of `pf`; v_is_a says which grain pv is (normals point from A to B).
   auto vertexFace = [&](const PosedCore& pv, const std::array<std::uint64_t, kPatchMaxVerts>& vcode,
-                        const PosedCore& pf, bool v_is_a) {
+                        const PosedCore& pf, const FaceLanes& lanes_f, bool v_is_a) {
     const PatchShape& sv = *pv.shape;
     const PatchShape& sf = *pf.shape;
     const int nf = static_cast<int>(sf.face_normal.size());
@@ -587,9 +641,10 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
       if (vcode[v] != 0) continue;
       if (counts) counts->vf_after_outcode += nf;
       const Vec3& p = pv.vert[v];
-      for (int f = 0; f < nf; ++f) {
-        const double d = pf.face_normal[f].dot(p - pf.face_center[f]);
-        if (d >= reach || d <= -reach) continue;
+      // The faces whose plane p is within the reach of (was: every face, `d = n_f.dot(p - c_f)` and
+      // `if (d >= reach || d <= -reach) continue;`), lowest first as that loop went.
+      for (std::uint64_t near = nearFaces(p, lanes_f, reach); near != 0; near &= near - 1) {
+        const int f = std::countr_zero(near);
         if (counts) ++counts->vf_after_plane;
         const double rr = sf.face_radius[f] + reach;
         if ((p - pf.face_center[f]).squaredNorm() >= rr * rr) continue;
@@ -610,8 +665,8 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
       }
     }
   };
-  vertexFace(a, codes.vert_a, b, true);
-  vertexFace(b, codes.vert_b, a, false);
+  vertexFace(a, codes.vert_a, b, codes.lanes_b, true);
+  vertexFace(b, codes.vert_b, a, codes.lanes_a, false);
 
   const int nea = static_cast<int>(sa.edge.size());
   const int neb = static_cast<int>(sb.edge.size());
