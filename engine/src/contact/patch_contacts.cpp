@@ -292,43 +292,6 @@ PatchContacts::PairResult PatchContacts::pair(const World& w, long k, GrainPair&
   return res;
 }
 
-void PatchContacts::keepPlanes(const std::vector<GrainPair>& pairs) {
-  kept_.clear();
-  const std::size_t n = std::min(pairs.size(), face_cache.size());
-  for (std::size_t k = 0; k < n; ++k) {
-    const FaceCache& fc = face_cache[k];
-    // An entry is pair k's only if pair() wrote it for this list (a pair skipped since it was listed holds
-    // another pair's entry, or none); the valid ones are in list order, so sorted by (a, b).
-    if (fc.sep_side >= 0 && fc.a == pairs[k].a && fc.b == pairs[k].b) kept_.push_back(fc);
-  }
-}
-
-void PatchContacts::followList(const std::vector<GrainPair>& pairs) {
-  std::vector<FaceCache> old;
-  old.swap(face_cache);
-  face_cache.resize(pairs.size());
-  std::size_t j = 0;
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const int a = pairs[k].a, b = pairs[k].b;
-    FaceCache& fc = face_cache[k];
-    // An entry at the same index for the same pair is kept whole, as pair() kept it before the planes
-    // were carried (its face pair too): the same bits as then. Else only the plane moves with the pair.
-    if (k < old.size() && old[k].a == a && old[k].b == b) {
-      fc = old[k];
-      continue;
-    }
-    while (j < kept_.size() && (kept_[j].a < a || (kept_[j].a == a && kept_[j].b < b))) ++j;
-    if (j < kept_.size() && kept_[j].a == a && kept_[j].b == b) {
-      fc.a = a;
-      fc.b = b;
-      fc.sep_side = kept_[j].sep_side;
-      fc.sep_face = kept_[j].sep_face;
-      fc.sep_axis = kept_[j].sep_axis;
-    }
-  }
-  release(kept_);
-}
-
 void PatchContacts::memory(std::vector<MemoryItem>& out) const {
   addItem(out, "patch.shapes", HeapBytes{}.add(shapes_, face_vert_, face_center_, face_radius_, edge_));
   addItem(out, "patch.face_centers_world", HeapBytes{}.add(face_center_world_));

@@ -138,17 +138,6 @@ class PatchContacts {
     Vec3 twist = Vec3::Zero();  ///< the twist spring's torque on the wall (the grain takes its negative)
   };
 
-  /// Around a re-listing (ContactStore::adopt), so that the pairs that stay listed keep their separating
-  /// plane: keepPlanes before adopt, with the list face_cache follows (store.pairs), and followList after it,
-  /// with the new one. Without them a pair's hints were lost whenever its index moved, which at a re-listing
-  /// is nearly every pair after the first new or dropped one (docs/patch-contacts.md 9, fifth sitting).
-  /// Only the plane moves with a pair, not the face pair: a plane that still separates gives the empty
-  /// manifold the full search would give (so the trajectory is the same to the bit), while a kept face pair
-  /// is preferred to a new one of larger overlap volume (pairManifold), so moving it would change which
-  /// patch a pair re-listed in contact gets. An entry whose pair kept its index is kept whole, as before.
-  void keepPlanes(const std::vector<GrainPair>& pairs);
-  void followList(const std::vector<GrainPair>& pairs);
-
   /// Its heap by part (patch.*), for Solver::memoryUse.
   void memory(std::vector<MemoryItem>& out) const;
 
@@ -168,7 +157,6 @@ class PatchContacts {
   std::vector<double> face_radius_;                  ///< (nface) [m]
   std::vector<std::array<PatchVertIndex, 2>> edge_;  ///< (nedge) like ShapeTable::edge, local
   std::vector<Vec3> face_center_world_;              ///< (nface) indexed like w.normal_world
-  std::vector<FaceCache> kept_;  ///< keepPlanes .. followList: the valid planes, sorted by (a, b)
 };
 
 /// The wall loop's patch step for grain i against `wall` (history xi, touching flag): evaluates the

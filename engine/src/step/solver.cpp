@@ -201,11 +201,9 @@ bool Solver::Impl::computeForces(double half_dt) {
       // The wall candidates first: the sphere split weighs them into its blocks (ContactStore::adopt).
       walls.listCandidates(w, list.xRef(), params.skin_m);
       const ContactMaterial& m = params.grain_grain;
-      if (patch.ready()) patch.keepPlanes(store.pairs);
       store.adopt(
           w, list, [&m](double m_eff) { return law::ContactLaw::dampingCoefficient(m, m_eff, 1); }, threads,
           w.shape == GrainShape::kSphere ? &walls.candidates() : nullptr);
-      if (patch.ready()) patch.followList(store.pairs);
       stats.grain_pairs = static_cast<std::int64_t>(store.pairs.size());
       stats.feature_pairs = static_cast<std::int64_t>(store.features.size());
     }
