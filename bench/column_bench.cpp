@@ -30,7 +30,10 @@
 //   --grains  the example column (alpha = 2) scaled to about N grains
 //   --sweep   a size sweep: N = 1e3, 1e4, 1e5 (and 1e6 for spheres), or the --sizes list
 //   --packed  keep the tube (the packed column at rest inside it) instead of releasing it
-//   --warmup  steps after the first force evaluation and before the timed window (default 0)
+//   --warmup  steps after the first force evaluation and before the timed window (default 0): e.g.
+//             `--warmup 8000 --steps 1000` is about 0.050-0.056 s after the release of the example column
+//             at dt_safety 0.15. Under `valgrind --tool=callgrind --instr-atstart=no` the instrumentation
+//             starts at the window (CALLGRIND_START_INSTRUMENTATION), so the warm-up runs uninstrumented.
 //   --pause-before-window  stop the process (SIGSTOP) before each timed window; it goes on at SIGCONT. For
 //             a quiet window after a build and warm-up under load: bench/size_sweep.sh --quiet CMD
 #include <algorithm>
@@ -51,6 +54,12 @@
 #include "engine/world/solver.h"
 #include "pipeline/column_job.h"
 #include "proto/column_config.h"
+
+#if __has_include(<valgrind/callgrind.h>)
+#include <valgrind/callgrind.h>
+#else
+#define CALLGRIND_START_INSTRUMENTATION
+#endif
 
 namespace {
 
@@ -181,7 +190,8 @@ RepeatResult runOnce(const ColumnDef& def, std::int64_t steps, std::int64_t warm
     while (k < warmup && solver.step()) ++k;
     r.warmup_steps = k;
     const bool ok = !solver.failure().failed;
-    if (pause) std::raise(SIGSTOP);  // --pause-before-window: whoever sent SIGCONT times the window alone
+    if (pause) std::raise(SIGSTOP);   // --pause-before-window: whoever sent SIGCONT times the window alone
+    CALLGRIND_START_INSTRUMENTATION;  // a no-op outside valgrind
     const SolverStats primed = solver.stats();
     const double c0 = processCpuSeconds();
     const auto t0 = Clock::now();

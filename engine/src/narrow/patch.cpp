@@ -11,6 +11,14 @@
 
 #include "narrow/distance.h"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+#if defined(__x86_64__) && defined(__GNUC__)
+#include <immintrin.h>
+#define RUNOUT_OUTCODES_AVX2 1
+#endif
+
 namespace runout::engine {
 
 namespace {
@@ -149,17 +157,147 @@ struct PatchFrame {
   Vec3 point(const Vec2& p) const { return o + p.x() * u + p.y() * w + (m0 + mg.dot(p)) * n; }
 };
 
-/// Outcode of a point against the other core's face slabs: bit f set when the point lies at least `reach` in
-/// front of face f's plane, so at least `reach` from the whole core (a convex core lies behind every plane).
-/// Two points with a common bit bound a segment (or polygon) that is wholly that far: the Cohen-Sutherland
-/// trick, sound for any convex core.
-std::uint64_t outcode(const Vec3& p, const PosedCore& other, double reach) {
-  const int nf = static_cast<int>(other.shape->face_normal.size());
-  std::uint64_t code = 0;
-  for (int f = 0; f < nf; ++f) {
-    if (other.face_normal[f].dot(p - other.face_center[f]) >= reach) code |= std::uint64_t{1} << f;
+/// One core's face planes as lanes (structure of arrays, padded to a multiple of four with zero normals and
+/// centres), for outcodes() two or four faces at a time.
+struct FaceLanes {
+  int n = 0;  ///< faces (the padding lanes are past it)
+  alignas(32) std::array<double, kPatchMaxFaces> nx, ny, nz, cx, cy, cz;
+  void load(const PosedCore& c) {
+    n = static_cast<int>(c.shape->face_normal.size());
+    for (int f = 0; f < n; ++f) {
+      const Vec3& nf = c.face_normal[f];
+      const Vec3& cf = c.face_center[f];
+      nx[f] = nf.x(), ny[f] = nf.y(), nz[f] = nf.z();
+      cx[f] = cf.x(), cy[f] = cf.y(), cz[f] = cf.z();
+    }
+    for (int f = n; f % 4 != 0; ++f) nx[f] = ny[f] = nz[f] = cx[f] = cy[f] = cz[f] = 0.0;
   }
-  return code;
+};
+
+#if RUNOUT_OUTCODES_AVX2
+/// outcodes() four faces per instruction, for a CPU with AVX2 (chosen at run time, kHasAvx2): the same
+/// operations per lane in the same order (mul, add, sub; no FMA, which `target("avx2")` does not enable and
+/// the intrinsics would not use), so the same bits as the SSE2 and scalar loops on every machine.
+__attribute__((target("avx2"))) void outcodesAvx2(const Vec3* p, int np, const FaceLanes& lanes, double reach,
+                                                  std::uint64_t live, std::uint64_t* code) {
+  const int nf = lanes.n;
+  const __m256d r = _mm256_set1_pd(reach);
+  for (int v = 0; v < np; ++v) {
+    const __m256d px = _mm256_set1_pd(p[v].x()), py = _mm256_set1_pd(p[v].y()), pz = _mm256_set1_pd(p[v].z());
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; f += 4) {
+      const __m256d dx = _mm256_sub_pd(px, _mm256_load_pd(&lanes.cx[f]));
+      const __m256d dy = _mm256_sub_pd(py, _mm256_load_pd(&lanes.cy[f]));
+      const __m256d dz = _mm256_sub_pd(pz, _mm256_load_pd(&lanes.cz[f]));
+      const __m256d d = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_load_pd(&lanes.nx[f]), dx),
+                                                    _mm256_mul_pd(_mm256_load_pd(&lanes.ny[f]), dy)),
+                                      _mm256_mul_pd(_mm256_load_pd(&lanes.nz[f]), dz));
+      c |= static_cast<std::uint64_t>(_mm256_movemask_pd(_mm256_cmp_pd(d, r, _CMP_GE_OQ))) << f;
+    }
+    code[v] = c & live;
+  }
+}
+const bool kHasAvx2 = __builtin_cpu_supports("avx2");
+#endif
+
+/// Outcode of each of the np points p against the other core's face slabs (`lanes`): bit f set when the point
+/// lies at least `reach` in front of face f's plane, n_f . (p - c_f) >= reach, so at least `reach` from the
+/// whole core (a convex core lies behind every plane). Two points with a common bit bound a segment (or
+/// polygon) that is wholly that far: the Cohen-Sutherland trick, sound for any convex core. With SSE2 two
+/// faces per instruction (the scalar loop was one face at a time, `n_f.dot(p - c_f)`), each lane computing
+/// ((n_x d_x + n_y d_y) + n_z d_z) >= reach with d = p - c, the order of Eigen's 3-vector dot in this build
+/// (as the paired projections of the clip, section 9, fourth sitting), and no fused multiply-add
+/// (-ffp-contract=off), so each lane rounds as that expression did; a NaN compares false in both. The padding
+/// lanes' bits are masked off. With AVX2 (outcodesAvx2, chosen at run time) four faces at a time. The
+/// outcodes are about 90 % of a full search's own instructions (about 840 point-face tests of two Voronoi
+/// cores, 20 Ir each as scalar code: docs/patch-contacts.md 9, fifth sitting).
+void outcodes(const Vec3* p, int np, const FaceLanes& lanes, double reach, std::uint64_t* code) {
+  const int nf = lanes.n;
+  const std::uint64_t live = nf >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << nf) - 1;
+#if RUNOUT_OUTCODES_AVX2
+  if (kHasAvx2) return outcodesAvx2(p, np, lanes, reach, live, code);
+#endif
+#if defined(__SSE2__)
+  const __m128d r = _mm_set1_pd(reach);
+  for (int v = 0; v < np; ++v) {
+    const __m128d px = _mm_set1_pd(p[v].x()), py = _mm_set1_pd(p[v].y()), pz = _mm_set1_pd(p[v].z());
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; f += 2) {
+      const __m128d dx = _mm_sub_pd(px, _mm_load_pd(&lanes.cx[f]));
+      const __m128d dy = _mm_sub_pd(py, _mm_load_pd(&lanes.cy[f]));
+      const __m128d dz = _mm_sub_pd(pz, _mm_load_pd(&lanes.cz[f]));
+      const __m128d d = _mm_add_pd(
+          _mm_add_pd(_mm_mul_pd(_mm_load_pd(&lanes.nx[f]), dx), _mm_mul_pd(_mm_load_pd(&lanes.ny[f]), dy)),
+          _mm_mul_pd(_mm_load_pd(&lanes.nz[f]), dz));
+      c |= static_cast<std::uint64_t>(_mm_movemask_pd(_mm_cmpge_pd(d, r))) << f;
+    }
+    code[v] = c & live;
+  }
+#else
+  for (int v = 0; v < np; ++v) {
+    std::uint64_t c = 0;
+    for (int f = 0; f < nf; ++f) {
+      const double d = (lanes.nx[f] * (p[v].x() - lanes.cx[f]) + lanes.ny[f] * (p[v].y() - lanes.cy[f])) +
+                       lanes.nz[f] * (p[v].z() - lanes.cz[f]);
+      if (d >= reach) c |= std::uint64_t{1} << f;
+    }
+    code[v] = c & live;
+  }
+#endif
+}
+
+/// The faces f of `lanes` whose plane the point p is within `reach` of: neither n_f . (p - c_f) >= reach nor
+/// <= -reach, the two tests of gatherFeatures' vertex-face loop on the value outcodes() computes (the same
+/// lanes, so the same bits; a NaN passes, as it passed those tests). That loop then visits only these
+/// faces, in the same order, instead of evaluating every face of the other core per vertex.
+#if RUNOUT_OUTCODES_AVX2
+__attribute__((target("avx2"))) std::uint64_t nearFacesAvx2(const Vec3& p, const FaceLanes& lanes,
+                                                            double reach) {
+  const __m256d r = _mm256_set1_pd(reach), mr = _mm256_set1_pd(-reach);
+  const __m256d px = _mm256_set1_pd(p.x()), py = _mm256_set1_pd(p.y()), pz = _mm256_set1_pd(p.z());
+  std::uint64_t far = 0;
+  for (int f = 0; f < lanes.n; f += 4) {
+    const __m256d dx = _mm256_sub_pd(px, _mm256_load_pd(&lanes.cx[f]));
+    const __m256d dy = _mm256_sub_pd(py, _mm256_load_pd(&lanes.cy[f]));
+    const __m256d dz = _mm256_sub_pd(pz, _mm256_load_pd(&lanes.cz[f]));
+    const __m256d d = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(_mm256_load_pd(&lanes.nx[f]), dx),
+                                                  _mm256_mul_pd(_mm256_load_pd(&lanes.ny[f]), dy)),
+                                    _mm256_mul_pd(_mm256_load_pd(&lanes.nz[f]), dz));
+    const __m256d out = _mm256_or_pd(_mm256_cmp_pd(d, r, _CMP_GE_OQ), _mm256_cmp_pd(d, mr, _CMP_LE_OQ));
+    far |= static_cast<std::uint64_t>(_mm256_movemask_pd(out)) << f;
+  }
+  return far;
+}
+#endif
+
+std::uint64_t nearFaces(const Vec3& p, const FaceLanes& lanes, double reach) {
+  const int nf = lanes.n;
+  const std::uint64_t live = nf >= 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << nf) - 1;
+#if RUNOUT_OUTCODES_AVX2
+  if (kHasAvx2) return ~nearFacesAvx2(p, lanes, reach) & live;
+#endif
+  std::uint64_t far = 0;
+#if defined(__SSE2__)
+  const __m128d r = _mm_set1_pd(reach), mr = _mm_set1_pd(-reach);
+  const __m128d px = _mm_set1_pd(p.x()), py = _mm_set1_pd(p.y()), pz = _mm_set1_pd(p.z());
+  for (int f = 0; f < nf; f += 2) {
+    const __m128d dx = _mm_sub_pd(px, _mm_load_pd(&lanes.cx[f]));
+    const __m128d dy = _mm_sub_pd(py, _mm_load_pd(&lanes.cy[f]));
+    const __m128d dz = _mm_sub_pd(pz, _mm_load_pd(&lanes.cz[f]));
+    const __m128d d = _mm_add_pd(
+        _mm_add_pd(_mm_mul_pd(_mm_load_pd(&lanes.nx[f]), dx), _mm_mul_pd(_mm_load_pd(&lanes.ny[f]), dy)),
+        _mm_mul_pd(_mm_load_pd(&lanes.nz[f]), dz));
+    far |= static_cast<std::uint64_t>(_mm_movemask_pd(_mm_or_pd(_mm_cmpge_pd(d, r), _mm_cmple_pd(d, mr))))
+           << f;
+  }
+#else
+  for (int f = 0; f < nf; ++f) {
+    const double d = (lanes.nx[f] * (p.x() - lanes.cx[f]) + lanes.ny[f] * (p.y() - lanes.cy[f])) +
+                     lanes.nz[f] * (p.z() - lanes.cz[f]);
+    if (d >= reach || d <= -reach) far |= std::uint64_t{1} << f;
+  }
+#endif
+  return ~far & live;
 }
 
 /// The per-call cull state of one grain pair: outcodes of each core's vertices against the other's slabs,
@@ -167,12 +305,15 @@ std::uint64_t outcode(const Vec3& p, const PosedCore& other, double reach) {
 struct CullCodes {
   std::array<std::uint64_t, kPatchMaxVerts> vert_a, vert_b;
   std::array<std::uint64_t, kPatchMaxFaces> face_a, face_b;
+  FaceLanes lanes_a, lanes_b;  ///< each core's face planes, for the outcodes and gatherFeatures' nearFaces
 
   void compute(const PosedCore& a, const PosedCore& b, double reach) {
     const PatchShape& sa = *a.shape;
     const PatchShape& sb = *b.shape;
-    for (std::size_t v = 0; v < sa.vert.size(); ++v) vert_a[v] = outcode(a.vert[v], b, reach);
-    for (std::size_t v = 0; v < sb.vert.size(); ++v) vert_b[v] = outcode(b.vert[v], a, reach);
+    lanes_b.load(b);
+    outcodes(a.vert, static_cast<int>(sa.vert.size()), lanes_b, reach, vert_a.data());
+    lanes_a.load(a);
+    outcodes(b.vert, static_cast<int>(sb.vert.size()), lanes_a, reach, vert_b.data());
     faceCodes(sa, vert_a, face_a);
     faceCodes(sb, vert_b, face_b);
   }
@@ -494,7 +635,7 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
   const double reach = a.r_s + b.r_s + extra;
   // Vertices of `pv` against the faces of `pf`; v_is_a says which grain pv is (normals point from A to B).
   auto vertexFace = [&](const PosedCore& pv, const std::array<std::uint64_t, kPatchMaxVerts>& vcode,
-                        const PosedCore& pf, bool v_is_a) {
+                        const PosedCore& pf, const FaceLanes& lanes_f, bool v_is_a) {
     const PatchShape& sv = *pv.shape;
     const PatchShape& sf = *pf.shape;
     const int nf = static_cast<int>(sf.face_normal.size());
@@ -502,9 +643,10 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
       if (vcode[v] != 0) continue;
       if (counts) counts->vf_after_outcode += nf;
       const Vec3& p = pv.vert[v];
-      for (int f = 0; f < nf; ++f) {
-        const double d = pf.face_normal[f].dot(p - pf.face_center[f]);
-        if (d >= reach || d <= -reach) continue;
+      // The faces whose plane p is within the reach of (was: every face, `d = n_f.dot(p - c_f)` and
+      // `if (d >= reach || d <= -reach) continue;`), lowest first as that loop went.
+      for (std::uint64_t near = nearFaces(p, lanes_f, reach); near != 0; near &= near - 1) {
+        const int f = std::countr_zero(near);
         if (counts) ++counts->vf_after_plane;
         const double rr = sf.face_radius[f] + reach;
         if ((p - pf.face_center[f]).squaredNorm() >= rr * rr) continue;
@@ -525,8 +667,8 @@ void gatherFeatures(const PosedCore& a, const PosedCore& b, const CullCodes& cod
       }
     }
   };
-  vertexFace(a, codes.vert_a, b, true);
-  vertexFace(b, codes.vert_b, a, false);
+  vertexFace(a, codes.vert_a, b, codes.lanes_b, true);
+  vertexFace(b, codes.vert_b, a, codes.lanes_a, false);
 
   const int nea = static_cast<int>(sa.edge.size());
   const int neb = static_cast<int>(sb.edge.size());
@@ -808,6 +950,19 @@ PosedGrain poseGrain(const PatchShape& shape, const Vec3& x, const Quat& q, doub
   return g;
 }
 
+namespace {
+
+/// The feature fallback from the pair's outcodes at reach r_a + r_b: the touching vertex-face, face-vertex
+/// and edge-edge contacts, reduced into `out`.
+void featuresFromCodes(const PosedCore& a, const PosedCore& b, const CullCodes& codes,
+                       CandidateCounts* counts, PatchManifold& out) {
+  ContactBuffer buf;
+  gatherFeatures(a, b, codes, 0.0, counts, &buf);
+  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+}
+
+}  // namespace
+
 bool faceFacePatch(const PosedCore& a_in, const PosedCore& b_in, PatchManifold& out, CandidateCounts* counts,
                    PatchPolygon* polygon) {
   const double reach = a_in.r_s + b_in.r_s;
@@ -876,9 +1031,7 @@ PatchManifold featureManifold(const PosedCore& a_in, const PosedCore& b_in, Cand
   CullCodes codes;
   codes.compute(a, b, reach);
   if (!counts && codes.separated(*a.shape, *b.shape)) return out;
-  ContactBuffer buf;
-  gatherFeatures(a, b, codes, 0.0, counts, &buf);
-  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  featuresFromCodes(a, b, codes, counts, out);
   return out;
 }
 
@@ -900,7 +1053,7 @@ bool separatedByPlane(const PosedCore& a, const PosedCore& b, const SeparatingPl
   const Vec3 n = pf.faceNormal(s.face);
   const Vec3 c = pf.faceCenter(s.face);
   const int nv = static_cast<int>(pv.shape->vert.size());
-  // The same expression as outcode(), so a plane found there is confirmed here on the same pose.
+  // The same expression as outcodes(), so a plane found there is confirmed here on the same pose.
   for (int v = 0; v < nv; ++v)
     if (!(n.dot(pv.vert[v] - c) >= reach)) return false;
   return true;
@@ -936,7 +1089,8 @@ SeparatingPlane findSeparatingAxis(const PosedCore& a, const PosedCore& b) {
 }  // namespace
 
 PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in, CandidateCounts* counts,
-                                   PatchPolygon* polygon, SeparatingPlane* separating) {
+                                   PatchPolygon* polygon, SeparatingPlane* separating,
+                                   PatchManifold* blend_features) {
   PatchManifold out;
   if (separating) *separating = SeparatingPlane{};
   const double reach = a_in.r_s + b_in.r_s;
@@ -952,11 +1106,16 @@ PatchManifold computePatchManifold(const PosedCore& a_in, const PosedCore& b_in,
       return out;
     }
   }
-  if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) return out;
+  if (facePatchImpl(a, b, codes, 0.0, counts, &out, polygon)) {
+    // featureManifold's own outcodes would be these (the same reach, and no face plane separates: the
+    // test above), so its grainsApart, outcodes and plane test are not repeated (about 18,000 Ir a blended
+    // pair, a twentieth of the flow's instructions, docs/patch-contacts.md 9, fifth sitting).
+    if (blend_features && patchBlendWeight(out.face_angle_rad) < 1.0)
+      featuresFromCodes(a, b, codes, counts, *blend_features);
+    return out;
+  }
   if (polygon) polygon->count = 0;
-  ContactBuffer buf;
-  gatherFeatures(a, b, codes, 0.0, counts, &buf);
-  reduceFeatures(buf, a.shape->reach + b.shape->reach, out);
+  featuresFromCodes(a, b, codes, counts, out);
   if (separating && out.kind == ManifoldKind::kNone) *separating = findSeparatingAxis(a, b);
   return out;
 }
