@@ -37,7 +37,7 @@
 #                an empty LIST skips that model
 #   --contact-model  the law of the Voronoi rows (default feature_sum; docs/patch-contacts.md)
 #   --json-dir DIR   keep each size's runout_bench JSON in DIR
-#   --quiet CMD      run only each timed window under CMD (e.g. /work/quiet-run.sh, which pauses other work
+#   --quiet CMD      run only each timed window under CMD (e.g. bench/quiet_run.sh, which pauses other work
 #                    while it runs its arguments): the bench stops itself before each window
 #                    (runout_bench --pause-before-window) and `CMD bash -c '...'` sends it SIGCONT and waits
 #                    for the window's end; the build, first list build and warm-up run outside CMD
