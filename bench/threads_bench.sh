@@ -37,6 +37,14 @@ trap 'rm -rf "${work}"' EXIT
 
 echo "host: $(hostname), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | sed 's/.*: //' || echo unknown CPU)"
 echo "date: $(date -u +%Y-%m-%dT%H:%M:%SZ); runout_bench: ${bench}; threads 1 vs ${threads}, ${rounds} rounds"
+# The core-to-core round trip before and after the runs (bench/probes/pingpong.cpp): on a VM the host may
+# place two vCPUs near (~110 ns) or far (~375-460 ns) apart, and the sphere step's two-thread speed-up
+# follows it (docs/engine.md 17, "Sphere threads 3"), so a speed-up is only read beside this.
+probe=""
+if command -v g++ >/dev/null && g++ -O2 -fopenmp -pthread "${root}/bench/probes/pingpong.cpp" -o "${work}/pingpong" 2>/dev/null; then
+  probe="${work}/pingpong"
+  echo "core round trip before: $("${probe}" | head -1 | sed 's/round trip //')"
+fi
 
 for model in sphere voronoi; do
   n="${sphere_n}"
@@ -67,3 +75,5 @@ stages = one[0]["repeats"][0]["stage_s"], many[0]["repeats"][0]["stage_s"]
 print("  stages [s], 1 vs %d threads: " % threads + ", ".join(f"{k} {stages[0][k]:.3f}/{stages[1][k]:.3f}" for k in stages[0]))
 PY
 done
+[[ -n "${probe}" ]] && echo "core round trip after: $("${probe}" | head -1 | sed 's/round trip //')"
+exit 0
